@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Format and lint checks for velest's own sources.
+#   .ci/lint.sh <build-dir-with-compile_commands.json>
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=${1:-build/release}
+
+mapfile -t sources < <(git ls-files -- '*.cpp' '*.hpp' '*.h' '*.cc' | grep -v '^test/data/')
+echo "lint: clang-format on ${#sources[@]} files"
+clang-format --dry-run -Werror "${sources[@]}"
+
+echo "lint: real-time marker check"
+bash .ci/check-realtime.sh
+
+mapfile -t units < <(git ls-files -- '*.cpp' | grep -E '^(app|drivers|estimation|nn|platform|tools)/')
+echo "lint: clang-tidy on ${#units[@]} translation units"
+if [ ${#units[@]} -gt 0 ]; then
+  log=$(mktemp)
+  if ! printf '%s\n' "${units[@]}" | xargs -P 2 -n 4 clang-tidy -p "$build" --quiet >"$log" 2>&1; then
+    grep -v -E '^[0-9]+ warnings? generated|^Suppressed|^Use -header-filter' "$log"
+    echo "lint: clang-tidy failed" >&2
+    exit 1
+  fi
+fi
+echo "lint: ok"

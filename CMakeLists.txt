@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.25)
+project(velest VERSION 0.1.0 DESCRIPTION "Real-time end-to-end velocity estimation for race cars" LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(VELEST_BUILD_TESTS "Build the test suite" ON)
+option(VELEST_BUILD_BENCHMARKS "Build the Google Benchmark programs (needs libbenchmark-dev for the target)" ON)
+option(VELEST_WERROR "Treat warnings as errors in velest's own code" ON)
+set(VELEST_SANITIZE "" CACHE STRING "Sanitizers for the whole build: '', 'address,undefined' or 'thread'")
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(VelestOptions)
+include(VelestBench)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(tomlplusplus QUIET)
+
+if(VELEST_BUILD_TESTS)
+  enable_testing()
+  include(VelestTesting)
+endif()
+
+add_subdirectory(platform)
+add_subdirectory(drivers)
+add_subdirectory(estimation)
+add_subdirectory(nn)
+add_subdirectory(app)
+add_subdirectory(tools)
+if(VELEST_BUILD_TESTS)
+  add_subdirectory(test)
+endif()

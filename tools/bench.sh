@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Runs every Google Benchmark program of the bench build, then counts
+# instructions per benchmark with callgrind (repeatable on noisy machines).
+#   tools/bench.sh [build-dir] [benchmark-filter]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=${1:-build/bench}
+filter=${2:-.}
+mapfile -t benches < <(find "$build" -type f -executable -name 'bench_*' | sort)
+[ ${#benches[@]} -gt 0 ] || { echo "bench: no bench_* programs in $build (cmake --preset bench && cmake --build --preset bench)" >&2; exit 1; }
+for b in "${benches[@]}"; do
+  echo "== $b"
+  "$b" --benchmark_filter="$filter" --benchmark_min_time=0.2
+done
+if command -v valgrind >/dev/null; then
+  for b in "${benches[@]}"; do
+    echo "== callgrind: $b (instructions for the whole run; see each benchmark's counters for per-call figures)"
+    valgrind --tool=callgrind --callgrind-out-file=/dev/null "$b" --benchmark_filter="$filter" \
+      --benchmark_min_time=0.01 2>&1 | grep -E 'Collected|refs' || true
+  done
+fi
