@@ -1,3 +1,8 @@
 # tools: everything around the ECU application: the vehicle simulator and the
 # dataset generator, the DBC code generator, feature extraction, training and
-# evaluation scripts.
+# evaluation. Each tool is a subfolder.
+foreach(dir dbcgen sim features eval train)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
