@@ -11,8 +11,9 @@ int main(int argc, char** argv) {
     std::printf("velest %s\n", velest::app::kVersion);
     return 0;
   }
-  std::printf("velest %s: placeholder. The estimator pipeline (CAN in, MKF, GRU, CAN out) is not built yet;\n"
-              "this binary only proves the build, install and test set-up work.\n",
-              velest::app::kVersion);
+  std::printf(
+      "velest %s: placeholder. The estimator pipeline (CAN in, MKF, GRU, CAN out) is not built yet;\n"
+      "this binary only proves the build, install and test set-up work.\n",
+      velest::app::kVersion);
   return (argc > 1 && std::strcmp(argv[1], "demo") == 0) ? 0 : 2;
 }

@@ -36,8 +36,12 @@ bool alloc_counter_linked() noexcept { return true; }
 
 void* operator new(std::size_t size) { return count_and_allocate(size, alignof(std::max_align_t)); }
 void* operator new[](std::size_t size) { return count_and_allocate(size, alignof(std::max_align_t)); }
-void* operator new(std::size_t size, std::align_val_t al) { return count_and_allocate(size, static_cast<std::size_t>(al)); }
-void* operator new[](std::size_t size, std::align_val_t al) { return count_and_allocate(size, static_cast<std::size_t>(al)); }
+void* operator new(std::size_t size, std::align_val_t al) {
+  return count_and_allocate(size, static_cast<std::size_t>(al));
+}
+void* operator new[](std::size_t size, std::align_val_t al) {
+  return count_and_allocate(size, static_cast<std::size_t>(al));
+}
 void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
   try {
     return count_and_allocate(size, alignof(std::max_align_t));

@@ -19,11 +19,11 @@ namespace velest::platform {
 
 /// Scope guard: allocations made by this thread during its lifetime.
 class AllocationCounter {
-public:
+ public:
   AllocationCounter() noexcept : start_{thread_allocations()} {}
   [[nodiscard]] std::uint64_t count() const noexcept { return thread_allocations() - start_; }
 
-private:
+ private:
   std::uint64_t start_;
 };
 
