@@ -19,7 +19,6 @@ include(VelestOptions)
 include(VelestBench)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(tomlplusplus QUIET)
 
 if(VELEST_BUILD_TESTS)
   enable_testing()

@@ -1,8 +1,16 @@
-# app: the velest executable. Wires drivers, estimation and nn together.
+# app: the velest executable and the library that wires drivers, estimation and
+# nn together (configuration, the per-cycle pipeline). The tools that must
+# build exactly what the app builds (feature extraction, evaluation) link
+# velest_app too.
 configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/include/velest/app/version.hpp @ONLY)
+
+velest_module(app STATIC src/config_reader.cpp)
+target_include_directories(velest_app PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>)
+target_link_libraries(velest_app PUBLIC velest_drivers velest_estimation velest_nn velest_platform
+  PRIVATE velest::toml)
+
 add_executable(velest src/main.cpp)
-target_include_directories(velest PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/include )
-target_link_libraries(velest PRIVATE velest_drivers velest_estimation velest_nn velest_platform velest_warnings)
+target_link_libraries(velest PRIVATE velest_app velest_warnings)
 install(TARGETS velest RUNTIME DESTINATION bin)
 
 # `cmake --build --preset demo` (the README's first command) runs the main job.

@@ -2,11 +2,17 @@
 # Eigen) does not get them.
 
 # velest_warnings: warnings (as errors unless VELEST_WERROR=OFF) for our code.
+# Not enabled: -Wnull-dereference (GCC 12 flags checked pointers after inlining at -O3).
 add_library(velest_warnings INTERFACE)
 target_compile_options(velest_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wconversion -Wsign-conversion -Wshadow
-  -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wnull-dereference
+  -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
   -Wdouble-promotion -Wimplicit-fallthrough -Wformat=2)
+# GCC 12 reports -Wrestrict false positives inside libstdc++'s std::string at
+# -O2/-O3 (GCC bug 105329); they are not about our code.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(velest_warnings INTERFACE -Wno-restrict)
+endif()
 if(VELEST_WERROR)
   target_compile_options(velest_warnings INTERFACE -Werror)
 endif()
@@ -38,3 +44,16 @@ function(velest_module name)
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:include>)
 endfunction()
+
+# velest::toml: toml++ (Debian's libtomlplusplus-dev) header-only, so that the
+# cross builds can use it too: the host's /usr/include must not be on a cross
+# compiler's include path, so only the toml++ folder is linked into the build tree.
+find_path(VELEST_TOMLPP_INCLUDE toml++/toml.h PATHS /usr/include NO_CMAKE_FIND_ROOT_PATH REQUIRED)
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/_deps/include)
+file(CREATE_LINK ${VELEST_TOMLPP_INCLUDE}/toml++ ${CMAKE_BINARY_DIR}/_deps/include/toml++ SYMBOLIC)
+add_library(velest_toml INTERFACE)
+add_library(velest::toml ALIAS velest_toml)
+# Same name as the package's own target, so find_package(tomlplusplus) callers get this one.
+add_library(tomlplusplus::tomlplusplus ALIAS velest_toml)
+target_include_directories(velest_toml SYSTEM INTERFACE ${CMAKE_BINARY_DIR}/_deps/include)
+target_compile_definitions(velest_toml INTERFACE TOML_HEADER_ONLY=1)

@@ -1,0 +1,310 @@
+#include "velest/app/config_reader.hpp"
+
+#include <toml++/toml.h>
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace velest::app {
+namespace {
+
+std::string key_name(std::string_view table, std::string_view key) {
+  std::string s;
+  if (!table.empty()) {
+    s.append("[").append(table).append("].");
+  }
+  s.append(key);
+  return s;
+}
+
+const toml::node* find(const toml::table* root, std::string_view table, std::string_view key) {
+  if (root == nullptr) {
+    return nullptr;
+  }
+  const toml::table* t = root;
+  if (!table.empty()) {
+    t = root->get_as<toml::table>(table);
+    if (t == nullptr) {
+      return nullptr;
+    }
+  }
+  return t->get(key);
+}
+
+std::string describe(const toml::node& n) {
+  std::ostringstream os;
+  if (const auto* s = n.as_string()) {
+    os << '"' << s->get() << '"';
+  } else if (n.is_table()) {
+    os << "a table";
+  } else if (const auto* a = n.as_array()) {
+    os << "an array of " << a->size();
+  } else {
+    n.visit([&os](const auto& v) { os << v; });
+  }
+  return os.str();
+}
+
+std::optional<double> as_number(const toml::node& n) {
+  if (const auto* f = n.as_floating_point()) {
+    return f->get();
+  }
+  if (const auto* i = n.as_integer()) {
+    return static_cast<double>(i->get());
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+ConfigReader::ConfigReader(std::unique_ptr<toml::table> root, std::string origin, std::vector<std::string> errors)
+    : root_{std::move(root)}, origin_{std::move(origin)}, errors_{std::move(errors)} {}
+ConfigReader::ConfigReader(ConfigReader&&) noexcept = default;
+ConfigReader& ConfigReader::operator=(ConfigReader&&) noexcept = default;
+ConfigReader::~ConfigReader() = default;
+
+ConfigReader ConfigReader::from_file(const std::string& path) {
+  try {
+    return ConfigReader{std::make_unique<toml::table>(toml::parse_file(path)), path, {}};
+  } catch (const toml::parse_error& e) {
+    std::ostringstream os;
+    os << path;
+    if (e.source().begin.line != 0) {
+      os << ':' << e.source().begin.line << ':' << e.source().begin.column;
+    }
+    os << ": " << e.description();
+    return ConfigReader{nullptr, path, {os.str()}};
+  }
+}
+
+ConfigReader ConfigReader::from_string(std::string_view text, std::string origin) {
+  try {
+    return ConfigReader{std::make_unique<toml::table>(toml::parse(text, origin)), origin, {}};
+  } catch (const toml::parse_error& e) {
+    std::ostringstream os;
+    os << origin << ':' << e.source().begin.line << ':' << e.source().begin.column << ": " << e.description();
+    return ConfigReader{nullptr, std::move(origin), {os.str()}};
+  }
+}
+
+void ConfigReader::mark(std::string_view table, std::string_view key) { read_.insert(key_name(table, key)); }
+
+void ConfigReader::fail(std::string_view table, std::string_view key, const std::string& what) {
+  errors_.push_back(origin_ + ": " + key_name(table, key) + ": " + what);
+}
+
+bool ConfigReader::has(std::string_view table, std::string_view key) const {
+  return find(root_.get(), table, key) != nullptr;
+}
+
+bool ConfigReader::has_table(std::string_view table) const {
+  return root_ != nullptr && root_->get_as<toml::table>(table) != nullptr;
+}
+
+double ConfigReader::number(std::string_view table, std::string_view key, double min, double max) {
+  mark(table, key);
+  const toml::node* n = find(root_.get(), table, key);
+  if (n == nullptr) {
+    if (root_ != nullptr) {
+      fail(table, key, "missing (a number in [" + std::to_string(min) + ", " + std::to_string(max) + "] is required)");
+    }
+    return min;
+  }
+  const auto v = as_number(*n);
+  if (!v) {
+    fail(table, key, "expected a number, got " + describe(*n));
+    return min;
+  }
+  if (!std::isfinite(*v) || *v < min || *v > max) {
+    std::ostringstream os;
+    os << "value " << *v << " is out of range [" << min << ", " << max << "]";
+    fail(table, key, os.str());
+    return min;
+  }
+  return *v;
+}
+
+std::int64_t ConfigReader::integer(std::string_view table, std::string_view key, std::int64_t min, std::int64_t max) {
+  mark(table, key);
+  const toml::node* n = find(root_.get(), table, key);
+  if (n == nullptr) {
+    if (root_ != nullptr) {
+      fail(table, key,
+           "missing (an integer in [" + std::to_string(min) + ", " + std::to_string(max) + "] is required)");
+    }
+    return min;
+  }
+  const auto* i = n->as_integer();
+  if (i == nullptr) {
+    fail(table, key, "expected an integer, got " + describe(*n));
+    return min;
+  }
+  if (i->get() < min || i->get() > max) {
+    fail(table, key,
+         "value " + std::to_string(i->get()) + " is out of range [" + std::to_string(min) + ", " + std::to_string(max) +
+             "]");
+    return min;
+  }
+  return i->get();
+}
+
+std::string ConfigReader::string(std::string_view table, std::string_view key) {
+  mark(table, key);
+  const toml::node* n = find(root_.get(), table, key);
+  if (n == nullptr) {
+    if (root_ != nullptr) {
+      fail(table, key, "missing (a string is required)");
+    }
+    return {};
+  }
+  const auto* s = n->as_string();
+  if (s == nullptr) {
+    fail(table, key, "expected a string, got " + describe(*n));
+    return {};
+  }
+  return s->get();
+}
+
+bool ConfigReader::boolean(std::string_view table, std::string_view key) {
+  mark(table, key);
+  const toml::node* n = find(root_.get(), table, key);
+  if (n == nullptr) {
+    if (root_ != nullptr) {
+      fail(table, key, "missing (true or false is required)");
+    }
+    return false;
+  }
+  const auto* b = n->as_boolean();
+  if (b == nullptr) {
+    fail(table, key, "expected true or false, got " + describe(*n));
+    return false;
+  }
+  return b->get();
+}
+
+std::size_t ConfigReader::choice(std::string_view table, std::string_view key,
+                                 const std::vector<std::string_view>& choices) {
+  const std::string s = string(table, key);
+  for (std::size_t i = 0; i < choices.size(); ++i) {
+    if (choices[i] == s) {
+      return i;
+    }
+  }
+  const toml::node* n = find(root_.get(), table, key);
+  if (n != nullptr && n->is_string()) {
+    std::string list;
+    for (const auto c : choices) {
+      list.append(list.empty() ? "" : ", ").append("\"").append(c).append("\"");
+    }
+    fail(table, key, "\"" + s + "\" is not one of " + list);
+  }
+  return 0;
+}
+
+void ConfigReader::read_numbers(std::string_view table, std::string_view key, double min, double max, double* out,
+                                std::size_t n) {
+  mark(table, key);
+  const toml::node* node = find(root_.get(), table, key);
+  if (node == nullptr) {
+    if (root_ != nullptr) {
+      fail(table, key, "missing (an array of " + std::to_string(n) + " numbers is required)");
+    }
+    return;
+  }
+  const auto* arr = node->as_array();
+  if (arr == nullptr || arr->size() != n) {
+    fail(table, key, "expected an array of " + std::to_string(n) + " numbers, got " + describe(*node));
+    return;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto v = as_number(*arr->get(i));
+    if (!v || !std::isfinite(*v) || *v < min || *v > max) {
+      std::ostringstream os;
+      os << "element " << i << " (" << describe(*arr->get(i)) << ") is not a number in [" << min << ", " << max << "]";
+      fail(table, key, os.str());
+      return;
+    }
+    out[i] = *v;
+  }
+}
+
+double ConfigReader::number_or(std::string_view table, std::string_view key, double min, double max, double fallback) {
+  if (!has(table, key)) {
+    mark(table, key);
+    return fallback;
+  }
+  return number(table, key, min, max);
+}
+
+std::int64_t ConfigReader::integer_or(std::string_view table, std::string_view key, std::int64_t min, std::int64_t max,
+                                      std::int64_t fallback) {
+  if (!has(table, key)) {
+    mark(table, key);
+    return fallback;
+  }
+  return integer(table, key, min, max);
+}
+
+std::string ConfigReader::string_or(std::string_view table, std::string_view key, std::string fallback) {
+  if (!has(table, key)) {
+    mark(table, key);
+    return fallback;
+  }
+  return string(table, key);
+}
+
+bool ConfigReader::boolean_or(std::string_view table, std::string_view key, bool fallback) {
+  if (!has(table, key)) {
+    mark(table, key);
+    return fallback;
+  }
+  return boolean(table, key);
+}
+
+std::size_t ConfigReader::choice_or(std::string_view table, std::string_view key,
+                                    const std::vector<std::string_view>& choices, std::size_t fallback) {
+  if (!has(table, key)) {
+    mark(table, key);
+    return fallback;
+  }
+  return choice(table, key, choices);
+}
+
+void ConfigReader::reject_unread(const std::vector<std::string_view>& tables) {
+  if (root_ == nullptr) {
+    return;
+  }
+  for (const auto& [name, node] : *root_) {
+    const std::string_view tname = name.str();
+    const bool selected = tables.empty() || std::find(tables.begin(), tables.end(), tname) != tables.end();
+    if (!selected) {
+      continue;
+    }
+    const auto* t = node.as_table();
+    if (t == nullptr) {
+      if (read_.count(std::string{tname}) == 0) {
+        errors_.push_back(origin_ + ": " + std::string{tname} + ": unknown key");
+      }
+      continue;
+    }
+    bool table_known = false;
+    for (const auto& k : read_) {
+      if (k.rfind("[" + std::string{tname} + "].", 0) == 0) {
+        table_known = true;
+        break;
+      }
+    }
+    if (!table_known) {
+      errors_.push_back(origin_ + ": [" + std::string{tname} + "]: unknown table");
+      continue;
+    }
+    for (const auto& [k, v] : *t) {
+      (void)v;
+      if (read_.count(key_name(tname, k.str())) == 0) {
+        errors_.push_back(origin_ + ": " + key_name(tname, k.str()) + ": unknown key");
+      }
+    }
+  }
+}
+
+}  // namespace velest::app

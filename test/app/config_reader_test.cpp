@@ -1,0 +1,73 @@
+#include "velest/app/config_reader.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+using testing::ElementsAre;
+using testing::HasSubstr;
+using velest::app::ConfigReader;
+
+TEST(ConfigReader, ReadsTypedValues) {
+  auto r = ConfigReader::from_string(R"(
+[vehicle]
+gear_ratio = 14
+wheel_fl_m = [0.765, 0.6]
+name = "car"
+[run]
+strict = true
+prio = 80
+)",
+                                     "car.toml");
+  ASSERT_TRUE(r.ok());
+  EXPECT_DOUBLE_EQ(r.number("vehicle", "gear_ratio", 1.0, 50.0), 14.0);
+  EXPECT_THAT(r.numbers<2>("vehicle", "wheel_fl_m", -5, 5), ElementsAre(0.765, 0.6));
+  EXPECT_EQ(r.string("vehicle", "name"), "car");
+  EXPECT_TRUE(r.boolean("run", "strict"));
+  EXPECT_EQ(r.integer("run", "prio", 1, 99), 80);
+  EXPECT_DOUBLE_EQ(r.number_or("run", "period_s", 0.001, 1.0, 0.005), 0.005);
+  r.reject_unread();
+  EXPECT_TRUE(r.ok()) << r.errors().front();
+}
+
+TEST(ConfigReader, NamesTheKeyOfEveryProblem) {
+  auto r = ConfigReader::from_string(R"(
+[vehicle]
+gear_ratio = "fourteen"
+wheel_fl_m = [0.765]
+wheel_radius_m = -0.2
+gear_ratoi = 14
+[estimator]
+output = "kalman"
+[typo_table]
+x = 1
+)",
+                                     "car.toml");
+  ASSERT_TRUE(r.ok());
+  r.number("vehicle", "gear_ratio", 1, 50);
+  r.numbers<2>("vehicle", "wheel_fl_m", -5, 5);
+  r.number("vehicle", "wheel_radius_m", 0.05, 1.0);
+  r.number("vehicle", "mass_kg", 50, 2000);
+  r.choice("estimator", "output", {"mkf", "gru", "fused"});
+  r.reject_unread();
+  EXPECT_THAT(
+      r.errors(),
+      ElementsAre(HasSubstr("car.toml: [vehicle].gear_ratio: expected a number, got \"fourteen\""),
+                  HasSubstr("car.toml: [vehicle].wheel_fl_m: expected an array of 2 numbers"),
+                  HasSubstr("car.toml: [vehicle].wheel_radius_m: value -0.2 is out of range"),
+                  HasSubstr("car.toml: [vehicle].mass_kg: missing"),
+                  HasSubstr("car.toml: [estimator].output: \"kalman\" is not one of \"mkf\", \"gru\", \"fused\""),
+                  HasSubstr("car.toml: [typo_table]: unknown table"),
+                  HasSubstr("car.toml: [vehicle].gear_ratoi: unknown key")));
+}
+
+TEST(ConfigReader, SyntaxErrorHasLineAndColumn) {
+  auto r = ConfigReader::from_string("[vehicle]\ngear_ratio = = 3\n", "bad.toml");
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(r.errors().front(), HasSubstr("bad.toml:2:"));
+}
+
+TEST(ConfigReader, MissingFileIsOneClearError) {
+  auto r = ConfigReader::from_file("/nonexistent/car.toml");
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(r.errors().front(), HasSubstr("/nonexistent/car.toml"));
+}
