@@ -11,7 +11,12 @@ target_link_libraries(velest_app PUBLIC velest_drivers velest_estimation velest_
 
 add_executable(velest src/main.cpp)
 target_link_libraries(velest PRIVATE velest_app velest_warnings)
-install(TARGETS velest RUNTIME DESTINATION bin)
+include(GNUInstallDirs)
+install(TARGETS velest RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES config/fs-car.toml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/velest RENAME car.toml)
+configure_file(systemd/velest.service.in ${CMAKE_CURRENT_BINARY_DIR}/velest@.service @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/velest@.service DESTINATION ${CMAKE_INSTALL_LIBDIR}/systemd/system)
+install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 
 # `cmake --build --preset demo` (the README's first command) runs the main job.
 add_custom_target(demo COMMAND velest demo WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} USES_TERMINAL
