@@ -1,8 +1,14 @@
 # platform: what velest needs from the operating system and the run-time
-# environment: the real-time marker, the allocation guard, (later) RT thread
-# set-up, the periodic clock and timing telemetry. Knows nothing of CAN or
-# estimation.
-velest_module(platform STATIC src/alloc_counter_weak.cpp)
+# environment: the real-time marker, the allocation guard, RT thread set-up,
+# the periodic clock, timing telemetry, graceful stop and the systemd
+# watchdog. Knows nothing of CAN or estimation.
+velest_module(platform STATIC
+  src/alloc_counter_weak.cpp
+  src/clock.cpp
+  src/telemetry.cpp
+  src/signals.cpp)
+find_package(Threads REQUIRED)
+target_link_libraries(velest_platform PUBLIC Threads::Threads)
 
 # Link into tests (and guarded builds) to count allocations per thread.
 # An object library, so its operator new replacements are always linked in.
