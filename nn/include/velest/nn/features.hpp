@@ -1,0 +1,198 @@
+#pragma once
+/// @file
+/// The signals the network can take as inputs and the states it can estimate:
+/// the ONE list of their names and units. Everything else is derived from it:
+/// - the C++ feature-file writer puts these names into every feature file's
+///   header (feature_file.hpp), the weights file records the names the model
+///   was trained on (weights.hpp), and the loader maps them back with
+///   signal_from_name()/output_from_name();
+/// - the Python side (tools/train/velest_formats.py) parses the two tables
+///   below, between the BEGIN/END markers, out of this header; the smoke test
+///   checks the parsed names against `velest-nn names`, which prints them from
+///   this file.
+///
+/// Units are SI: m/s^2, rad/s, N m, rad (wheel speeds are wheel angular
+/// speeds from the motor encoders, rad/s). Vehicle frame: x forward, y left,
+/// z up (ISO 8855); positive yaw rate turns left.
+///
+/// The paper's 13 inputs (3 per IMU, 2 torques, 4 wheel speeds, steering):
+/// the two torques are the REAR pair (torque_rl, torque_rr). Reasons: under
+/// acceleration the load moves to the rear axle, which takes the larger share
+/// of the drive torque and shows the largest slip at launch (the paper's 20%
+/// launch slip); the 10 degrees of sideslip the paper studies is at the rear
+/// axle; and the left/right difference of the rear pair carries the
+/// torque-vectoring yaw moment. A team with four motors can use
+/// kAllSignals (all four torques) instead: the feature list is data in the
+/// weights file, not a compile-time choice.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string_view>
+
+namespace velest::nn {
+
+/// Index of a signal in a SignalFrame. The numeric values are not stored in
+/// any file (files store names), so the order may change; names may not.
+enum class Signal : std::uint8_t {
+  imu1_ax,
+  imu1_ay,
+  imu1_yaw_rate,
+  imu2_ax,
+  imu2_ay,
+  imu2_yaw_rate,
+  torque_fl,
+  torque_fr,
+  torque_rl,
+  torque_rr,
+  wheel_speed_fl,
+  wheel_speed_fr,
+  wheel_speed_rl,
+  wheel_speed_rr,
+  steering_angle,
+};
+inline constexpr std::size_t kSignalCount = 15;
+
+/// States the network can estimate.
+enum class Output : std::uint8_t { vx, vy, yaw_rate, ax, ay };
+inline constexpr std::size_t kOutputCount = 5;
+
+struct SignalInfo {
+  Signal signal;
+  std::string_view name;
+  std::string_view unit;
+};
+
+struct OutputInfo {
+  Output output;
+  std::string_view name;
+  std::string_view unit;
+};
+
+// clang-format off
+// BEGIN velest signal table (parsed by tools/train/velest_formats.py: one {Signal::x, "name", "unit"} per line)
+inline constexpr std::array<SignalInfo, kSignalCount> kSignals{{
+    {Signal::imu1_ax,        "imu1_ax",        "m/s^2"},
+    {Signal::imu1_ay,        "imu1_ay",        "m/s^2"},
+    {Signal::imu1_yaw_rate,  "imu1_yaw_rate",  "rad/s"},
+    {Signal::imu2_ax,        "imu2_ax",        "m/s^2"},
+    {Signal::imu2_ay,        "imu2_ay",        "m/s^2"},
+    {Signal::imu2_yaw_rate,  "imu2_yaw_rate",  "rad/s"},
+    {Signal::torque_fl,      "torque_fl",      "N m"},
+    {Signal::torque_fr,      "torque_fr",      "N m"},
+    {Signal::torque_rl,      "torque_rl",      "N m"},
+    {Signal::torque_rr,      "torque_rr",      "N m"},
+    {Signal::wheel_speed_fl, "wheel_speed_fl", "rad/s"},
+    {Signal::wheel_speed_fr, "wheel_speed_fr", "rad/s"},
+    {Signal::wheel_speed_rl, "wheel_speed_rl", "rad/s"},
+    {Signal::wheel_speed_rr, "wheel_speed_rr", "rad/s"},
+    {Signal::steering_angle, "steering_angle", "rad"},
+}};
+// END velest signal table
+
+// BEGIN velest output table
+inline constexpr std::array<OutputInfo, kOutputCount> kOutputs{{
+    {Output::vx,       "vx",       "m/s"},
+    {Output::vy,       "vy",       "m/s"},
+    {Output::yaw_rate, "yaw_rate", "rad/s"},
+    {Output::ax,       "ax",       "m/s^2"},
+    {Output::ay,       "ay",       "m/s^2"},
+}};
+// END velest output table
+
+// BEGIN velest paper features
+inline constexpr std::array<Signal, 13> kPaperFeatures{{
+    Signal::imu1_ax, Signal::imu1_ay, Signal::imu1_yaw_rate,
+    Signal::imu2_ax, Signal::imu2_ay, Signal::imu2_yaw_rate,
+    Signal::torque_rl, Signal::torque_rr,
+    Signal::wheel_speed_fl, Signal::wheel_speed_fr, Signal::wheel_speed_rl, Signal::wheel_speed_rr,
+    Signal::steering_angle,
+}};
+// END velest paper features
+// clang-format on
+
+/// All signals, in SignalFrame order (e.g. all four torques).
+inline constexpr std::array<Signal, kSignalCount> kAllSignals = [] {
+  std::array<Signal, kSignalCount> a{};
+  for (std::size_t i = 0; i < kSignalCount; ++i) {
+    a[i] = kSignals[i].signal;
+  }
+  return a;
+}();
+
+/// Prefixes of the target columns in a feature file: "target.vx" (the
+/// reference pipeline's smoothed MKF) and "truth.vx" (simulator ground truth).
+inline constexpr std::string_view kTargetPrefix = "target.";
+inline constexpr std::string_view kTruthPrefix = "truth.";
+
+[[nodiscard]] constexpr std::size_t index(Signal s) noexcept { return static_cast<std::size_t>(s); }
+[[nodiscard]] constexpr std::size_t index(Output o) noexcept { return static_cast<std::size_t>(o); }
+[[nodiscard]] constexpr std::string_view name(Signal s) noexcept { return kSignals[index(s)].name; }
+[[nodiscard]] constexpr std::string_view name(Output o) noexcept { return kOutputs[index(o)].name; }
+[[nodiscard]] constexpr std::string_view unit(Signal s) noexcept { return kSignals[index(s)].unit; }
+[[nodiscard]] constexpr std::string_view unit(Output o) noexcept { return kOutputs[index(o)].unit; }
+
+[[nodiscard]] constexpr std::optional<Signal> signal_from_name(std::string_view n) noexcept {
+  for (const auto& s : kSignals) {
+    if (s.name == n) {
+      return s.signal;
+    }
+  }
+  return std::nullopt;
+}
+
+[[nodiscard]] constexpr std::optional<Output> output_from_name(std::string_view n) noexcept {
+  for (const auto& o : kOutputs) {
+    if (o.name == n) {
+      return o.output;
+    }
+  }
+  return std::nullopt;
+}
+
+// The tables are indexed by the enums: check that they agree.
+static_assert([] {
+  for (std::size_t i = 0; i < kSignalCount; ++i) {
+    if (index(kSignals[i].signal) != i) {
+      return false;
+    }
+  }
+  for (std::size_t i = 0; i < kOutputCount; ++i) {
+    if (index(kOutputs[i].output) != i) {
+      return false;
+    }
+  }
+  return true;
+}());
+
+/// The set of signals an application can build at run time (a bit per Signal).
+class SignalSet {
+ public:
+  constexpr SignalSet() noexcept = default;
+  [[nodiscard]] static constexpr SignalSet all() noexcept {
+    SignalSet s;
+    s.bits_ = (1U << kSignalCount) - 1U;
+    return s;
+  }
+  constexpr SignalSet& insert(Signal s) noexcept {
+    bits_ |= 1U << index(s);
+    return *this;
+  }
+  constexpr SignalSet& erase(Signal s) noexcept {
+    bits_ &= ~(1U << index(s));
+    return *this;
+  }
+  [[nodiscard]] constexpr bool contains(Signal s) const noexcept { return (bits_ >> index(s)) & 1U; }
+
+ private:
+  std::uint32_t bits_ = 0;
+};
+static_assert(kSignalCount <= 32);
+
+/// Every known signal's latest value on the 200 Hz grid (after the
+/// zero-order hold), indexed by Signal. The app fills one per step; the
+/// network gathers the features its weights file names.
+using SignalFrame = std::array<float, kSignalCount>;
+
+}  // namespace velest::nn

@@ -1,0 +1,178 @@
+// The weights file: round trip, and every refusal with its precise message.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <fstream>
+#include <iterator>
+
+#include "golden.hpp"
+#include "velest/nn/crc32.hpp"
+#include "velest/nn/gru.hpp"
+#include "velest/nn/weights.hpp"
+
+namespace velest::nn {
+namespace {
+
+std::vector<std::uint8_t> file_bytes(const std::string& path) {
+  std::ifstream f{path, std::ios::binary};
+  return {std::istreambuf_iterator<char>{f}, std::istreambuf_iterator<char>{}};
+}
+
+void fix_crc(std::vector<std::uint8_t>& b) {
+  const std::uint32_t c = crc32(std::span{b}.first(b.size() - 4));
+  std::memcpy(b.data() + b.size() - 4, &c, 4);
+}
+
+void set_u32(std::vector<std::uint8_t>& b, std::size_t off, std::uint32_t v) { std::memcpy(b.data() + off, &v, 4); }
+
+TEST(Crc32, MatchesTheStandardCheckValue) {
+  const std::string s = "123456789";
+  EXPECT_EQ(crc32({reinterpret_cast<const std::uint8_t*>(s.data()), s.size()}), 0xCBF43926U);
+}
+
+TEST(Weights, ParsesWhatPythonWrote) {
+  ModelSpec m;
+  const auto e = load_weights_file(test::data_path("rnn2_leaky.vnn"), m);
+  ASSERT_FALSE(e) << e->message;
+  EXPECT_EQ(m.describe(), "GRU(13->32)+GRU(32->32)+Dense(32->5), leaky_relu (slope 0.200000), 200.000000 Hz");
+  ASSERT_EQ(m.inputs.size(), kPaperFeatures.size());
+  for (std::size_t i = 0; i < m.inputs.size(); ++i) {
+    EXPECT_EQ(m.inputs[i], kPaperFeatures[i]);
+  }
+  EXPECT_EQ(m.layers[1].w_ih.size(), 3U * 32U * 32U);
+}
+
+TEST(Weights, SerializeIsTheInverseOfParse) {
+  const auto bytes = file_bytes(test::data_path("rnn1_tanh.vnn"));
+  ModelSpec m;
+  ASSERT_FALSE(parse_weights(bytes, "x", m));
+  EXPECT_EQ(serialize_weights(m), bytes);  // byte-identical with Python's writer
+}
+
+TEST(Weights, MissingFileSaysSo) {
+  ModelSpec m;
+  const auto e = load_weights_file("/nonexistent/model.vnn", m);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, LoadErrorCode::io);
+  EXPECT_NE(e->message.find("/nonexistent/model.vnn: cannot open"), std::string::npos) << e->message;
+}
+
+TEST(Weights, EveryTruncationIsReportedAsTruncated) {
+  const auto bytes = file_bytes(test::data_path("rnn2_tanh.vnn"));
+  ModelSpec m;
+  for (std::size_t n = 0; n < bytes.size(); n += (n < 200 ? 1 : 997)) {
+    const auto e = parse_weights(std::span{bytes}.first(n), "w.vnn", m);
+    ASSERT_TRUE(e) << n;
+    EXPECT_EQ(e->code, LoadErrorCode::truncated) << n << ": " << e->message;
+  }
+  const auto e = parse_weights(std::span{bytes}.first(bytes.size() - 1), "w.vnn", m);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->message.rfind("w.vnn: truncated: file ends at byte ", 0), 0U) << e->message;
+}
+
+TEST(Weights, FlippedBitIsABadChecksum) {
+  auto bytes = file_bytes(test::data_path("rnn1_tanh.vnn"));
+  bytes[bytes.size() / 2] ^= 0x10U;
+  ModelSpec m;
+  const auto e = parse_weights(bytes, "w.vnn", m);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, LoadErrorCode::bad_checksum);
+  EXPECT_NE(e->message.find("bad checksum: stored 0x"), std::string::npos) << e->message;
+}
+
+TEST(Weights, CorruptedSizeFieldIsACorruptionNotAStrangeModel) {
+  auto bytes = file_bytes(test::data_path("rnn1_tanh.vnn"));
+  set_u32(bytes, 12, 99);  // n_inputs, checksum not fixed
+  ModelSpec m;
+  const auto e = parse_weights(bytes, "w.vnn", m);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, LoadErrorCode::bad_checksum) << e->message;
+}
+
+TEST(Weights, BadMagicVersionAndValues) {
+  const auto good = file_bytes(test::data_path("rnn1_tanh.vnn"));
+  ModelSpec m;
+  auto b = good;
+  b[0] = 'X';
+  EXPECT_EQ(parse_weights(b, "w", m)->code, LoadErrorCode::bad_magic);
+  b = good;
+  set_u32(b, 8, 2);
+  fix_crc(b);
+  const auto v = parse_weights(b, "w", m);
+  EXPECT_EQ(v->code, LoadErrorCode::bad_version);
+  EXPECT_EQ(v->message, "w: weights file version 2, this build reads version 1");
+  b = good;
+  set_u32(b, 24, 7);  // hidden size 64 -> 7: the sizes no longer add up: truncated/trailing, never accepted
+  fix_crc(b);
+  EXPECT_TRUE(parse_weights(b, "w", m));
+  b = good;
+  set_u32(b, 28, 5);  // activation
+  fix_crc(b);
+  const auto a = parse_weights(b, "w", m);
+  EXPECT_EQ(a->code, LoadErrorCode::bad_value);
+  EXPECT_NE(a->message.find("unknown candidate activation 5"), std::string::npos) << a->message;
+  b = good;
+  b.push_back(0);
+  EXPECT_EQ(parse_weights(b, "w", m)->code, LoadErrorCode::bad_checksum);
+}
+
+TEST(Weights, UnknownSignalNameIsNamed) {
+  ModelSpec m;
+  ASSERT_FALSE(load_weights_file(test::data_path("rnn1_tanh.vnn"), m));
+  auto b = serialize_weights(m);
+  // First input name: u8 length 7 "imu1_ax" at offset 40; make it "imu9_ax".
+  ASSERT_EQ(b[40], 7U);
+  b[44] = '9';
+  fix_crc(b);
+  const auto e = parse_weights(b, "w", m);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, LoadErrorCode::unknown_name);
+  EXPECT_NE(e->message.find("'imu9_ax'"), std::string::npos) << e->message;
+}
+
+TEST(Weights, NonFiniteWeightIsRefused) {
+  ModelSpec m;
+  ASSERT_FALSE(load_weights_file(test::data_path("rnn1_tanh.vnn"), m));
+  m.layers[0].w_hh[17] = std::nanf("");
+  const auto e = parse_weights(serialize_weights(m), "w", m);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, LoadErrorCode::bad_value);
+  EXPECT_NE(e->message.find("layer 0 W_hh[17] is not finite"), std::string::npos) << e->message;
+}
+
+TEST(Weights, WrongArchitectureIsRefusedByTheNetwork) {
+  ModelSpec m;
+  ASSERT_FALSE(load_weights_file(test::data_path("rnn2_tanh.vnn"), m));
+  static Rnn1 net;
+  const auto e = net.load(m, "rnn2.vnn");
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, LoadErrorCode::architecture);
+  EXPECT_EQ(e->message,
+            "rnn2.vnn: wrong architecture: the file holds GRU(13->32)+GRU(32->32)+Dense(32->5), tanh, 200.000000 Hz, "
+            "this network is GRU(<=13-><=64)+Dense(-><=5)");
+  EXPECT_FALSE(net.loaded());
+  ModelSpec big;
+  ASSERT_FALSE(load_weights_file(test::data_path("rnn1_tanh.vnn"), big));
+  static GruNetwork<13, 5, 32> small;  // hidden 64 does not fit 32
+  EXPECT_EQ(small.load(big, "x")->code, LoadErrorCode::architecture);
+  static GruNetwork<12, 5, 64> fewer_inputs;
+  EXPECT_EQ(fewer_inputs.load(big, "x")->code, LoadErrorCode::architecture);
+}
+
+TEST(Weights, FeaturesTheAppCannotBuildAreNamed) {
+  ModelSpec m;
+  ASSERT_FALSE(load_weights_file(test::data_path("rnn1_tanh.vnn"), m));
+  SignalSet one_imu = SignalSet::all();
+  one_imu.erase(Signal::imu2_ax).erase(Signal::imu2_yaw_rate);
+  const auto e = check_runnable(m, one_imu, 200.0F, "m.vnn");
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, LoadErrorCode::missing_signal);
+  EXPECT_EQ(e->message, "m.vnn: the model needs signals this configuration cannot build: imu2_ax, imu2_yaw_rate");
+  EXPECT_FALSE(check_runnable(m, SignalSet::all(), 200.0F, "m.vnn"));
+  const auto r = check_runnable(m, SignalSet::all(), 100.0F, "m.vnn");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->code, LoadErrorCode::sample_rate);
+}
+
+}  // namespace
+}  // namespace velest::nn

@@ -1,0 +1,110 @@
+#!/usr/bin/python3
+"""Writes the golden vectors of the C++ GRU tests (test/data/nn): for each case a
+weights file (*.vnn) with seeded random weights and a feature file (*.vfeat)
+holding a whole input sequence and PyTorch's float32 outputs ("expected.<output>"
+columns). The tanh cases run PyTorch's own nn.GRU (the reference for the gate
+order); the leaky-ReLU cases run model.LeakyGru, which this script first checks
+against nn.GRU with tanh.
+
+    /usr/bin/python3 tools/train/make_golden.py [OUT_DIR]
+"""
+
+from __future__ import annotations
+
+import pathlib
+import sys
+
+import numpy as np
+import torch
+
+import velest_formats as vf
+from export import spec_from_model
+from model import GruNet, LeakyGru
+
+CASES = [
+    # name, features, outputs, hidden, activation, steps, weight scale
+    # (the scale pushes the gates out of their linear range; leaky-ReLU layers
+    # are unbounded, and at 2.5x RNN-2's outputs reach 25, where PyTorch's own
+    # float32 result is 1.4e-5 from float64: beyond the 1e-5 test, so 2x)
+    ("rnn1_tanh", "paper", "all", [64], "tanh", 1000, 2.5),
+    ("rnn1_leaky", "paper", "all", [64], "leaky_relu", 400, 2.5),
+    ("rnn2_tanh", "paper", "all", [32, 32], "tanh", 400, 2.5),
+    ("rnn2_leaky", "paper", "all", [32, 32], "leaky_relu", 400, 2.0),
+    # a reduced model (steering + wheel speeds -> vy, 48 units) that runs padded in Rnn1's capacity
+    ("reduced_vy", "steering_angle,wheel_speed_fl,wheel_speed_fr,wheel_speed_rl,wheel_speed_rr", "vy", [48], "tanh",
+     300, 2.5),
+]
+
+SCALE = {"imu1_ax": 8.0, "imu1_ay": 10.0, "imu2_ax": 8.0, "imu2_ay": 10.0, "imu1_yaw_rate": 1.0,
+         "imu2_yaw_rate": 1.0, "steering_angle": 0.3}
+
+
+def signal_like(name: str, steps: int, rng: np.random.Generator) -> np.ndarray:
+    """A smooth random signal with the magnitude of the real one."""
+    walk = np.cumsum(rng.normal(size=steps)) / np.sqrt(steps)
+    wobble = np.sin(np.arange(steps) / (20 + 30 * rng.random()) + rng.random() * 6)
+    noise = 0.1 * rng.normal(size=steps)
+    base = walk + wobble + noise
+    if name.startswith("wheel_speed"):
+        return 60.0 + 30.0 * base
+    if name.startswith("torque"):
+        return 80.0 * base
+    return SCALE.get(name, 1.0) * base
+
+
+def check_leaky_cell_matches_nn_gru() -> None:
+    torch.manual_seed(1)
+    ref = torch.nn.GRU(7, 16, batch_first=True)
+    mine = LeakyGru(7, 16, activation="tanh")
+    with torch.no_grad():
+        for n in ("weight_ih_l0", "weight_hh_l0", "bias_ih_l0", "bias_hh_l0"):
+            getattr(mine, n).copy_(getattr(ref, n))
+    x = torch.randn(3, 50, 7)
+    err = (ref(x)[0] - mine(x)[0]).abs().max().item()
+    if err > 1e-6:
+        raise SystemExit(f"make_golden: LeakyGru(tanh) differs from nn.GRU by {err}")
+
+
+def make_case(out_dir: pathlib.Path, seed: int, name, features, outputs, hidden, activation, steps, scale) -> None:
+    torch.manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    inputs = vf.resolve_features(features)
+    outs = vf.resolve_outputs(outputs)
+    model = GruNet(len(inputs), hidden, len(outs), activation=activation, slope=0.2, dropout=0.0)
+    with torch.no_grad():  # larger than the default init, so the gates leave their linear range
+        for layer in model.layers:
+            for p in layer.parameters():
+                p.mul_(scale)
+        model.dense.weight.mul_(2.0)
+    x = np.stack([signal_like(n, steps, rng) for n in inputs], axis=1).astype(np.float32)
+    with torch.no_grad():
+        model.in_mean.copy_(torch.from_numpy(x.mean(axis=0) + rng.normal(size=len(inputs)).astype(np.float32)))
+        model.in_std.copy_(torch.from_numpy(x.std(axis=0) * (0.8 + 0.4 * rng.random(len(inputs)))))
+        model.out_mean.copy_(torch.from_numpy(rng.normal(size=len(outs)).astype(np.float32)))
+        model.out_std.copy_(torch.from_numpy((0.5 + 3 * rng.random(len(outs))).astype(np.float32)))
+        model.eval()
+        y = model(torch.from_numpy(x)[None])[0].numpy()
+        y64 = model.double()(torch.from_numpy(x).double()[None])[0].numpy()
+        model.float()
+    vf.write_weights(out_dir / f"{name}.vnn", spec_from_model(model, inputs, outs, 200.0))
+    cols = inputs + ["expected." + o for o in outs]
+    units = [vf.SIGNAL_UNITS[s] for s in inputs] + [vf.OUTPUT_UNITS[o] for o in outs]
+    meta = f"golden={name}\nseed={seed}\nmade_by=tools/train/make_golden.py\ntorch={torch.__version__}\n"
+    vf.write_feature_file(out_dir / f"{name}.vfeat",
+                          vf.FeatureTable(200.0, 0.0, cols, units, meta, np.concatenate([x, y], axis=1)))
+    print(f"make_golden: {name}: {inputs.__len__()} inputs, {hidden} {activation}, {steps} steps, "
+          f"|y| max {np.abs(y).max():.3g}, PyTorch float32 vs float64 {np.abs(y - y64).max():.3g}")
+
+
+def main() -> int:
+    out_dir = pathlib.Path(sys.argv[1]) if len(sys.argv) > 1 else vf.REPO / "test" / "data" / "nn"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(1)
+    check_leaky_cell_matches_nn_gru()
+    for i, case in enumerate(CASES):
+        make_case(out_dir, 1000 + i, *case)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

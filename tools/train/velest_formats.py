@@ -1,0 +1,225 @@
+"""velest's file formats on the Python side, and the signal names.
+
+- Signal and output names: parsed out of nn/include/velest/nn/features.hpp (the
+  one source of truth), never listed here. `velest-nn names` prints the C++
+  view; test_nn_train_smoke compares the two.
+- Feature files (*.vfeat): read and written exactly as nn/include/velest/nn/feature_file.hpp
+  describes (the C++ writer is the one the feature tool uses).
+- Weights files (*.vnn): written as nn/include/velest/nn/weights.hpp describes.
+
+numpy only (no torch), so that tools which only read data do not need torch.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import pathlib
+import re
+import struct
+import zlib
+
+import numpy as np
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+FEATURES_HPP = REPO / "nn" / "include" / "velest" / "nn" / "features.hpp"
+
+FEATURE_MAGIC = b"VELESTFT"
+FEATURE_VERSION = 1
+WEIGHTS_MAGIC = b"VELESTNN"
+WEIGHTS_VERSION = 1
+ACTIVATIONS = {"tanh": 0, "leaky_relu": 1}
+TARGET_PREFIX = "target."
+TRUTH_PREFIX = "truth."
+
+
+def _block(text: str, name: str) -> str:
+    m = re.search(r"// BEGIN velest " + name + r"[^\n]*\n(.*?)// END velest " + name, text, re.S)
+    if not m:
+        raise RuntimeError(f"{FEATURES_HPP}: no 'BEGIN velest {name}' block")
+    return m.group(1)
+
+
+def _parse_header(path: pathlib.Path = FEATURES_HPP):
+    text = path.read_text()
+    signals = re.findall(r'\{Signal::(\w+),\s*"(\w+)",\s*"([^"]*)"\}', _block(text, "signal table"))
+    outputs = re.findall(r'\{Output::(\w+),\s*"(\w+)",\s*"([^"]*)"\}', _block(text, "output table"))
+    paper = re.findall(r"Signal::(\w+)", _block(text, "paper features"))
+    for enum, name, _ in signals + outputs:
+        if enum != name:
+            raise RuntimeError(f"{path}: enumerator {enum} has name {name}; velest keeps them equal")
+    if not signals or not outputs or not paper:
+        raise RuntimeError(f"{path}: could not parse the signal tables")
+    return ([(n, u) for _, n, u in signals], [(n, u) for _, n, u in outputs], paper)
+
+
+_SIGNALS, _OUTPUTS, _PAPER = _parse_header()
+SIGNALS: list[str] = [n for n, _ in _SIGNALS]
+SIGNAL_UNITS: dict[str, str] = dict(_SIGNALS)
+OUTPUTS: list[str] = [n for n, _ in _OUTPUTS]
+OUTPUT_UNITS: dict[str, str] = dict(_OUTPUTS)
+PAPER_FEATURES: list[str] = list(_PAPER)
+
+FEATURE_SETS = {"paper": PAPER_FEATURES, "all": SIGNALS}
+
+
+def resolve_features(spec: str) -> list[str]:
+    """'paper', 'all' or a comma-separated list of signal names."""
+    if spec in FEATURE_SETS:
+        return list(FEATURE_SETS[spec])
+    names = [s.strip() for s in spec.split(",") if s.strip()]
+    bad = [n for n in names if n not in SIGNALS]
+    if bad or not names:
+        raise ValueError(f"unknown signal(s) {bad}; velest knows {SIGNALS} (nn/include/velest/nn/features.hpp)")
+    return names
+
+
+def resolve_outputs(spec: str) -> list[str]:
+    if spec == "all":
+        return list(OUTPUTS)
+    names = [s.strip() for s in spec.split(",") if s.strip()]
+    bad = [n for n in names if n not in OUTPUTS]
+    if bad or not names:
+        raise ValueError(f"unknown output(s) {bad}; velest estimates {OUTPUTS}")
+    return names
+
+
+# ---------------------------------------------------------------- feature files
+@dataclasses.dataclass
+class FeatureTable:
+    sample_rate_hz: float
+    t0_s: float
+    columns: list[str]
+    units: list[str]
+    meta: str
+    data: np.ndarray  # float32 [rows, columns]
+
+    def column(self, name: str) -> np.ndarray:
+        try:
+            return self.data[:, self.columns.index(name)]
+        except ValueError:
+            raise KeyError(f"no column '{name}' (has {self.columns})") from None
+
+    def has(self, name: str) -> bool:
+        return name in self.columns
+
+
+class FormatError(Exception):
+    pass
+
+
+def write_feature_file(path, table: FeatureTable) -> None:
+    data = np.ascontiguousarray(table.data, dtype="<f4")
+    if data.ndim != 2 or data.shape[1] != len(table.columns) or len(table.units) != len(table.columns):
+        raise ValueError("feature table: data shape does not match the columns")
+    out = bytearray(FEATURE_MAGIC)
+    out += struct.pack("<IddQ", FEATURE_VERSION, table.sample_rate_hz, table.t0_s, data.shape[0])
+    out += struct.pack("<I", len(table.columns))
+    for name, unit in zip(table.columns, table.units):
+        if not re.fullmatch(r"[a-z0-9_.]+", name):
+            raise ValueError(f"column name '{name}' is not [a-z0-9_.]+")
+        for s in (name.encode(), unit.encode()):
+            out += struct.pack("<B", len(s)) + s
+    meta = table.meta.encode()
+    out += struct.pack("<H", len(meta)) + meta
+    out += data.tobytes()
+    out += struct.pack("<I", zlib.crc32(out))
+    pathlib.Path(path).write_bytes(bytes(out))
+
+
+def read_feature_file(path) -> FeatureTable:
+    b = pathlib.Path(path).read_bytes()
+    where = str(path)
+
+    def need(pos, n, what):
+        if len(b) - pos < n:
+            raise FormatError(f"{where}: truncated: ends at byte {len(b)} inside {what}")
+
+    need(0, 8 + 4 + 8 + 8 + 8 + 4, "header")
+    if b[:8] != FEATURE_MAGIC:
+        raise FormatError(f"{where}: not a velest feature file (no VELESTFT magic)")
+    version, rate, t0, rows, ncols = struct.unpack_from("<IddQI", b, 8)
+    if version != FEATURE_VERSION:
+        raise FormatError(f"{where}: feature file version {version}, this reader reads {FEATURE_VERSION}")
+    pos = 8 + 4 + 8 + 8 + 8 + 4
+    cols, units = [], []
+    for _ in range(ncols):
+        for lst in (cols, units):
+            need(pos, 1, "column names")
+            n = b[pos]
+            need(pos + 1, n, "column names")
+            lst.append(b[pos + 1 : pos + 1 + n].decode())
+            pos += 1 + n
+    need(pos, 2, "meta")
+    (mlen,) = struct.unpack_from("<H", b, pos)
+    need(pos + 2, mlen, "meta")
+    meta = b[pos + 2 : pos + 2 + mlen].decode()
+    pos += 2 + mlen
+    nbytes = rows * ncols * 4
+    need(pos, nbytes + 4, f"data ({rows} rows x {ncols} columns)")
+    data = np.frombuffer(b, dtype="<f4", count=rows * ncols, offset=pos).reshape(rows, ncols).astype(np.float32)
+    pos += nbytes
+    (crc,) = struct.unpack_from("<I", b, pos)
+    if crc != zlib.crc32(b[:pos]):
+        raise FormatError(f"{where}: bad checksum")
+    if pos + 4 != len(b):
+        raise FormatError(f"{where}: {len(b) - pos - 4} bytes after the checksum")
+    return FeatureTable(rate, t0, cols, units, meta, data)
+
+
+def standard_columns(inputs, targets=(), truth=()):
+    cols = list(inputs) + [TARGET_PREFIX + o for o in targets] + [TRUTH_PREFIX + o for o in truth]
+    units = [SIGNAL_UNITS[s] for s in inputs] + [OUTPUT_UNITS[o] for o in list(targets) + list(truth)]
+    return cols, units
+
+
+# ---------------------------------------------------------------- weights files
+@dataclasses.dataclass
+class WeightsSpec:
+    inputs: list[str]
+    outputs: list[str]
+    hidden: list[int]
+    activation: str
+    leaky_slope: float
+    sample_rate_hz: float
+    input_mean: np.ndarray
+    input_std: np.ndarray
+    output_mean: np.ndarray
+    output_std: np.ndarray
+    layers: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]  # (W_ih, W_hh, b_ih, b_hh), r,z,n
+    dense_w: np.ndarray
+    dense_b: np.ndarray
+
+
+def encode_weights(s: WeightsSpec) -> bytes:
+    for n in s.inputs:
+        if n not in SIGNALS:
+            raise ValueError(f"input '{n}' is not a velest signal")
+    for n in s.outputs:
+        if n not in OUTPUTS:
+            raise ValueError(f"output '{n}' is not a velest output")
+    out = bytearray(WEIGHTS_MAGIC)
+    out += struct.pack("<IIII", WEIGHTS_VERSION, len(s.inputs), len(s.outputs), len(s.hidden))
+    out += struct.pack(f"<{len(s.hidden)}I", *s.hidden)
+    out += struct.pack("<Iff", ACTIVATIONS[s.activation], s.leaky_slope, s.sample_rate_hz)
+    for n in list(s.inputs) + list(s.outputs):
+        out += struct.pack("<B", len(n)) + n.encode()
+
+    def f32(a, shape):
+        a = np.asarray(a, dtype="<f4")
+        if a.shape != shape:
+            raise ValueError(f"weights: shape {a.shape}, expected {shape}")
+        return a.tobytes()
+
+    ni, no = len(s.inputs), len(s.outputs)
+    out += f32(s.input_mean, (ni,)) + f32(s.input_std, (ni,)) + f32(s.output_mean, (no,)) + f32(s.output_std, (no,))
+    fan_in = ni
+    for h, (w_ih, w_hh, b_ih, b_hh) in zip(s.hidden, s.layers):
+        out += f32(w_ih, (3 * h, fan_in)) + f32(w_hh, (3 * h, h)) + f32(b_ih, (3 * h,)) + f32(b_hh, (3 * h,))
+        fan_in = h
+    out += f32(s.dense_w, (no, fan_in)) + f32(s.dense_b, (no,))
+    out += struct.pack("<I", zlib.crc32(out))
+    return bytes(out)
+
+
+def write_weights(path, s: WeightsSpec) -> None:
+    pathlib.Path(path).write_bytes(encode_weights(s))
