@@ -6,7 +6,9 @@ velest_module(platform STATIC
   src/alloc_counter_weak.cpp
   src/clock.cpp
   src/telemetry.cpp
-  src/signals.cpp)
+  src/signals.cpp
+  src/rt_setup.cpp
+  src/sd_notify.cpp)
 find_package(Threads REQUIRED)
 target_link_libraries(velest_platform PUBLIC Threads::Threads)
 

@@ -2,3 +2,8 @@ velest_add_test(test_alloc_counter LABELS "unit;threads" SOURCES alloc_counter_t
 velest_add_test(test_periodic LABELS "unit" SOURCES periodic_test.cpp LIBS velest_platform velest_alloc_counter)
 velest_add_test(test_telemetry LABELS "unit;threads" SOURCES telemetry_test.cpp LIBS velest_platform velest_alloc_counter)
 velest_add_test(test_signals LABELS "unit;threads" SOURCES signals_test.cpp LIBS velest_platform)
+velest_add_test(test_rt_setup LABELS "unit" SOURCES rt_setup_test.cpp LIBS velest_platform)
+if(CMAKE_CROSSCOMPILING)
+  target_compile_definitions(test_rt_setup PRIVATE VELEST_UNDER_EMULATOR=1)
+endif()
+velest_add_test(test_sd_notify LABELS "unit" SOURCES sd_notify_test.cpp LIBS velest_platform velest_alloc_counter)
