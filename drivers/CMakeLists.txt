@@ -1,5 +1,10 @@
 # drivers: the car's CAN database (velest.dbc) and everything that speaks CAN:
-# codecs derived from the DBC, the SocketCAN driver, candump logs, the
-# lock-free ring. Knows nothing of estimation.
-velest_module(drivers INTERFACE)
-target_link_libraries(velest_drivers INTERFACE velest_platform)
+# codecs derived from the DBC (tools/dbcgen generates velest_db.hpp and
+# src/velest_db_layout.cpp), the SocketCAN driver, candump logs, the lock-free
+# ring. Knows nothing of estimation.
+velest_module(drivers STATIC
+  src/can_layout.cpp
+  src/codec.cpp
+  src/velest_db_layout.cpp
+  src/candump.cpp)
+target_link_libraries(velest_drivers PUBLIC velest_platform)

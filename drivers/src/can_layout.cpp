@@ -1,0 +1,153 @@
+#include "velest/drivers/can_layout.hpp"
+
+#include <cmath>
+
+namespace velest::drivers {
+namespace {
+
+constexpr std::uint64_t mask_of(std::uint8_t length) noexcept {
+  return length >= 64 ? ~std::uint64_t{0} : ((std::uint64_t{1} << length) - 1U);
+}
+
+constexpr std::uint64_t load_le(const std::array<std::uint8_t, 8>& d) noexcept {
+  std::uint64_t v = 0;
+  for (std::size_t i = 0; i < 8; ++i) {
+    v |= std::uint64_t{d[i]} << (8U * i);
+  }
+  return v;
+}
+constexpr std::uint64_t load_be(const std::array<std::uint8_t, 8>& d) noexcept {
+  std::uint64_t v = 0;
+  for (std::size_t i = 0; i < 8; ++i) {
+    v = (v << 8U) | d[i];
+  }
+  return v;
+}
+constexpr void store_le(std::array<std::uint8_t, 8>& d, std::uint64_t v) noexcept {
+  for (std::size_t i = 0; i < 8; ++i) {
+    d[i] = static_cast<std::uint8_t>(v >> (8U * i));
+  }
+}
+constexpr void store_be(std::array<std::uint8_t, 8>& d, std::uint64_t v) noexcept {
+  for (std::size_t i = 0; i < 8; ++i) {
+    d[7 - i] = static_cast<std::uint8_t>(v >> (8U * i));
+  }
+}
+
+// Shift of the signal's least significant bit in the loaded 64-bit word.
+// Intel: the word is little endian and the start bit is the LSB. Motorola: the
+// word is big endian; DBC numbers the start (most significant) bit as
+// byte * 8 + bit-in-byte, so its position counted from the word's top is
+// byte * 8 + 7 - bit-in-byte.
+constexpr unsigned lsb_shift(const SignalLayout& s) noexcept {
+  if (s.order == ByteOrder::kIntel) {
+    return s.start_bit;
+  }
+  const unsigned msb_from_top = (s.start_bit / 8U) * 8U + (7U - s.start_bit % 8U);
+  return 64U - msb_from_top - s.length;
+}
+
+constexpr std::array<std::uint8_t, 256> make_crc_table() noexcept {
+  std::array<std::uint8_t, 256> t{};
+  for (unsigned i = 0; i < 256; ++i) {
+    unsigned c = i;
+    for (int b = 0; b < 8; ++b) {
+      c = ((c & 0x80U) != 0) ? ((c << 1U) ^ 0x1DU) : (c << 1U);
+    }
+    t[i] = static_cast<std::uint8_t>(c);
+  }
+  return t;
+}
+constexpr std::array<std::uint8_t, 256> kCrcTable = make_crc_table();
+
+}  // namespace
+
+int CanLayout::find(std::uint32_t id) const noexcept {
+  int lo = 0;
+  int hi = static_cast<int>(message_count) - 1;
+  while (lo <= hi) {  // at most log2(kMaxMessages) + 1 steps
+    const int mid = (lo + hi) / 2;
+    const std::uint32_t mid_id = messages[static_cast<std::size_t>(mid)].id;
+    if (mid_id == id) {
+      return mid;
+    }
+    if (mid_id < id) {
+      lo = mid + 1;
+    } else {
+      hi = mid - 1;
+    }
+  }
+  return -1;
+}
+
+int CanLayout::index_of(MessageKind kind, std::uint8_t instance) const noexcept {
+  for (std::size_t i = 0; i < message_count && i < kMaxMessages; ++i) {
+    if (messages[i].kind == kind && messages[i].instance == instance) {
+      return static_cast<int>(i);
+    }
+  }
+  return -1;
+}
+
+std::int64_t extract_raw(const std::array<std::uint8_t, 8>& data, const SignalLayout& sig) noexcept {
+  const std::uint64_t word = sig.order == ByteOrder::kIntel ? load_le(data) : load_be(data);
+  const std::uint64_t mask = mask_of(sig.length);
+  std::uint64_t u = (word >> lsb_shift(sig)) & mask;
+  if (sig.is_signed && sig.length < 64 && ((u >> (sig.length - 1U)) & 1U) != 0) {
+    u |= ~mask;
+  }
+  return static_cast<std::int64_t>(u);
+}
+
+void insert_raw(std::array<std::uint8_t, 8>& data, const SignalLayout& sig, std::int64_t raw) noexcept {
+  const bool intel = sig.order == ByteOrder::kIntel;
+  std::uint64_t word = intel ? load_le(data) : load_be(data);
+  const unsigned shift = lsb_shift(sig);
+  const std::uint64_t mask = mask_of(sig.length);
+  word &= ~(mask << shift);
+  word |= (static_cast<std::uint64_t>(raw) & mask) << shift;
+  if (intel) {
+    store_le(data, word);
+  } else {
+    store_be(data, word);
+  }
+}
+
+std::int64_t to_raw(const SignalLayout& sig, double physical) noexcept {
+  double q = (physical - sig.offset) / sig.factor;
+  if (std::isnan(q)) {
+    q = 0.0;
+  }
+  if (q <= static_cast<double>(sig.raw_min)) {
+    return sig.raw_min;
+  }
+  if (q >= static_cast<double>(sig.raw_max)) {
+    return sig.raw_max;
+  }
+  const std::int64_t r = std::llround(q);
+  return r < sig.raw_min ? sig.raw_min : (r > sig.raw_max ? sig.raw_max : r);
+}
+
+std::uint8_t crc8_j1850(const std::uint8_t* bytes, std::size_t n) noexcept {
+  std::uint8_t c = 0xFF;
+  for (std::size_t i = 0; i < n; ++i) {
+    c = kCrcTable[static_cast<std::uint8_t>(c ^ bytes[i])];
+  }
+  return static_cast<std::uint8_t>(c ^ 0xFFU);
+}
+
+std::uint8_t frame_crc(std::uint32_t arbitration_id, const std::array<std::uint8_t, 8>& data, std::uint8_t dlc,
+                       std::uint8_t crc_byte) noexcept {
+  std::array<std::uint8_t, 10> buf{};
+  std::size_t n = 0;
+  buf[n++] = static_cast<std::uint8_t>(arbitration_id & 0xFFU);
+  buf[n++] = static_cast<std::uint8_t>((arbitration_id >> 8U) & 0xFFU);
+  for (std::size_t i = 0; i < dlc && i < data.size(); ++i) {
+    if (i != crc_byte) {
+      buf[n++] = data[i];
+    }
+  }
+  return crc8_j1850(buf.data(), n);
+}
+
+}  // namespace velest::drivers

@@ -1,0 +1,383 @@
+#include "velest/drivers/candump.hpp"
+
+#include <cstring>
+
+namespace velest::drivers {
+namespace {
+
+constexpr std::int64_t kNsPerSec = 1'000'000'000;
+constexpr std::size_t kMaxSecondsDigits = 12;  // keeps seconds * 1e9 inside int64
+
+int hex_value(char c) noexcept {
+  if (c >= '0' && c <= '9') {
+    return c - '0';
+  }
+  if (c >= 'a' && c <= 'f') {
+    return c - 'a' + 10;
+  }
+  if (c >= 'A' && c <= 'F') {
+    return c - 'A' + 10;
+  }
+  return -1;
+}
+
+bool is_space(char c) noexcept { return c == ' ' || c == '\t'; }
+
+constexpr std::array<char, 16> kHex{'0', '1', '2', '3', '4', '5', '6', '7', '8', '9', 'A', 'B', 'C', 'D', 'E', 'F'};
+
+}  // namespace
+
+std::string_view CandumpRecord::interface() const noexcept {
+  std::size_t n = 0;
+  while (n < iface.size() && iface[n] != '\0') {
+    ++n;
+  }
+  return {iface.data(), n};
+}
+
+const char* to_string(CandumpError e) noexcept {
+  switch (e) {
+    case CandumpError::kNone:
+      return "ok";
+    case CandumpError::kEmpty:
+      return "empty line";
+    case CandumpError::kTooLong:
+      return "line too long";
+    case CandumpError::kBadTimestamp:
+      return "missing or malformed (seconds.fraction) timestamp";
+    case CandumpError::kBadInterface:
+      return "missing or too long interface name";
+    case CandumpError::kBadId:
+      return "identifier is not 3 or 8 hex digits";
+    case CandumpError::kBadData:
+      return "malformed data bytes";
+    case CandumpError::kFdUnsupported:
+      return "CAN FD frames are not supported";
+    case CandumpError::kTrailing:
+      return "unexpected characters after the frame";
+  }
+  return "?";
+}
+
+CandumpError parse_candump_line(std::string_view line, CandumpRecord& out) noexcept {
+  while (!line.empty() && (line.back() == '\n' || line.back() == '\r' || is_space(line.back()))) {
+    line.remove_suffix(1);
+  }
+  std::size_t p = 0;
+  while (p < line.size() && is_space(line[p])) {
+    ++p;
+  }
+  if (p == line.size()) {
+    return CandumpError::kEmpty;
+  }
+  if (line.size() > kCandumpMaxLine) {
+    return CandumpError::kTooLong;
+  }
+  CandumpRecord rec{};
+
+  // (seconds.fraction)
+  if (line[p] != '(') {
+    return CandumpError::kBadTimestamp;
+  }
+  ++p;
+  std::int64_t sec = 0;
+  std::size_t digits = 0;
+  while (p < line.size() && line[p] >= '0' && line[p] <= '9') {
+    if (++digits > kMaxSecondsDigits) {
+      return CandumpError::kBadTimestamp;
+    }
+    sec = sec * 10 + (line[p] - '0');
+    ++p;
+  }
+  if (digits == 0 || p >= line.size() || line[p] != '.') {
+    return CandumpError::kBadTimestamp;
+  }
+  ++p;
+  std::int64_t frac_ns = 0;
+  std::int64_t scale = kNsPerSec / 10;
+  digits = 0;
+  while (p < line.size() && line[p] >= '0' && line[p] <= '9') {
+    if (++digits > 9) {
+      return CandumpError::kBadTimestamp;
+    }
+    frac_ns += (line[p] - '0') * scale;
+    scale /= 10;
+    ++p;
+  }
+  if (digits == 0 || p >= line.size() || line[p] != ')') {
+    return CandumpError::kBadTimestamp;
+  }
+  ++p;
+  rec.timestamp_ns = sec * kNsPerSec + frac_ns;
+
+  // interface
+  if (p >= line.size() || !is_space(line[p])) {
+    return CandumpError::kBadInterface;
+  }
+  while (p < line.size() && is_space(line[p])) {
+    ++p;
+  }
+  std::size_t n = 0;
+  while (p < line.size() && !is_space(line[p])) {
+    if (n + 1 >= kIfNameLen) {
+      return CandumpError::kBadInterface;
+    }
+    rec.iface[n++] = line[p++];
+  }
+  if (n == 0) {
+    return CandumpError::kBadInterface;
+  }
+  while (p < line.size() && is_space(line[p])) {
+    ++p;
+  }
+
+  // ID#
+  const std::size_t id_start = p;
+  std::uint32_t id = 0;
+  while (p < line.size() && line[p] != '#') {
+    const int h = hex_value(line[p]);
+    if (h < 0 || p - id_start >= 8) {
+      return CandumpError::kBadId;
+    }
+    id = (id << 4U) | static_cast<std::uint32_t>(h);
+    ++p;
+  }
+  const std::size_t id_len = p - id_start;
+  if (p >= line.size() || (id_len != 3 && id_len != 8)) {
+    return CandumpError::kBadId;
+  }
+  ++p;  // '#'
+  if (id_len == 3) {
+    if (id > CanFrame::kSffMask) {
+      return CandumpError::kBadId;
+    }
+  } else if ((id & CanFrame::kErrFlag) != 0) {
+    id &= (CanFrame::kErrFlag | CanFrame::kEffMask);  // error frame: 29-bit error class, no EFF flag
+  } else {
+    if (id > CanFrame::kEffMask) {
+      return CandumpError::kBadId;
+    }
+    id |= CanFrame::kEffFlag;
+  }
+  rec.frame.id = id;
+
+  if (p < line.size() && line[p] == '#') {
+    return CandumpError::kFdUnsupported;
+  }
+  if (p < line.size() && (line[p] == 'R' || line[p] == 'r')) {
+    rec.frame.id |= CanFrame::kRtrFlag;
+    ++p;
+    if (p < line.size() && line[p] >= '0' && line[p] <= '8') {  // newer can-utils: R<dlc>
+      rec.frame.len = static_cast<std::uint8_t>(line[p] - '0');
+      ++p;
+    }
+  } else {
+    std::uint8_t len = 0;
+    while (p < line.size() && !is_space(line[p])) {
+      if (line[p] == '.') {  // optional byte separator
+        ++p;
+        continue;
+      }
+      const int hi = hex_value(line[p]);
+      const int lo = p + 1 < line.size() ? hex_value(line[p + 1]) : -1;
+      if (hi < 0 || lo < 0 || len >= CanFrame::kMaxLen) {
+        return CandumpError::kBadData;
+      }
+      rec.frame.data[len++] = static_cast<std::uint8_t>((hi << 4) | lo);
+      p += 2;
+    }
+    rec.frame.len = len;
+  }
+  if (p != line.size()) {
+    return CandumpError::kTrailing;
+  }
+  out = rec;
+  return CandumpError::kNone;
+}
+
+std::size_t format_candump_line(std::int64_t timestamp_ns, std::string_view iface, const CanFrame& frame, char* buf,
+                                std::size_t cap) noexcept {
+  if (timestamp_ns < 0 || iface.empty() || iface.size() >= kIfNameLen) {
+    return 0;
+  }
+  std::array<char, 64> tmp{};
+  std::size_t n = 0;
+  const auto put = [&](char c) noexcept { tmp[n++] = c; };
+  const auto put_dec = [&](std::int64_t v, int width) noexcept {
+    std::array<char, 20> d{};
+    int k = 0;
+    do {
+      d[static_cast<std::size_t>(k++)] = static_cast<char>('0' + v % 10);
+      v /= 10;
+    } while (v > 0 && k < 20);
+    for (int i = k; i < width; ++i) {
+      put('0');
+    }
+    while (k > 0) {
+      put(d[static_cast<std::size_t>(--k)]);
+    }
+  };
+  const auto put_hex = [&](std::uint32_t v, int digits) noexcept {
+    for (int i = digits - 1; i >= 0; --i) {
+      put(kHex[(v >> (4U * static_cast<unsigned>(i))) & 0xFU]);
+    }
+  };
+  put('(');
+  put_dec(timestamp_ns / kNsPerSec, 10);
+  put('.');
+  put_dec((timestamp_ns % kNsPerSec) / 1000, 6);
+  put(')');
+  put(' ');
+  for (const char c : iface) {
+    put(c);
+  }
+  put(' ');
+  if (frame.error()) {
+    put_hex(frame.id & (CanFrame::kErrFlag | CanFrame::kEffMask), 8);
+  } else if (frame.extended()) {
+    put_hex(frame.id & CanFrame::kEffMask, 8);
+  } else {
+    put_hex(frame.id & CanFrame::kSffMask, 3);
+  }
+  put('#');
+  if (frame.remote()) {
+    put('R');
+  } else {
+    const std::size_t len = frame.len <= CanFrame::kMaxLen ? frame.len : CanFrame::kMaxLen;
+    for (std::size_t i = 0; i < len; ++i) {
+      put_hex(frame.data[i], 2);
+    }
+  }
+  put('\n');
+  if (n > cap) {
+    return 0;
+  }
+  std::memcpy(buf, tmp.data(), n);
+  return n;
+}
+
+CandumpReader::~CandumpReader() {
+  if (owned_ && f_ != nullptr) {
+    std::fclose(f_);
+  }
+}
+
+bool CandumpReader::open(const char* path) noexcept {
+  if (owned_ && f_ != nullptr) {
+    std::fclose(f_);
+  }
+  owned_ = false;
+  f_ = nullptr;
+  if (std::strcmp(path, "-") == 0) {
+    f_ = stdin;
+    return true;
+  }
+  f_ = std::fopen(path, "re");
+  owned_ = f_ != nullptr;
+  return f_ != nullptr;
+}
+
+void CandumpReader::attach(std::FILE* f) noexcept {
+  if (owned_ && f_ != nullptr) {
+    std::fclose(f_);
+  }
+  f_ = f;
+  owned_ = false;
+}
+
+bool CandumpReader::rewind() noexcept {
+  if (f_ == nullptr) {
+    return false;
+  }
+  line_ = 0;
+  return std::fseek(f_, 0, SEEK_SET) == 0;
+}
+
+void CandumpReader::note(CandumpError e, std::string_view text) noexcept {
+  if (malformed_ < kKeptIssues) {
+    issues_[malformed_] = Issue{line_, e};
+  }
+  ++malformed_;
+  if (sink_ != nullptr) {
+    while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) {
+      text.remove_suffix(1);
+    }
+    std::fprintf(sink_, "%s:%zu: %s: %.*s\n", name_, line_, to_string(e), static_cast<int>(text.size()), text.data());
+  }
+}
+
+bool CandumpReader::next(CandumpRecord& out) noexcept {
+  if (f_ == nullptr) {
+    return false;
+  }
+  while (std::fgets(buf_.data(), static_cast<int>(buf_.size()), f_) != nullptr) {
+    ++line_;
+    const std::size_t n = std::strlen(buf_.data());
+    const std::string_view text{buf_.data(), n};
+    if (n > 0 && buf_[n - 1] != '\n' && n + 1 == buf_.size()) {
+      // the line does not fit: skip the rest of it
+      int c = 0;
+      while ((c = std::fgetc(f_)) != EOF && c != '\n') {
+      }
+      note(CandumpError::kTooLong, text);
+      continue;
+    }
+    const CandumpError e = parse_candump_line(text, out);
+    if (e == CandumpError::kNone) {
+      ++records_;
+      return true;
+    }
+    if (e != CandumpError::kEmpty) {
+      note(e, text);
+    }
+  }
+  return false;
+}
+
+CandumpWriter::~CandumpWriter() { close(); }
+
+bool CandumpWriter::open(const char* path) noexcept {
+  close();
+  if (std::strcmp(path, "-") == 0) {
+    f_ = stdout;
+    owned_ = false;
+    return true;
+  }
+  f_ = std::fopen(path, "we");
+  owned_ = f_ != nullptr;
+  return f_ != nullptr;
+}
+
+void CandumpWriter::attach(std::FILE* f) noexcept {
+  close();
+  f_ = f;
+  owned_ = false;
+}
+
+bool CandumpWriter::write(std::int64_t timestamp_ns, std::string_view iface, const CanFrame& frame) noexcept {
+  std::array<char, 64> line{};
+  const std::size_t n = format_candump_line(timestamp_ns, iface, frame, line.data(), line.size());
+  if (f_ == nullptr || n == 0 || std::fwrite(line.data(), 1, n, f_) != n) {
+    ++failures_;
+    return false;
+  }
+  ++written_;
+  return true;
+}
+
+bool CandumpWriter::close() noexcept {
+  bool ok = failures_ == 0;
+  if (f_ != nullptr) {
+    if (std::fflush(f_) != 0) {
+      ok = false;
+    }
+    if (owned_ && std::fclose(f_) != 0) {
+      ok = false;
+    }
+  }
+  f_ = nullptr;
+  owned_ = false;
+  return ok;
+}
+
+}  // namespace velest::drivers

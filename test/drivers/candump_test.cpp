@@ -1,0 +1,200 @@
+// candump -L log format: parsing every frame form, rejecting malformed lines
+// with their line numbers, writing lines that parse back identically.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <string>
+
+#include "velest/drivers/candump.hpp"
+#include "velest/drivers/codec.hpp"
+#include "velest/platform/alloc_counter.hpp"
+
+using namespace velest::drivers;
+
+namespace {
+CandumpRecord parse_ok(std::string_view line) {
+  CandumpRecord r;
+  const CandumpError e = parse_candump_line(line, r);
+  EXPECT_EQ(e, CandumpError::kNone) << to_string(e) << ": " << line;
+  return r;
+}
+CandumpError parse_err(std::string_view line) {
+  CandumpRecord r;
+  return parse_candump_line(line, r);
+}
+}  // namespace
+
+TEST(CandumpParse, StandardFrame) {
+  const CandumpRecord r = parse_ok("(1436509052.249713) can0 123#DEADBEEF\n");
+  EXPECT_EQ(r.timestamp_ns, 1436509052249713000LL);
+  EXPECT_EQ(r.interface(), "can0");
+  EXPECT_EQ(r.frame.id, 0x123U);
+  EXPECT_EQ(r.frame.len, 4);
+  EXPECT_EQ(r.frame.data[0], 0xDE);
+  EXPECT_EQ(r.frame.data[3], 0xEF);
+  EXPECT_EQ(r.frame.data[4], 0);
+}
+
+TEST(CandumpParse, OtherForms) {
+  CandumpRecord r = parse_ok("(0.5) vcan1 12345678#0011\r\n");
+  EXPECT_EQ(r.timestamp_ns, 500000000LL);
+  EXPECT_TRUE(r.frame.extended());
+  EXPECT_EQ(r.frame.arbitration_id(), 0x12345678U);
+  EXPECT_EQ(r.frame.len, 2);
+  r = parse_ok("(1.000001) can0 321#R");
+  EXPECT_TRUE(r.frame.remote());
+  EXPECT_EQ(r.frame.arbitration_id(), 0x321U);
+  r = parse_ok("(1.000001) can0 321#R4");
+  EXPECT_EQ(r.frame.len, 4);
+  r = parse_ok("(1.000001) can0 7FF#");
+  EXPECT_EQ(r.frame.len, 0);
+  r = parse_ok("(1.000001) can0 100#00.11.22.33.44.55.66.77");
+  EXPECT_EQ(r.frame.len, 8);
+  EXPECT_EQ(r.frame.data[7], 0x77);
+  r = parse_ok("(1.000001) can0 20000004#0004000000000000");  // error frame: controller problem
+  EXPECT_TRUE(r.frame.error());
+  EXPECT_FALSE(r.frame.extended());
+  r = parse_ok("(1.123456789) can0 1ab#ff");
+  EXPECT_EQ(r.timestamp_ns, 1123456789LL);
+  EXPECT_EQ(r.frame.data[0], 0xFF);
+}
+
+TEST(CandumpParse, MalformedLines) {
+  EXPECT_EQ(parse_err(""), CandumpError::kEmpty);
+  EXPECT_EQ(parse_err("   \r\n"), CandumpError::kEmpty);
+  EXPECT_EQ(parse_err("can0 123#00"), CandumpError::kBadTimestamp);
+  EXPECT_EQ(parse_err("(12) can0 123#00"), CandumpError::kBadTimestamp);
+  EXPECT_EQ(parse_err("(12.) can0 123#00"), CandumpError::kBadTimestamp);
+  EXPECT_EQ(parse_err("(12.5 can0 123#00"), CandumpError::kBadTimestamp);
+  EXPECT_EQ(parse_err("(1.1234567890) can0 123#00"), CandumpError::kBadTimestamp);
+  EXPECT_EQ(parse_err("(9999999999999.1) can0 123#00"), CandumpError::kBadTimestamp);
+  EXPECT_EQ(parse_err("(1.0)can0 123#00"), CandumpError::kBadInterface);
+  EXPECT_EQ(parse_err("(1.0) "), CandumpError::kBadInterface);
+  EXPECT_EQ(parse_err("(1.0) averyveryverylongname0 123#00"), CandumpError::kBadInterface);
+  EXPECT_EQ(parse_err("(1.0) can0"), CandumpError::kBadId);
+  EXPECT_EQ(parse_err("(1.0) can0 12#00"), CandumpError::kBadId);
+  EXPECT_EQ(parse_err("(1.0) can0 1234#00"), CandumpError::kBadId);
+  EXPECT_EQ(parse_err("(1.0) can0 800#00"), CandumpError::kBadId);
+  EXPECT_EQ(parse_err("(1.0) can0 40000000#00"), CandumpError::kBadId);
+  EXPECT_EQ(parse_err("(1.0) can0 12G#00"), CandumpError::kBadId);
+  EXPECT_EQ(parse_err("(1.0) can0 123"), CandumpError::kBadId);
+  EXPECT_EQ(parse_err("(1.0) can0 123#0"), CandumpError::kBadData);
+  EXPECT_EQ(parse_err("(1.0) can0 123#0G"), CandumpError::kBadData);
+  EXPECT_EQ(parse_err("(1.0) can0 123#001122334455667788"), CandumpError::kBadData);
+  EXPECT_EQ(parse_err("(1.0) can0 123##1DEAD"), CandumpError::kFdUnsupported);
+  EXPECT_EQ(parse_err("(1.0) can0 123#00 extra"), CandumpError::kTrailing);
+  EXPECT_EQ(parse_err("(1.0) can0 123#Rx"), CandumpError::kTrailing);
+  EXPECT_EQ(parse_err(std::string(300, 'x')), CandumpError::kTooLong);
+}
+
+TEST(CandumpFormat, MatchesCandumpAndParsesBack) {
+  std::array<char, 64> buf{};
+  CanFrame f{};
+  f.id = 0x123;
+  f.len = 4;
+  f.data = {0xDE, 0xAD, 0xBE, 0xEF};
+  std::size_t n = format_candump_line(1436509052249713000LL, "can0", f, buf.data(), buf.size());
+  EXPECT_EQ(std::string(buf.data(), n), "(1436509052.249713) can0 123#DEADBEEF\n");
+  f.id = 0x1ABCDEF0U | CanFrame::kEffFlag;
+  f.len = 0;
+  n = format_candump_line(5'000'123'999LL, "vcan0", f, buf.data(), buf.size());
+  EXPECT_EQ(std::string(buf.data(), n), "(0000000005.000123) vcan0 1ABCDEF0#\n");
+  f.id = 0x10 | CanFrame::kRtrFlag;
+  n = format_candump_line(0, "can0", f, buf.data(), buf.size());
+  EXPECT_EQ(std::string(buf.data(), n), "(0000000000.000000) can0 010#R\n");
+  EXPECT_EQ(format_candump_line(-1, "can0", f, buf.data(), buf.size()), 0U);
+  EXPECT_EQ(format_candump_line(0, "can0", f, buf.data(), 10), 0U);
+
+  // every frame of every kind survives write + parse (microsecond timestamps)
+  Encoder enc;
+  for (std::size_t i = 0; i < default_layout().message_count; ++i) {
+    const MessageLayout& m = default_layout().messages[i];
+    const CanFrame e = encode_values(default_layout(), m.kind, m.instance, SignalValues{}, 3);
+    n = format_candump_line(1'700'000'000'123'456'000LL, "can0", e, buf.data(), buf.size());
+    ASSERT_GT(n, 0U);
+    const CandumpRecord r = parse_ok(std::string_view(buf.data(), n));
+    EXPECT_EQ(r.frame, e);
+    EXPECT_EQ(r.timestamp_ns, 1'700'000'000'123'456'000LL);
+  }
+}
+
+TEST(CandumpParse, NoAllocation) {
+  ASSERT_TRUE(velest::platform::alloc_counter_linked());
+  CandumpRecord r;
+  std::array<char, 64> buf{};
+  CanFrame f{};
+  f.id = 0x100;
+  f.len = 8;
+  velest::platform::AllocationCounter c;
+  std::size_t total = 0;
+  for (int i = 0; i < 1000; ++i) {
+    const std::size_t n = format_candump_line(i * 1000LL, "can0", f, buf.data(), buf.size());
+    total += parse_candump_line(std::string_view(buf.data(), n), r) == CandumpError::kNone ? 1U : 0U;
+  }
+  EXPECT_EQ(c.count(), 0U);
+  EXPECT_EQ(total, 1000U);
+}
+
+TEST(CandumpFiles, WriterAndReaderRoundTripAndReportBadLines) {
+  const std::string path = ::testing::TempDir() + "velest_candump_test.log";
+  {
+    CandumpWriter w;
+    ASSERT_TRUE(w.open(path.c_str()));
+    Encoder enc;
+    for (int k = 0; k < 100; ++k) {
+      EXPECT_TRUE(w.write(1'000'000'000LL + k * 5'000'000LL, "can0", enc.encode(Imu1{.ax_mps2 = float(k) * 0.1F})));
+    }
+    EXPECT_FALSE(w.write(-5, "can0", CanFrame{}));
+    EXPECT_EQ(w.written(), 100U);
+    EXPECT_EQ(w.failures(), 1U);
+    EXPECT_FALSE(w.close());  // one write failed
+  }
+  // append some malformed lines in the middle and at the end
+  {
+    std::FILE* f = std::fopen(path.c_str(), "a");
+    ASSERT_NE(f, nullptr);
+    std::fputs("garbage\n\n(1.5) can0 123#0\n", f);
+    std::fputs(std::string(500, 'y').c_str(), f);
+    std::fputs("\n(2.000000) can0 100#0011223344556677\n(3.0) can0 100##0\n", f);
+    std::fclose(f);
+  }
+  CandumpReader r;
+  ASSERT_TRUE(r.open(path.c_str()));
+  std::FILE* report = std::tmpfile();
+  r.report_to(report, "test.log");
+  CandumpRecord rec;
+  int n = 0;
+  Decoder dec;
+  while (r.next(rec)) {
+    if (n < 100) {
+      EXPECT_EQ(rec.timestamp_ns, 1'000'000'000LL + n * 5'000'000LL);
+      EXPECT_TRUE(dec.decode(rec.frame).ok());
+    }
+    ++n;
+  }
+  EXPECT_EQ(n, 101);
+  EXPECT_EQ(r.records(), 101U);
+  EXPECT_EQ(r.malformed(), 4U);
+  ASSERT_EQ(r.issue_count(), 4U);
+  EXPECT_EQ(r.issues()[0].line, 101U);
+  EXPECT_EQ(r.issues()[0].error, CandumpError::kBadTimestamp);
+  EXPECT_EQ(r.issues()[1].line, 103U);
+  EXPECT_EQ(r.issues()[1].error, CandumpError::kBadData);
+  EXPECT_EQ(r.issues()[2].line, 104U);
+  EXPECT_EQ(r.issues()[2].error, CandumpError::kTooLong);
+  EXPECT_EQ(r.issues()[3].line, 106U);
+  EXPECT_EQ(r.issues()[3].error, CandumpError::kFdUnsupported);
+  std::rewind(report);
+  std::array<char, 256> line{};
+  ASSERT_NE(std::fgets(line.data(), int(line.size()), report), nullptr);
+  EXPECT_EQ(std::string(line.data()), "test.log:101: missing or malformed (seconds.fraction) timestamp: garbage\n");
+  std::fclose(report);
+  EXPECT_TRUE(r.rewind());
+  ASSERT_TRUE(r.next(rec));
+  EXPECT_EQ(rec.timestamp_ns, 1'000'000'000LL);
+  std::remove(path.c_str());
+
+  CandumpReader missing;
+  EXPECT_FALSE(missing.open("/nonexistent/velest.log"));
+  EXPECT_FALSE(missing.next(rec));
+}
