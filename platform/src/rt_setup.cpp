@@ -1,5 +1,6 @@
 #include "velest/platform/rt_setup.hpp"
 
+#include <fcntl.h>
 #include <malloc.h>
 #include <pthread.h>
 #include <sched.h>
@@ -16,6 +17,7 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <mutex>
 #include <sstream>
 
 namespace velest::platform {
@@ -202,6 +204,8 @@ const char* item_name(RtItem item) {
       return "heap";
     case RtItem::kStack:
       return "stack";
+    case RtItem::kPowerQos:
+      return "CPU idle latency";
     case RtItem::kThrottling:
       return "RT throttling";
     case RtItem::kKernel:
@@ -620,7 +624,37 @@ RtReport setup_realtime(const RtConfig& config) {
     }
   }
 
-  // 5. Scheduling policy and priority.
+  // 5. PM QoS: the request holds while the file stays open, so the
+  //    descriptor is kept for the life of the process (one per process).
+  if (!config.cpu_dma_latency_us) {
+    r.checks.push_back(make(RtItem::kPowerQos, RtStatus::kNotRequested, "no /dev/cpu_dma_latency request"));
+  } else {
+    static std::mutex qos_mutex;
+    static int qos_fd = -1;
+    const std::lock_guard<std::mutex> lock{qos_mutex};
+    const std::int32_t value = *config.cpu_dma_latency_us < 0 ? 0 : *config.cpu_dma_latency_us;
+    int err = 0;
+    if (qos_fd < 0) {
+      qos_fd = ::open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC);
+      err = qos_fd < 0 ? errno : 0;
+    }
+    if (err == 0 && ::write(qos_fd, &value, sizeof value) != static_cast<ssize_t>(sizeof value)) {
+      err = errno;
+    }
+    if (err != 0) {
+      r.checks.push_back(make(RtItem::kPowerQos, RtStatus::kDenied,
+                              "/dev/cpu_dma_latency request of " + std::to_string(value) + " us refused (" +
+                                  errno_text(err) +
+                                  "): CPUs may sleep in deep idle states (needs root or write "
+                                  "access to /dev/cpu_dma_latency)",
+                              err));
+    } else {
+      r.checks.push_back(make(RtItem::kPowerQos, RtStatus::kGranted,
+                              "/dev/cpu_dma_latency set to " + std::to_string(value) + " us (held until exit)"));
+    }
+  }
+
+  // 6. Scheduling policy and priority.
   if (config.policy == SchedPolicy::kOther) {
     r.checks.push_back(make(RtItem::kScheduler, RtStatus::kNotRequested, "SCHED_OTHER (timesharing) as configured"));
   } else {
@@ -646,7 +680,7 @@ RtReport setup_realtime(const RtConfig& config) {
   r.priority = now.priority;
   r.cpus = thread_affinity();
 
-  // 6. Facts that bear on real-time behaviour.
+  // 7. Facts that bear on real-time behaviour.
   r.checks.push_back(describe_throttling(parse_rt_throttling(facts.rt_runtime_us_text, facts.rt_period_us_text)));
   r.checks.push_back(describe_kernel(facts.kernel_version, facts.sys_kernel_realtime));
   return r;

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <thread>
@@ -175,12 +176,15 @@ TEST(TimingTelemetry, SummarySaturates) {
 
 // One writer records cycles in which every field is derived from the cycle
 // count; a reader takes snapshots meanwhile. Every snapshot must be
-// internally consistent (all fields from the same number of cycles).
+// internally consistent (all fields from the same number of cycles). The
+// writer pauses briefly after every 1000 cycles, as the real loop sleeps
+// between cycles, so that the reader gets through; it stops once the reader
+// has 100 snapshots (or after kMaxCycles, which fails the test).
 TEST(TimingTelemetry, SnapshotsAreConsistentWhileRecording) {
   vp::TimingTelemetry tel{5'000'000};
-  constexpr std::uint64_t kCycles = 200'000;
+  constexpr std::uint64_t kMaxCycles = 5'000'000;
   std::atomic<bool> done{false};
-  std::uint64_t snapshots = 0;
+  std::atomic<std::uint64_t> snapshots{0};
   std::uint64_t inconsistent = 0;
   std::thread reader([&] {
     vp::TimingSnapshot s;
@@ -188,24 +192,28 @@ TEST(TimingTelemetry, SnapshotsAreConsistentWhileRecording) {
       if (!tel.snapshot(s)) {
         continue;
       }
-      ++snapshots;
       const std::uint64_t n = s.cycles;
       // Cycle i: latency 1000 + i ns, compute 7 ns; every 10th late (not in the latency histogram).
       const std::uint64_t late = n / 10;
       const bool ok = s.late_ticks == late && s.wake_latency.count() == n - late && s.compute.count() == n &&
                       s.compute.sum() == static_cast<std::int64_t>(7 * n) && s.skipped_periods == 2 * late;
       inconsistent += ok ? 0 : 1;
+      snapshots.fetch_add(1, std::memory_order_relaxed);
     }
   });
-  for (std::uint64_t i = 0; i < kCycles; ++i) {
+  std::uint64_t i = 0;
+  for (; i < kMaxCycles && snapshots.load(std::memory_order_relaxed) < 100; ++i) {
     const bool late = i % 10 == 9;
     tel.record(tick(i, 1000 + static_cast<std::int64_t>(i), late, late ? 2 : 0), 7);
+    if (i % 1000 == 999) {
+      std::this_thread::sleep_for(std::chrono::microseconds(50));
+    }
   }
   done.store(true, std::memory_order_release);
   reader.join();
   EXPECT_EQ(inconsistent, 0u);
-  EXPECT_GT(snapshots, 0u);
+  EXPECT_GE(snapshots.load(), 100u);
   vp::TimingSnapshot s;
   ASSERT_TRUE(tel.snapshot(s));
-  EXPECT_EQ(s.cycles, kCycles);
+  EXPECT_EQ(s.cycles, i);
 }

@@ -46,7 +46,11 @@ struct RtConfig {
   bool lock_memory = true;                        ///< mlockall(MCL_CURRENT | MCL_FUTURE)
   std::size_t stack_prefault_bytes = 256 * 1024;  ///< 0: none
   std::size_t heap_prefault_bytes = 0;            ///< 0: none (and malloc not tuned)
-  bool strict = false;                            ///< ok() is false when anything was denied
+  /// PM QoS request on /dev/cpu_dma_latency (as cyclictest makes): keeps CPUs
+  /// out of idle states whose exit latency exceeds this. Held for the life
+  /// of the process. nullopt: no request.
+  std::optional<int> cpu_dma_latency_us;
+  bool strict = false;  ///< ok() is false when anything was denied
 };
 
 enum class RtStatus : std::uint8_t {
@@ -57,7 +61,7 @@ enum class RtStatus : std::uint8_t {
   kInfo,          ///< a fact about the system (throttling, kernel)
   kWarning,       ///< a fact that makes real-time behaviour worse
 };
-enum class RtItem : std::uint8_t { kScheduler, kAffinity, kMemoryLock, kHeap, kStack, kThrottling, kKernel };
+enum class RtItem : std::uint8_t { kScheduler, kAffinity, kMemoryLock, kHeap, kStack, kPowerQos, kThrottling, kKernel };
 
 struct RtCheck {
   RtItem item = RtItem::kScheduler;
@@ -88,7 +92,8 @@ struct RtReport {
   [[nodiscard]] std::string to_string() const;
 };
 
-/// Applies `config` to the calling thread (memory locking is process-wide).
+/// Applies `config` to the calling thread (memory locking and the PM QoS
+/// request are process-wide).
 [[nodiscard]] RtReport setup_realtime(const RtConfig& config);
 
 // ---- facts about the system, and pure functions over them (tested with injected inputs)

@@ -19,6 +19,7 @@
 
 #include <array>
 #include <atomic>
+#include <bit>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -44,10 +45,7 @@ class Histogram {
       return v < 0 ? 0 : static_cast<std::size_t>(v);
     }
     const auto u = static_cast<std::uint64_t>(v);
-    int e = 63;
-    while ((u >> e) == 0) {  // bounded: at most 63 steps (std::bit_width would do)
-      --e;
-    }
+    const int e = static_cast<int>(std::bit_width(u)) - 1;  // floor(log2 v), >= kSubBits here
     if (e > kMaxExponent) {
       return kBins - 1;
     }
