@@ -1,0 +1,172 @@
+#pragma once
+/// @file
+/// Fixed-size Kalman filter building blocks: the linear KF update (Joseph
+/// form) and the unscented (UKF) update with non-additive measurement noise,
+/// both with chi-square innovation gating. Header-only templates on Eigen
+/// fixed-size matrices: no allocation, no exceptions.
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+
+#include "velest/platform/realtime.hpp"
+
+namespace velest::estimation {
+
+template <int N>
+using Vec = Eigen::Matrix<double, N, 1>;
+template <int R, int C>
+using Mat = Eigen::Matrix<double, R, C>;
+
+/// Chi-square quantile at probability 0.999 for 1 and 2 degrees of freedom.
+inline constexpr double kChi2_999_1dof = 10.828;
+inline constexpr double kChi2_999_2dof = 13.816;
+
+/// What an update did.
+enum class UpdateOutcome : std::uint8_t {
+  kApplied = 0,
+  kGated,     ///< innovation failed the chi-square gate; state untouched
+  kSingular,  ///< innovation covariance not positive definite or non-finite; state untouched
+};
+
+struct UpdateResult {
+  UpdateOutcome outcome{UpdateOutcome::kSingular};
+  double nis{0.0};  ///< normalised innovation squared, nu' S^-1 nu
+  [[nodiscard]] bool applied() const noexcept { return outcome == UpdateOutcome::kApplied; }
+};
+
+/// Makes P exactly symmetric.
+template <int N>
+VELEST_RT inline void symmetrize(Mat<N, N>& P) noexcept {
+  const Mat<N, N> Pt = P.transpose();
+  P = 0.5 * (P + Pt);
+}
+
+/// Linear KF update of (x, P) with z = H x + v, v ~ N(0, R). `gate` is the
+/// chi-square threshold on the NIS (<= 0: no gating). Joseph form keeps P
+/// positive semi-definite.
+template <int Nx, int Nz>
+VELEST_RT UpdateResult kf_update(Vec<Nx>& x, Mat<Nx, Nx>& P, const Mat<Nz, Nx>& H, const Vec<Nz>& z,
+                                 const Mat<Nz, Nz>& R, double gate) noexcept {
+  UpdateResult res;
+  const Vec<Nz> nu = z - H * x;
+  Mat<Nz, Nz> S = H * P * H.transpose() + R;
+  symmetrize<Nz>(S);
+  const Eigen::LLT<Mat<Nz, Nz>> llt(S);
+  if (llt.info() != Eigen::Success || !nu.allFinite()) {
+    return res;
+  }
+  res.nis = nu.dot(llt.solve(nu));
+  if (!std::isfinite(res.nis)) {
+    return res;
+  }
+  if (gate > 0.0 && res.nis > gate) {
+    res.outcome = UpdateOutcome::kGated;
+    return res;
+  }
+  // K = P H' S^-1, computed as (S^-1 H P)' since S and P are symmetric.
+  const Mat<Nx, Nz> K = llt.solve(H * P).transpose();
+  const Mat<Nx, Nx> IKH = Mat<Nx, Nx>::Identity() - K * H;
+  x += K * nu;
+  P = IKH * P * IKH.transpose() + K * R * K.transpose();
+  symmetrize<Nx>(P);
+  res.outcome = UpdateOutcome::kApplied;
+  return res;
+}
+
+/// Scaled unscented transform parameters (Wan and van der Merwe).
+struct UnscentedParams {
+  double alpha{1.0};
+  double beta{2.0};
+  double kappa{0.0};
+};
+
+/// UKF update with a measurement z = h(x, n) + v, where n ~ N(0, Qn) is
+/// non-additive measurement noise (entering h non-linearly) and v ~ N(0, R)
+/// additive noise. Sigma points are drawn over the augmented vector [x; n]
+/// (dimension Nx + Nn, 2 (Nx + Nn) + 1 points). Nn may be 0.
+/// `h` is callable as `Vec<Nz> h(const Vec<Nx>& x, const Vec<Nn>& n)` and must be noexcept.
+template <int Nx, int Nn, int Nz, class MeasFn>
+VELEST_RT UpdateResult ukf_update(Vec<Nx>& x, Mat<Nx, Nx>& P, const Mat<Nn, Nn>& Qn, const Vec<Nz>& z,
+                                  const Mat<Nz, Nz>& R, MeasFn&& h, const UnscentedParams& up, double gate) noexcept {
+  constexpr int Na = Nx + Nn;
+  constexpr int Ns = 2 * Na + 1;
+  UpdateResult res;
+
+  Mat<Na, Na> Pa = Mat<Na, Na>::Zero();
+  Pa.template topLeftCorner<Nx, Nx>() = P;
+  if constexpr (Nn > 0) {
+    Pa.template bottomRightCorner<Nn, Nn>() = Qn;
+  }
+  const double n = static_cast<double>(Na);
+  const double lambda = up.alpha * up.alpha * (n + up.kappa) - n;
+  const double c = n + lambda;
+  if (!(c > 0.0)) {
+    return res;
+  }
+  const Eigen::LLT<Mat<Na, Na>> chol(c * Pa);
+  if (chol.info() != Eigen::Success) {
+    return res;
+  }
+  const Mat<Na, Na> L = chol.matrixL();
+  const double wm0 = lambda / c;
+  const double wc0 = wm0 + (1.0 - up.alpha * up.alpha + up.beta);
+  const double wi = 0.5 / c;
+
+  Vec<Na> xa = Vec<Na>::Zero();
+  xa.template head<Nx>() = x;
+  Mat<Na, Ns> X;
+  X.col(0) = xa;
+  for (int i = 0; i < Na; ++i) {
+    X.col(1 + i) = xa + L.col(i);
+    X.col(1 + Na + i) = xa - L.col(i);
+  }
+  Mat<Nz, Ns> Z;
+  for (int i = 0; i < Ns; ++i) {
+    const Vec<Nx> xs = X.col(i).template head<Nx>();
+    Vec<Nn> ns;
+    if constexpr (Nn > 0) {
+      ns = X.col(i).template tail<Nn>();
+    }
+    Z.col(i) = h(xs, ns);
+  }
+  if (!Z.allFinite()) {
+    return res;
+  }
+  Vec<Nz> zhat = wm0 * Z.col(0);
+  for (int i = 1; i < Ns; ++i) {
+    zhat += wi * Z.col(i);
+  }
+  Mat<Nz, Nz> S = R;
+  Mat<Nx, Nz> Pxz = Mat<Nx, Nz>::Zero();
+  for (int i = 0; i < Ns; ++i) {
+    const double w = (i == 0) ? wc0 : wi;
+    const Vec<Nz> dz = Z.col(i) - zhat;
+    const Vec<Nx> dx = X.col(i).template head<Nx>() - x;
+    S += w * dz * dz.transpose();
+    Pxz += w * dx * dz.transpose();
+  }
+  symmetrize<Nz>(S);
+  const Eigen::LLT<Mat<Nz, Nz>> llt(S);
+  const Vec<Nz> nu = z - zhat;
+  if (llt.info() != Eigen::Success || !nu.allFinite()) {
+    return res;
+  }
+  res.nis = nu.dot(llt.solve(nu));
+  if (!std::isfinite(res.nis)) {
+    return res;
+  }
+  if (gate > 0.0 && res.nis > gate) {
+    res.outcome = UpdateOutcome::kGated;
+    return res;
+  }
+  const Mat<Nx, Nz> K = llt.solve(Pxz.transpose()).transpose();
+  x += K * nu;
+  P -= K * S * K.transpose();
+  symmetrize<Nx>(P);
+  res.outcome = UpdateOutcome::kApplied;
+  return res;
+}
+
+}  // namespace velest::estimation

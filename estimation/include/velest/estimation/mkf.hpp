@@ -1,0 +1,200 @@
+#pragma once
+/// @file
+/// The Mixed Kalman Filter of Srinivasan et al. (RA-L 2020), section III-B:
+/// EKF propagation of x = [vx, vy, r, ax, ay], linear KF updates for both
+/// IMUs' yaw rate and accelerations (lever arms compensated), and one UKF
+/// update for the combined wheel velocity (the wheel with the smallest |SR(T)|,
+/// moved to the CoG). In reference mode, linear updates of the optical and
+/// GNSS velocity sensors are added.
+///
+/// Usage, once per 5 ms grid instant:
+///   const ZohFrame& f = zoh.tick(t);   // after pushing the samples received
+///   mkf.step(f);
+///   const MkfEstimate& e = mkf.estimate();
+///
+/// Robustness: standstill bias calibration at start-up; per-sensor staleness
+/// (age of the held sample) and freeze detection (an IMU repeating identical
+/// values); chi-square innovation gating; NaN/Inf inputs never reach the
+/// state; the covariance is kept symmetric with a bounded diagonal, and a
+/// non-finite state resets the filter (counted). Storage is fixed-size; step()
+/// does not allocate.
+
+#include <array>
+#include <cstdint>
+
+#include "velest/estimation/kalman.hpp"
+#include "velest/estimation/mkf_config.hpp"
+#include "velest/estimation/mkf_model.hpp"
+#include "velest/estimation/vehicle.hpp"
+#include "velest/estimation/zoh.hpp"
+#include "velest/platform/realtime.hpp"
+
+namespace velest::estimation {
+
+/// The filter's measurement updates, for statistics and NIS.
+enum class MkfUpdate : std::uint8_t {
+  kImu1Yaw = 0,
+  kImu2Yaw,
+  kImu1Accel,
+  kImu2Accel,
+  kWheel,
+  kOptical,
+  kGnss,
+  kStandstill,
+  kCount
+};
+inline constexpr std::size_t kNumMkfUpdates = static_cast<std::size_t>(MkfUpdate::kCount);
+
+/// Dimension of each update's measurement (for NIS consistency checks).
+[[nodiscard]] constexpr int measurement_dim(MkfUpdate u) noexcept {
+  switch (u) {
+    case MkfUpdate::kImu1Yaw:
+    case MkfUpdate::kImu2Yaw:
+      return 1;
+    case MkfUpdate::kStandstill:
+      return 3;
+    default:
+      return 2;
+  }
+}
+
+/// Sensors whose health the filter tracks.
+enum class MkfSensor : std::uint8_t {
+  kImu1 = 0,
+  kImu2,
+  kWheelFL,
+  kWheelFR,
+  kWheelRL,
+  kWheelRR,
+  kSteering,
+  kOptical,
+  kGnss,
+  kCount
+};
+inline constexpr std::size_t kNumMkfSensors = static_cast<std::size_t>(MkfSensor::kCount);
+
+enum class SensorHealth : std::uint8_t {
+  kNever = 0,  ///< no sample yet
+  kOk,
+  kStale,   ///< held sample older than its staleness limit
+  kFrozen,  ///< identical values repeated (IMUs only)
+};
+
+struct UpdateStats {
+  std::uint64_t applied{0};
+  std::uint64_t gated{0};
+  std::uint64_t singular{0};
+  std::uint64_t skipped_unhealthy{0};  ///< sensor stale or frozen when a sample was due
+};
+
+struct MkfStats {
+  std::array<UpdateStats, kNumMkfUpdates> update{};
+  std::uint64_t steps{0};
+  std::uint64_t time_gaps{0};  ///< steps whose dt exceeded max_dt_s (or went backwards)
+  std::uint64_t resets{0};     ///< non-finite state/covariance: filter re-initialised
+  std::uint64_t covariance_clamps{0};
+  std::uint64_t wheel_none_usable{0};  ///< wheel update due but no wheel with a usable slip ratio
+  std::uint64_t wheel_reacquired{0};
+  std::uint64_t frozen_events{0};  ///< transitions into kFrozen
+  std::uint64_t stale_events{0};   ///< transitions into kStale
+};
+
+/// What the filter did in the last step (for logging and NIS/NEES evaluation).
+struct MkfStepInfo {
+  std::array<bool, kNumMkfUpdates> applied{};
+  std::array<bool, kNumMkfUpdates> attempted{};
+  std::array<double, kNumMkfUpdates> nis{};
+  int wheel_used{-1};                           ///< index of the wheel used by the UKF update, -1: none
+  std::array<double, kNumWheels> slip_ratio{};  ///< SR(T) of each wheel (NaN: unknown)
+  Vec<2> wheel_velocity_cog{Vec<2>::Zero()};    ///< the combined wheel velocity moved to the CoG (m/s)
+};
+
+/// Calibrated sensor biases (raw reading minus true value).
+struct ImuBias {
+  double ax_m_s2{0.0};
+  double ay_m_s2{0.0};
+  double yaw_rate_rad_s{0.0};
+  bool calibrated{false};
+};
+
+enum class CalibrationState : std::uint8_t {
+  kWaiting = 0,  ///< collecting standstill samples
+  kDone,         ///< biases estimated (for each IMU with enough samples)
+  kSkipped,      ///< disabled in the configuration
+};
+
+struct MkfEstimate {
+  TimeNs t_ns{0};
+  double vx_m_s{0.0};
+  double vy_m_s{0.0};
+  double yaw_rate_rad_s{0.0};
+  double ax_m_s2{0.0};
+  double ay_m_s2{0.0};
+  std::array<double, kStateDim> std_dev{};  ///< sqrt of the covariance diagonal, same order
+  bool initialised{false};
+  CalibrationState calibration{CalibrationState::kWaiting};
+};
+
+class MixedKalmanFilter {
+ public:
+  MixedKalmanFilter(const MkfConfig& config, const VehicleGeometry& geometry) noexcept;
+
+  /// Advances the filter to the frame's grid instant and applies every update that has a fresh, healthy sample.
+  VELEST_RT void step(const ZohFrame& frame) noexcept;
+
+  /// Back to the state after construction (calibration starts again).
+  void reset() noexcept;
+
+  [[nodiscard]] const MkfEstimate& estimate() const noexcept { return est_; }
+  [[nodiscard]] const State& state() const noexcept { return x_; }
+  [[nodiscard]] const Covariance& covariance() const noexcept { return P_; }
+  [[nodiscard]] const MkfStats& stats() const noexcept { return stats_; }
+  [[nodiscard]] const MkfStepInfo& last_step() const noexcept { return info_; }
+  [[nodiscard]] SensorHealth health(MkfSensor s) const noexcept { return health_[static_cast<std::size_t>(s)]; }
+  [[nodiscard]] const ImuBias& bias(ImuId imu) const noexcept { return bias_[index(imu)]; }
+  [[nodiscard]] const MkfConfig& config() const noexcept { return cfg_; }
+  [[nodiscard]] const VehicleGeometry& geometry() const noexcept { return geo_; }
+
+ private:
+  VELEST_RT void init_state() noexcept;
+  VELEST_RT void update_health(const ZohFrame& f) noexcept;
+  VELEST_RT void calibrate(const ZohFrame& f) noexcept;
+  VELEST_RT void predict(double dt) noexcept;
+  VELEST_RT void update_imu(const ZohFrame& f, std::size_t i) noexcept;
+  VELEST_RT void update_wheels(const ZohFrame& f) noexcept;
+  VELEST_RT void update_velocity_sensor(const ZohFrame& f, std::size_t i) noexcept;
+  VELEST_RT void update_standstill() noexcept;
+  VELEST_RT void record(MkfUpdate u, const UpdateResult& r) noexcept;
+  VELEST_RT void bound_covariance() noexcept;
+  VELEST_RT void publish(TimeNs t) noexcept;
+  [[nodiscard]] bool standstill(const ZohFrame& f) const noexcept;
+  [[nodiscard]] bool healthy(MkfSensor s) const noexcept { return health(s) == SensorHealth::kOk; }
+
+  MkfConfig cfg_;
+  VehicleGeometry geo_;
+  State x_{State::Zero()};
+  Covariance P_{Covariance::Identity()};
+  TimeNs last_t_ns_{0};
+  bool have_time_{false};
+  double prev_r_{0.0};
+  double rdot_{0.0};
+
+  std::array<SensorHealth, kNumMkfSensors> health_{};
+  std::array<ImuReading, kNumImus> last_imu_{};
+  std::array<std::uint32_t, kNumImus> imu_repeats_{};
+  std::uint32_t wheel_gated_run_{0};
+
+  CalibrationState cal_state_{CalibrationState::kWaiting};
+  TimeNs cal_start_ns_{0};
+  bool cal_started_{false};
+  std::uint32_t cal_moving_run_{0};
+  std::array<std::array<double, 3>, kNumImus> cal_sum_{};
+  std::array<std::uint32_t, kNumImus> cal_n_{};
+  std::array<ImuBias, kNumImus> bias_{};
+
+  MkfStats stats_{};
+  MkfStepInfo info_{};
+  MkfEstimate est_{};
+};
+
+}  // namespace velest::estimation

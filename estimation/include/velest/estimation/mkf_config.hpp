@@ -1,0 +1,110 @@
+#pragma once
+/// @file
+/// Tuning of the Mixed Kalman Filter. Every field has a documented default;
+/// the app maps its configuration file onto this struct. Noises are standard
+/// deviations in SI units unless the name says otherwise.
+
+#include <array>
+#include <cstdint>
+
+#include "velest/estimation/samples.hpp"
+#include "velest/estimation/zoh.hpp"
+
+namespace velest::estimation {
+
+enum class MkfMode : std::uint8_t {
+  kBaseline = 0,   ///< IMUs, wheel speeds, torques, steering only (the paper's "baseline")
+  kReference = 1,  ///< also the optical and GNSS velocity sensors (the paper's "reference", target generation)
+};
+
+/// Process noise of the propagation model v' = a + [vy r, -vx r] + n_v, r' = n_r, a' = n_a,
+/// as white-noise spectral densities: the variance added per step is sigma^2 * dt.
+struct MkfProcessNoise {
+  double vel_m_s2{0.5};        ///< n_v, sqrt((m/s^2)^2 s): model error of v'
+  double yaw_acc_rad_s2{6.0};  ///< n_r, sqrt((rad/s^2)^2 s): yaw acceleration
+  double jerk_m_s3{60.0};      ///< n_a, sqrt((m/s^3)^2 s): rate of change of acceleration
+};
+
+/// Noise of one IMU.
+struct MkfImuNoise {
+  double accel_m_s2{0.35};  ///< per-sample accelerometer noise (m/s^2), incl. vibration
+  double gyro_rad_s{0.01};  ///< per-sample gyro noise (rad/s)
+};
+
+/// Noise of the combined wheel-velocity measurement (UKF update).
+struct MkfWheelNoise {
+  double omega_rad_s{0.3};  ///< wheel-speed noise (rad/s), passed through the UKF
+  double delta_rad{0.01};   ///< steering-angle noise (rad), passed through the UKF
+  double torque_nm{8.0};    ///< torque noise (N m), passed through SR(T) in the UKF
+  double long_m_s{0.15};    ///< additive model error along x (m/s): SR map and radius errors
+  double lat_m_s{0.25};     ///< additive model error along y (m/s): the wheel's own slip angle is not modelled
+};
+
+/// The torque-to-slip-ratio map SR(T): the inverse of a pure longitudinal Magic
+/// Formula F = D Fz sin(C atan(B SR)) (E = 0 in the inverse), with F = T / R and
+/// Fz from static load, longitudinal and lateral load transfer (from the
+/// estimated accelerations) and aerodynamic downforce (from the estimated vx).
+struct SlipMapConfig {
+  double mf_b{12.0};               ///< Magic Formula stiffness factor B
+  double mf_c{1.65};               ///< Magic Formula shape factor C
+  double mf_d{1.5};                ///< Magic Formula peak factor D (friction coefficient)
+  double mass_kg{190.0};           ///< vehicle mass
+  double cog_height_m{0.262};      ///< CoG height, for load transfer
+  double downforce_n_s2_m2{1.90};  ///< downforce F = c vx^2, split evenly over the four wheels
+  double min_load_n{80.0};         ///< lower bound of a wheel's normal load (N)
+  double max_force_ratio{0.9};     ///< |F / (D Fz)| above this: the wheel is at its grip limit, SR unknown
+  double max_abs_slip{0.15};       ///< skip the wheel update when even the best wheel has |SR| above this
+};
+
+/// Per-sensor staleness limits: a channel is stale when its held sample is older than this.
+struct MkfStaleness {
+  std::array<TimeNs, kNumImus> imu_ns{{20'000'000, 30'000'000}};  ///< IMU1 200 Hz, IMU2 125 Hz: 4 periods
+  TimeNs wheel_ns{40'000'000};                                    ///< 100 Hz: 4 periods
+  TimeNs steering_ns{20'000'000};                                 ///< 200 Hz: 4 periods
+  std::array<TimeNs, kNumVelocitySources> velocity_ns{{40'000'000, 200'000'000}};  ///< optical 100 Hz, GNSS 20 Hz
+};
+
+/// Standstill bias calibration at start-up (the paper's case study "bias calibration").
+struct MkfBiasCalibration {
+  bool enabled{true};
+  TimeNs window_ns{1'000'000'000};     ///< standstill time averaged for the biases
+  double standstill_omega_rad_s{0.5};  ///< every wheel slower than this: standing still
+  std::uint32_t moving_steps{10};      ///< a wheel faster than that for this many steps: moved off
+  double max_gyro_rad_s{0.2};          ///< a gyro reading above this (raw) is not standstill
+  double max_accel_m_s2{2.5};          ///< an accelerometer reading above this (raw) is not standstill
+  std::uint32_t min_samples{50};       ///< per IMU; fewer when the car moves off: that IMU stays uncalibrated
+};
+
+struct MkfConfig {
+  MkfMode mode{MkfMode::kBaseline};
+  MkfProcessNoise process{};
+  std::array<MkfImuNoise, kNumImus> imu{};
+  MkfWheelNoise wheel{};
+  SlipMapConfig slip{};
+  std::array<double, kNumVelocitySources> velocity_sensor_m_s{{0.05, 0.10}};  ///< optical, GNSS noise (m/s)
+  MkfStaleness staleness{};
+  MkfBiasCalibration bias{};
+
+  /// Chi-square gates on the NIS (probability 0.999); <= 0 disables gating.
+  double gate_1dof{10.828};
+  double gate_2dof{13.816};
+  /// After this many consecutive gated wheel updates, the next one is applied ungated (re-acquisition:
+  /// in the baseline the wheels are the only velocity information). 0: never.
+  std::uint32_t wheel_reacquire_after{50};
+  /// An IMU whose fresh samples repeat the identical (ax, ay, r) this many times in a row is frozen.
+  std::uint32_t imu_freeze_repeats{4};
+  /// Time constant of the yaw-acceleration estimate used for the IMU lever-arm correction (s).
+  double yaw_acc_filter_s{0.02};
+
+  /// Initial state standard deviations.
+  double init_vel_m_s{0.5};
+  double init_yaw_rate_rad_s{0.1};
+  double init_accel_m_s2{1.0};
+  /// Bounds of the covariance diagonal (variances); a variance outside is clamped.
+  double min_variance{1e-10};
+  std::array<double, 5> max_variance{{400.0, 400.0, 25.0, 400.0, 400.0}};
+  /// Largest propagation step (s); a longer gap between steps is propagated over this and counted.
+  double max_dt_s{0.05};
+};
+
+}  // namespace velest::estimation

@@ -1,0 +1,476 @@
+#include "velest/estimation/mkf.hpp"
+
+#include <cmath>
+#include <limits>
+
+namespace velest::estimation {
+namespace {
+
+constexpr double kNsToS = 1e-9;
+
+constexpr std::size_t sensor_index(MkfSensor s) noexcept { return static_cast<std::size_t>(s); }
+constexpr std::size_t update_index(MkfUpdate u) noexcept { return static_cast<std::size_t>(u); }
+
+constexpr MkfSensor imu_sensor(std::size_t i) noexcept { return i == 0 ? MkfSensor::kImu1 : MkfSensor::kImu2; }
+constexpr MkfSensor wheel_sensor(std::size_t i) noexcept {
+  return static_cast<MkfSensor>(static_cast<std::size_t>(MkfSensor::kWheelFL) + i);
+}
+constexpr MkfSensor velocity_sensor(std::size_t i) noexcept { return i == 0 ? MkfSensor::kOptical : MkfSensor::kGnss; }
+
+/// SR(T) with the force ratio clamped to the map's limit, for sigma points near the grip limit.
+double slip_ratio_clamped(const SlipMapConfig& c, double torque_nm, double radius_m, double fz_n) noexcept {
+  const double limit = c.max_force_ratio * c.mf_d * fz_n * radius_m;
+  const double t = std::fmin(std::fmax(torque_nm, -limit), limit);
+  return slip_ratio_from_torque(c, t, radius_m, fz_n);
+}
+
+template <class T>
+SensorHealth age_health(const Held<T>& h, TimeNs limit_ns) noexcept {
+  if (!h.valid()) {
+    return SensorHealth::kNever;
+  }
+  return h.age_ns > limit_ns ? SensorHealth::kStale : SensorHealth::kOk;
+}
+
+}  // namespace
+
+GeometryError validate(const VehicleGeometry& g) noexcept {
+  for (const Vec2& p : g.wheel_m) {
+    if (!std::isfinite(p.x) || !std::isfinite(p.y)) {
+      return GeometryError::kNonFinite;
+    }
+  }
+  for (const Vec2& p : g.imu_m) {
+    if (!std::isfinite(p.x) || !std::isfinite(p.y)) {
+      return GeometryError::kNonFinite;
+    }
+  }
+  for (const Vec2& p : g.velocity_sensor_m) {
+    if (!std::isfinite(p.x) || !std::isfinite(p.y)) {
+      return GeometryError::kNonFinite;
+    }
+  }
+  for (const double r : g.wheel_radius_m) {
+    if (!std::isfinite(r)) {
+      return GeometryError::kNonFinite;
+    }
+    if (!(r > 0.05 && r < 1.0)) {
+      return GeometryError::kBadRadius;
+    }
+  }
+  const auto& w = g.wheel_m;
+  const bool corners =
+      w[0].x > w[2].x && w[0].x > w[3].x && w[1].x > w[2].x && w[1].x > w[3].x && w[0].y > w[1].y && w[2].y > w[3].y;
+  return corners ? GeometryError::kNone : GeometryError::kWheelsNotAtCorners;
+}
+
+MixedKalmanFilter::MixedKalmanFilter(const MkfConfig& config, const VehicleGeometry& geometry) noexcept
+    : cfg_{config}, geo_{geometry} {
+  reset();
+}
+
+void MixedKalmanFilter::reset() noexcept {
+  init_state();
+  last_t_ns_ = 0;
+  have_time_ = false;
+  prev_r_ = 0.0;
+  rdot_ = 0.0;
+  health_ = {};
+  last_imu_ = {};
+  imu_repeats_ = {};
+  wheel_gated_run_ = 0;
+  cal_state_ = cfg_.bias.enabled ? CalibrationState::kWaiting : CalibrationState::kSkipped;
+  cal_start_ns_ = 0;
+  cal_started_ = false;
+  cal_moving_run_ = 0;
+  cal_sum_ = {};
+  cal_n_ = {};
+  bias_ = {};
+  stats_ = {};
+  info_ = {};
+  est_ = {};
+  est_.calibration = cal_state_;
+}
+
+void MixedKalmanFilter::init_state() noexcept {
+  x_.setZero();
+  P_.setZero();
+  P_(kVx, kVx) = cfg_.init_vel_m_s * cfg_.init_vel_m_s;
+  P_(kVy, kVy) = P_(kVx, kVx);
+  P_(kR, kR) = cfg_.init_yaw_rate_rad_s * cfg_.init_yaw_rate_rad_s;
+  P_(kAx, kAx) = cfg_.init_accel_m_s2 * cfg_.init_accel_m_s2;
+  P_(kAy, kAy) = P_(kAx, kAx);
+}
+
+void MixedKalmanFilter::step(const ZohFrame& f) noexcept {
+  info_ = MkfStepInfo{};
+  info_.slip_ratio.fill(std::numeric_limits<double>::quiet_NaN());
+  ++stats_.steps;
+  update_health(f);
+
+  double dt = 0.0;
+  if (!have_time_) {
+    have_time_ = true;
+    last_t_ns_ = f.t_ns;
+  } else {
+    const TimeNs dt_ns = f.t_ns - last_t_ns_;
+    if (dt_ns <= 0) {
+      ++stats_.time_gaps;
+    } else {
+      last_t_ns_ = f.t_ns;
+      dt = static_cast<double>(dt_ns) * kNsToS;
+      if (dt > cfg_.max_dt_s) {
+        ++stats_.time_gaps;
+        dt = cfg_.max_dt_s;
+      }
+    }
+  }
+  if (dt > 0.0) {
+    predict(dt);
+  }
+
+  if (cal_state_ == CalibrationState::kWaiting) {
+    calibrate(f);
+  }
+  if (cal_state_ == CalibrationState::kWaiting) {
+    if (standstill(f)) {
+      update_standstill();
+    }
+  } else {
+    for (std::size_t i = 0; i < kNumImus; ++i) {
+      update_imu(f, i);
+    }
+  }
+  update_wheels(f);
+  if (cfg_.mode == MkfMode::kReference) {
+    for (std::size_t i = 0; i < kNumVelocitySources; ++i) {
+      update_velocity_sensor(f, i);
+    }
+  }
+  bound_covariance();
+
+  if (dt > 0.0) {
+    const double raw = (x_(kR) - prev_r_) / dt;
+    const double alpha = dt / (cfg_.yaw_acc_filter_s + dt);
+    rdot_ += alpha * (raw - rdot_);
+  }
+  prev_r_ = x_(kR);
+  publish(f.t_ns);
+}
+
+void MixedKalmanFilter::update_health(const ZohFrame& f) noexcept {
+  auto set = [this](MkfSensor s, SensorHealth h) noexcept {
+    SensorHealth& cur = health_[sensor_index(s)];
+    if (h != cur) {
+      if (h == SensorHealth::kStale) {
+        ++stats_.stale_events;
+      } else if (h == SensorHealth::kFrozen) {
+        ++stats_.frozen_events;
+      }
+    }
+    cur = h;
+  };
+  for (std::size_t i = 0; i < kNumImus; ++i) {
+    const Held<ImuReading>& h = f.imu[i];
+    SensorHealth s = age_health(h, cfg_.staleness.imu_ns[i]);
+    if (s == SensorHealth::kOk && h.fresh()) {
+      const ImuReading& v = h.value;
+      const ImuReading& last = last_imu_[i];
+      // Bitwise-identical readings: a real, noisy sensor practically never repeats all three values.
+      const bool same = v.ax_m_s2 == last.ax_m_s2 && v.ay_m_s2 == last.ay_m_s2 &&  // NOLINT
+                        v.yaw_rate_rad_s == last.yaw_rate_rad_s;
+      imu_repeats_[i] = same ? imu_repeats_[i] + 1 : 0;
+      last_imu_[i] = v;
+    }
+    if (s == SensorHealth::kOk && cfg_.imu_freeze_repeats > 0 && imu_repeats_[i] >= cfg_.imu_freeze_repeats) {
+      s = SensorHealth::kFrozen;
+    }
+    set(imu_sensor(i), s);
+  }
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    set(wheel_sensor(i), age_health(f.wheel[i], cfg_.staleness.wheel_ns));
+  }
+  set(MkfSensor::kSteering, age_health(f.steering, cfg_.staleness.steering_ns));
+  for (std::size_t i = 0; i < kNumVelocitySources; ++i) {
+    set(velocity_sensor(i), age_health(f.velocity[i], cfg_.staleness.velocity_ns[i]));
+  }
+}
+
+bool MixedKalmanFilter::standstill(const ZohFrame& f) const noexcept {
+  int healthy_wheels = 0;
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    if (!healthy(wheel_sensor(i))) {
+      continue;
+    }
+    const double w = f.wheel[i].value.omega_rad_s;
+    if (!(std::fabs(w) <= cfg_.bias.standstill_omega_rad_s)) {
+      return false;  // moving, or a non-finite reading
+    }
+    ++healthy_wheels;
+  }
+  return healthy_wheels >= 2;
+}
+
+void MixedKalmanFilter::calibrate(const ZohFrame& f) noexcept {
+  bool moving = false;
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    if (healthy(wheel_sensor(i)) && std::fabs(f.wheel[i].value.omega_rad_s) > cfg_.bias.standstill_omega_rad_s) {
+      moving = true;
+    }
+  }
+  cal_moving_run_ = moving ? cal_moving_run_ + 1 : 0;
+  const bool still = !moving && standstill(f);
+  if (still) {
+    if (!cal_started_) {
+      cal_started_ = true;
+      cal_start_ns_ = f.t_ns;
+    }
+    for (std::size_t i = 0; i < kNumImus; ++i) {
+      const Held<ImuReading>& h = f.imu[i];
+      if (!h.fresh() || !healthy(imu_sensor(i))) {
+        continue;
+      }
+      const ImuReading& v = h.value;
+      // The negated comparisons also reject NaN/Inf readings.
+      if (!(std::fabs(v.yaw_rate_rad_s) <= cfg_.bias.max_gyro_rad_s) ||
+          !(std::fabs(v.ax_m_s2) <= cfg_.bias.max_accel_m_s2) || !(std::fabs(v.ay_m_s2) <= cfg_.bias.max_accel_m_s2)) {
+        continue;
+      }
+      cal_sum_[i][0] += v.ax_m_s2;
+      cal_sum_[i][1] += v.ay_m_s2;
+      cal_sum_[i][2] += v.yaw_rate_rad_s;
+      ++cal_n_[i];
+    }
+  }
+  const bool window_done = cal_started_ && f.t_ns - cal_start_ns_ >= cfg_.bias.window_ns;
+  const bool moved_off = cal_moving_run_ >= cfg_.bias.moving_steps;
+  if (!(window_done || moved_off)) {
+    return;
+  }
+  for (std::size_t i = 0; i < kNumImus; ++i) {
+    if (cal_n_[i] >= cfg_.bias.min_samples && cal_n_[i] > 0) {
+      const double n = static_cast<double>(cal_n_[i]);
+      bias_[i] = ImuBias{cal_sum_[i][0] / n, cal_sum_[i][1] / n, cal_sum_[i][2] / n, true};
+    }
+  }
+  cal_state_ = CalibrationState::kDone;
+}
+
+void MixedKalmanFilter::predict(double dt) noexcept {
+  const Covariance F = propagation_jacobian(x_, dt);
+  x_ = propagate(x_, dt);
+  P_ = F * P_ * F.transpose() + process_noise(cfg_.process, dt);
+  symmetrize<kStateDim>(P_);
+}
+
+void MixedKalmanFilter::record(MkfUpdate u, const UpdateResult& r) noexcept {
+  const std::size_t k = update_index(u);
+  info_.attempted[k] = true;
+  info_.nis[k] = r.nis;
+  info_.applied[k] = r.applied();
+  UpdateStats& s = stats_.update[k];
+  switch (r.outcome) {
+    case UpdateOutcome::kApplied:
+      ++s.applied;
+      break;
+    case UpdateOutcome::kGated:
+      ++s.gated;
+      break;
+    case UpdateOutcome::kSingular:
+      ++s.singular;
+      break;
+  }
+}
+
+void MixedKalmanFilter::update_standstill() noexcept {
+  Mat<3, kStateDim> H = Mat<3, kStateDim>::Zero();
+  H(0, kR) = 1.0;
+  H(1, kAx) = 1.0;
+  H(2, kAy) = 1.0;
+  const Vec<3> z = Vec<3>::Zero();
+  Mat<3, 3> R = Mat<3, 3>::Zero();
+  R(0, 0) = cfg_.imu[0].gyro_rad_s * cfg_.imu[0].gyro_rad_s;
+  R(1, 1) = cfg_.imu[0].accel_m_s2 * cfg_.imu[0].accel_m_s2;
+  R(2, 2) = R(1, 1);
+  record(MkfUpdate::kStandstill, kf_update<kStateDim, 3>(x_, P_, H, z, R, 0.0));
+}
+
+void MixedKalmanFilter::update_imu(const ZohFrame& f, std::size_t i) noexcept {
+  const Held<ImuReading>& h = f.imu[i];
+  if (!h.fresh()) {
+    return;
+  }
+  const MkfUpdate yaw = i == 0 ? MkfUpdate::kImu1Yaw : MkfUpdate::kImu2Yaw;
+  const MkfUpdate acc = i == 0 ? MkfUpdate::kImu1Accel : MkfUpdate::kImu2Accel;
+  if (!healthy(imu_sensor(i))) {
+    ++stats_.update[update_index(yaw)].skipped_unhealthy;
+    ++stats_.update[update_index(acc)].skipped_unhealthy;
+    return;
+  }
+  const ImuBias& b = bias_[i];
+  const MkfImuNoise& n = cfg_.imu[i];
+  {
+    Mat<1, kStateDim> H = Mat<1, kStateDim>::Zero();
+    H(0, kR) = 1.0;
+    Vec<1> z;
+    z << h.value.yaw_rate_rad_s - b.yaw_rate_rad_s;
+    Mat<1, 1> R;
+    R << n.gyro_rad_s * n.gyro_rad_s;
+    record(yaw, kf_update<kStateDim, 1>(x_, P_, H, z, R, cfg_.gate_1dof));
+  }
+  {
+    // Lever arm: the accelerometer at p reads a + rdot x p + r x (r x p); remove the rotational
+    // terms with the current yaw-rate and yaw-acceleration estimates, keeping the update linear.
+    const Vec2& p = geo_.imu_m[i];
+    const Vec<2> rot = accel_at_point(0.0, 0.0, x_(kR), rdot_, p);
+    Mat<2, kStateDim> H = Mat<2, kStateDim>::Zero();
+    H(0, kAx) = 1.0;
+    H(1, kAy) = 1.0;
+    Vec<2> z;
+    z << h.value.ax_m_s2 - b.ax_m_s2 - rot(0), h.value.ay_m_s2 - b.ay_m_s2 - rot(1);
+    const Mat<2, 2> R = Mat<2, 2>::Identity() * (n.accel_m_s2 * n.accel_m_s2);
+    record(acc, kf_update<kStateDim, 2>(x_, P_, H, z, R, cfg_.gate_2dof));
+  }
+}
+
+void MixedKalmanFilter::update_wheels(const ZohFrame& f) noexcept {
+  bool any_fresh = false;
+  for (const Held<WheelReading>& w : f.wheel) {
+    any_fresh = any_fresh || w.fresh();
+  }
+  if (!any_fresh) {
+    return;
+  }
+  const bool steering_ok = healthy(MkfSensor::kSteering);
+  const double delta = steering_ok ? f.steering.value.delta_rad : 0.0;
+  const std::array<double, kNumWheels> fz =
+      wheel_loads(cfg_.slip, geo_.lf_m(), geo_.lr_m(), geo_.track_m(), x_(kVx), x_(kAx), x_(kAy));
+
+  int best = -1;
+  bool any_healthy = false;
+  double best_abs = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    if (!healthy(wheel_sensor(i)) || (is_front(i) && !steering_ok)) {
+      continue;
+    }
+    any_healthy = true;
+    const double sr = slip_ratio_from_torque(cfg_.slip, f.wheel[i].value.torque_nm, geo_.wheel_radius_m[i], fz[i]);
+    info_.slip_ratio[i] = sr;
+    if (!f.wheel[i].fresh() || std::isnan(sr)) {
+      continue;
+    }
+    if (std::fabs(sr) < best_abs) {
+      best_abs = std::fabs(sr);
+      best = static_cast<int>(i);
+    }
+  }
+  if (!any_healthy) {
+    ++stats_.update[update_index(MkfUpdate::kWheel)].skipped_unhealthy;
+    return;
+  }
+  if (best < 0 || best_abs > cfg_.slip.max_abs_slip) {
+    ++stats_.wheel_none_usable;
+    return;
+  }
+  const auto w = static_cast<std::size_t>(best);
+  const Vec2 p = geo_.wheel_m[w];
+  const double radius = geo_.wheel_radius_m[w];
+  const double d0 = is_front(w) ? delta : 0.0;
+  const double omega0 = f.wheel[w].value.omega_rad_s;
+  const double torque0 = f.wheel[w].value.torque_nm;
+  const double load = fz[w];
+  const MkfWheelNoise& wn = cfg_.wheel;
+  const SlipMapConfig& sc = cfg_.slip;
+
+  info_.wheel_used = best;
+  info_.wheel_velocity_cog =
+      move_to_cog(wheel_velocity(d0, omega0, radius, best_abs * (info_.slip_ratio[w] < 0.0 ? -1.0 : 1.0)), x_(kR), p);
+
+  // Non-additive noise of the wheel's sensors [omega, delta, T], propagated through the
+  // measurement by the unscented transform; a rear wheel's angle is exactly 0.
+  Mat<3, 3> Qn = Mat<3, 3>::Zero();
+  Qn(0, 0) = wn.omega_rad_s * wn.omega_rad_s;
+  Qn(1, 1) = is_front(w) ? wn.delta_rad * wn.delta_rad : 1e-12;
+  Qn(2, 2) = wn.torque_nm * wn.torque_nm;
+  Mat<2, 2> R = Mat<2, 2>::Zero();
+  R(0, 0) = wn.long_m_s * wn.long_m_s;
+  R(1, 1) = wn.lat_m_s * wn.lat_m_s;
+  // Implicit measurement 0 = v - v_wheel,cog(sensors + n, r): the wheel's velocity moved to the CoG
+  // with the yaw rate of each sigma point, compared with the state's CoG velocity.
+  auto h = [&](const State& xs, const Vec<3>& n) noexcept -> Vec<2> {
+    const double sr = slip_ratio_clamped(sc, torque0 + n(2), radius, load);
+    const Vec<2> u = wheel_velocity(d0 + n(1), omega0 + n(0), radius, sr);
+    return xs.head<2>() - move_to_cog(u, xs(kR), p);
+  };
+  double gate = cfg_.gate_2dof;
+  if (cfg_.wheel_reacquire_after > 0 && wheel_gated_run_ >= cfg_.wheel_reacquire_after) {
+    gate = 0.0;
+    ++stats_.wheel_reacquired;
+  }
+  const UpdateResult r = ukf_update<kStateDim, 3, 2>(x_, P_, Qn, Vec<2>::Zero(), R, h, UnscentedParams{}, gate);
+  wheel_gated_run_ = r.outcome == UpdateOutcome::kGated ? wheel_gated_run_ + 1 : 0;
+  record(MkfUpdate::kWheel, r);
+}
+
+void MixedKalmanFilter::update_velocity_sensor(const ZohFrame& f, std::size_t i) noexcept {
+  const Held<VelocityReading>& h = f.velocity[i];
+  if (!h.fresh()) {
+    return;
+  }
+  const MkfUpdate u = i == 0 ? MkfUpdate::kOptical : MkfUpdate::kGnss;
+  if (!healthy(velocity_sensor(i))) {
+    ++stats_.update[update_index(u)].skipped_unhealthy;
+    return;
+  }
+  // The sensor at p measures v + r x p = [vx - r py, vy + r px]: linear in the state.
+  const Vec2& p = geo_.velocity_sensor_m[i];
+  Mat<2, kStateDim> H = Mat<2, kStateDim>::Zero();
+  H(0, kVx) = 1.0;
+  H(0, kR) = -p.y;
+  H(1, kVy) = 1.0;
+  H(1, kR) = p.x;
+  Vec<2> z;
+  z << h.value.vx_m_s, h.value.vy_m_s;
+  const double s = cfg_.velocity_sensor_m_s[i];
+  const Mat<2, 2> R = Mat<2, 2>::Identity() * (s * s);
+  record(u, kf_update<kStateDim, 2>(x_, P_, H, z, R, cfg_.gate_2dof));
+}
+
+void MixedKalmanFilter::bound_covariance() noexcept {
+  if (!x_.allFinite() || !P_.allFinite()) {
+    ++stats_.resets;
+    init_state();
+    return;
+  }
+  symmetrize<kStateDim>(P_);
+  for (int i = 0; i < kStateDim; ++i) {
+    const double v = P_(i, i);
+    const double vmax = cfg_.max_variance[static_cast<std::size_t>(i)];
+    if (v > vmax) {
+      // Scale row and column i: D P D with D diagonal keeps P positive semi-definite.
+      const double s = std::sqrt(vmax / v);
+      P_.row(i) *= s;
+      P_.col(i) *= s;
+      ++stats_.covariance_clamps;
+    } else if (v < cfg_.min_variance) {
+      P_(i, i) = cfg_.min_variance;  // adding to the diagonal keeps it positive semi-definite
+      ++stats_.covariance_clamps;
+    }
+  }
+}
+
+void MixedKalmanFilter::publish(TimeNs t) noexcept {
+  est_.t_ns = t;
+  est_.vx_m_s = x_(kVx);
+  est_.vy_m_s = x_(kVy);
+  est_.yaw_rate_rad_s = x_(kR);
+  est_.ax_m_s2 = x_(kAx);
+  est_.ay_m_s2 = x_(kAy);
+  for (int i = 0; i < kStateDim; ++i) {
+    est_.std_dev[static_cast<std::size_t>(i)] = std::sqrt(std::fmax(P_(i, i), 0.0));
+  }
+  est_.initialised = have_time_;
+  est_.calibration = cal_state_;
+}
+
+}  // namespace velest::estimation

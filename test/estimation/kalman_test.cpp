@@ -1,0 +1,197 @@
+// The generic KF and UKF updates: closed forms, the UKF's reduction to the KF
+// on linear measurements, the UKF's moments against Monte Carlo, gating.
+#include "velest/estimation/kalman.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+namespace ve = velest::estimation;
+using ve::Mat;
+using ve::Vec;
+
+namespace {
+
+Mat<4, 4> random_spd(std::mt19937& rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  Mat<4, 4> A;
+  for (int i = 0; i < 16; ++i) {
+    A(i) = n(rng);
+  }
+  return A * A.transpose() + 0.5 * Mat<4, 4>::Identity();
+}
+
+}  // namespace
+
+TEST(KfUpdate, MatchesClosedFormScalarCase) {
+  Vec<1> x;
+  x << 1.0;
+  Mat<1, 1> P;
+  P << 4.0;
+  Mat<1, 1> H;
+  H << 1.0;
+  Vec<1> z;
+  z << 3.0;
+  Mat<1, 1> R;
+  R << 1.0;
+  const ve::UpdateResult r = ve::kf_update<1, 1>(x, P, H, z, R, 0.0);
+  ASSERT_TRUE(r.applied());
+  EXPECT_NEAR(x(0), 1.0 + 4.0 / 5.0 * 2.0, 1e-12);
+  EXPECT_NEAR(P(0, 0), 4.0 * 1.0 / 5.0, 1e-12);
+  EXPECT_NEAR(r.nis, 4.0 / 5.0, 1e-12);
+}
+
+TEST(UkfUpdate, ReducesToKfOnLinearMeasurement) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    Vec<4> x0;
+    Mat<2, 4> H;
+    Vec<2> z;
+    for (int i = 0; i < 4; ++i) {
+      x0(i) = n(rng);
+    }
+    for (int i = 0; i < 8; ++i) {
+      H(i) = n(rng);
+    }
+    z << n(rng), n(rng);
+    const Mat<4, 4> P0 = random_spd(rng);
+    Mat<2, 2> R;
+    R << 0.5, 0.1, 0.1, 0.3;
+
+    Vec<4> xk = x0;
+    Mat<4, 4> Pk = P0;
+    ASSERT_TRUE((ve::kf_update<4, 2>(xk, Pk, H, z, R, 0.0).applied()));
+
+    Vec<4> xu = x0;
+    Mat<4, 4> Pu = P0;
+    const Mat<0, 0> Q0;
+    auto h = [&H](const Vec<4>& xs, const Vec<0>&) noexcept -> Vec<2> { return H * xs; };
+    for (const double alpha : {1.0, 0.5, 1e-3}) {
+      xu = x0;
+      Pu = P0;
+      const ve::UpdateResult r =
+          ve::ukf_update<4, 0, 2>(xu, Pu, Q0, z, R, h, ve::UnscentedParams{alpha, 2.0, 0.0}, 0.0);
+      ASSERT_TRUE(r.applied());
+      EXPECT_LT((xu - xk).norm(), 1e-8 * (1.0 + xk.norm())) << "alpha " << alpha;
+      EXPECT_LT((Pu - Pk).norm(), 1e-8 * (1.0 + Pk.norm())) << "alpha " << alpha;
+    }
+
+    // Noise entering linearly, z = H x + G n: the UKF equals a KF with R + G Qn G'.
+    Mat<2, 3> G;
+    for (int i = 0; i < 6; ++i) {
+      G(i) = n(rng);
+    }
+    Mat<3, 3> Qn = Mat<3, 3>::Identity() * 0.2;
+    Qn(0, 1) = Qn(1, 0) = 0.05;
+    auto hn = [&H, &G](const Vec<4>& xs, const Vec<3>& ns) noexcept -> Vec<2> { return H * xs + G * ns; };
+    xu = x0;
+    Pu = P0;
+    ASSERT_TRUE((ve::ukf_update<4, 3, 2>(xu, Pu, Qn, z, R, hn, ve::UnscentedParams{}, 0.0).applied()));
+    xk = x0;
+    Pk = P0;
+    const Mat<2, 2> Rg = R + G * Qn * G.transpose();
+    ASSERT_TRUE((ve::kf_update<4, 2>(xk, Pk, H, z, Rg, 0.0).applied()));
+    EXPECT_LT((xu - xk).norm(), 1e-8 * (1.0 + xk.norm()));
+    EXPECT_LT((Pu - Pk).norm(), 1e-8 * (1.0 + Pk.norm()));
+  }
+}
+
+TEST(UkfUpdate, InnovationMomentsMatchMonteCarloOnNonlinearMeasurement) {
+  // h(x, n) = [x0 cos(x1 + n0), x0 sin(x1 + n0)] * (1 + n1): the shape of the wheel measurement.
+  Vec<2> x;
+  x << 10.0, 0.3;
+  Mat<2, 2> P;
+  P << 0.04, 0.001, 0.001, 0.0025;
+  Mat<2, 2> Qn = Mat<2, 2>::Zero();
+  Qn(0, 0) = 0.01 * 0.01;
+  Qn(1, 1) = 0.02 * 0.02;
+  auto h = [](const Vec<2>& xs, const Vec<2>& ns) noexcept -> Vec<2> {
+    Vec<2> y;
+    y << xs(0) * std::cos(xs(1) + ns(0)) * (1.0 + ns(1)), xs(0) * std::sin(xs(1) + ns(0)) * (1.0 + ns(1));
+    return y;
+  };
+  // Monte Carlo moments of y.
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const Eigen::LLT<Mat<2, 2>> L(P);
+  const Mat<2, 2> Lm = L.matrixL();
+  constexpr int kN = 400000;
+  Vec<2> mean = Vec<2>::Zero();
+  Mat<2, 2> cov = Mat<2, 2>::Zero();
+  Mat<2, 2> cross = Mat<2, 2>::Zero();
+  std::vector<Vec<2>> ys(kN), xs(kN);
+  for (int i = 0; i < kN; ++i) {
+    Vec<2> e;
+    e << n(rng), n(rng);
+    xs[static_cast<std::size_t>(i)] = x + Lm * e;
+    Vec<2> ns;
+    ns << 0.01 * n(rng), 0.02 * n(rng);
+    ys[static_cast<std::size_t>(i)] = h(xs[static_cast<std::size_t>(i)], ns);
+    mean += ys[static_cast<std::size_t>(i)];
+  }
+  mean /= kN;
+  for (int i = 0; i < kN; ++i) {
+    const Vec<2> dy = ys[static_cast<std::size_t>(i)] - mean;
+    cov += dy * dy.transpose();
+    cross += (xs[static_cast<std::size_t>(i)] - x) * dy.transpose();
+  }
+  cov /= kN;
+  cross /= kN;
+  // The UKF's gain and posterior from those moments: K = Pxy Pyy^-1 (R = small).
+  Mat<2, 2> R = Mat<2, 2>::Identity() * 1e-4;
+  const Mat<2, 2> S = cov + R;
+  const Mat<2, 2> K = S.llt().solve(cross.transpose()).transpose();
+  Vec<2> z;
+  z << 9.7, 3.4;
+  const Vec<2> x_mc = x + K * (z - mean);
+  const Mat<2, 2> P_mc = P - K * S * K.transpose();
+
+  Vec<2> xu = x;
+  Mat<2, 2> Pu = P;
+  ASSERT_TRUE((ve::ukf_update<2, 2, 2>(xu, Pu, Qn, z, R, h, ve::UnscentedParams{}, 0.0).applied()));
+  EXPECT_NEAR(xu(0), x_mc(0), 0.01);
+  EXPECT_NEAR(xu(1), x_mc(1), 0.002);
+  EXPECT_NEAR(Pu(0, 0), P_mc(0, 0), 0.05 * P_mc(0, 0));
+  EXPECT_NEAR(Pu(1, 1), P_mc(1, 1), 0.05 * P_mc(1, 1) + 1e-7);
+}
+
+TEST(Gating, RejectsOutlierWithoutTouchingState) {
+  Vec<2> x;
+  x << 1.0, 2.0;
+  Mat<2, 2> P = Mat<2, 2>::Identity() * 0.01;
+  Mat<1, 2> H;
+  H << 1.0, 0.0;
+  Vec<1> z;
+  z << 5.0;
+  Mat<1, 1> R;
+  R << 0.01;
+  const Vec<2> x0 = x;
+  const Mat<2, 2> P0 = P;
+  const ve::UpdateResult r = ve::kf_update<2, 1>(x, P, H, z, R, ve::kChi2_999_1dof);
+  EXPECT_EQ(r.outcome, ve::UpdateOutcome::kGated);
+  EXPECT_NEAR(r.nis, 16.0 / 0.02, 1e-9);
+  EXPECT_EQ(x, x0);
+  EXPECT_EQ(P, P0);
+
+  auto h = [](const Vec<2>& xs, const Vec<0>&) noexcept -> Vec<1> { return xs.head<1>(); };
+  const ve::UpdateResult u =
+      ve::ukf_update<2, 0, 1>(x, P, Mat<0, 0>{}, z, R, h, ve::UnscentedParams{}, ve::kChi2_999_1dof);
+  EXPECT_EQ(u.outcome, ve::UpdateOutcome::kGated);
+  EXPECT_EQ(x, x0);
+}
+
+TEST(KfUpdate, NonFiniteMeasurementIsRefused) {
+  Vec<2> x = Vec<2>::Zero();
+  Mat<2, 2> P = Mat<2, 2>::Identity();
+  Mat<1, 2> H;
+  H << 1.0, 0.0;
+  Vec<1> z;
+  z << std::nan("");
+  Mat<1, 1> R;
+  R << 1.0;
+  EXPECT_EQ((ve::kf_update<2, 1>(x, P, H, z, R, 0.0).outcome), ve::UpdateOutcome::kSingular);
+  EXPECT_TRUE(x.allFinite());
+  EXPECT_TRUE(P.allFinite());
+}

@@ -1,0 +1,242 @@
+// The Mixed Kalman Filter on synthetic drives whose true state is known.
+#include "velest/estimation/mkf.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "synthetic_drive.hpp"
+#include "velest/platform/alloc_counter.hpp"
+
+namespace ve = velest::estimation;
+namespace vt = velest::estimation::test;
+
+namespace {
+
+ve::MkfConfig config(ve::MkfMode mode) {
+  ve::MkfConfig c;
+  c.mode = mode;
+  return c;
+}
+
+vt::Rmse run(const vt::SyntheticConfig& sc, const ve::MkfConfig& mc, double t0_s,
+             ve::MixedKalmanFilter* out = nullptr) {
+  const vt::SyntheticDrive d = vt::make_drive(sc);
+  ve::MixedKalmanFilter mkf(mc, ve::VehicleGeometry{});
+  const std::vector<ve::MkfEstimate> e = vt::run_filter(d, mkf);
+  if (out != nullptr) {
+    *out = mkf;
+  }
+  return vt::rmse(d, e, t0_s);
+}
+
+}  // namespace
+
+TEST(Mkf, BaselineTracksANoSlipDrive) {
+  vt::SyntheticConfig sc;
+  ve::MixedKalmanFilter mkf(config(ve::MkfMode::kBaseline), ve::VehicleGeometry{});
+  const vt::Rmse e = run(sc, config(ve::MkfMode::kBaseline), 2.5, &mkf);
+  EXPECT_LT(e.vx, 0.15);
+  EXPECT_LT(e.vy, 0.15);
+  EXPECT_LT(e.r, 0.01);
+  EXPECT_LT(e.ax, 0.3);
+  EXPECT_LT(e.ay, 0.3);
+  EXPECT_GT(mkf.stats().update[static_cast<std::size_t>(ve::MkfUpdate::kWheel)].applied, 1000U);
+  EXPECT_EQ(mkf.stats().resets, 0U);
+}
+
+TEST(Mkf, ReferenceModeFollowsSideslipThatTheBaselineMisses) {
+  vt::SyntheticConfig sc;
+  sc.rear_slip_rad = 0.06;  // the rear axle slides: its lateral velocity is 0.06 * r * vx
+  const vt::Rmse base = run(sc, config(ve::MkfMode::kBaseline), 2.5);
+  const vt::Rmse ref = run(sc, config(ve::MkfMode::kReference), 2.5);
+  EXPECT_LT(ref.vy, 0.08);
+  EXPECT_LT(ref.vx, 0.08);
+  EXPECT_GT(base.vy, 2.0 * ref.vy);  // the wheel measurement assumes the wheels roll along their heading
+}
+
+TEST(Mkf, StandstillBiasCalibration) {
+  vt::SyntheticConfig sc;
+  sc.duration_s = 4.0;
+  const vt::SyntheticDrive d = vt::make_drive(sc);
+  ve::MixedKalmanFilter mkf(config(ve::MkfMode::kBaseline), ve::VehicleGeometry{});
+  const std::vector<ve::MkfEstimate> e = vt::run_filter(d, mkf);
+  EXPECT_EQ(e.front().calibration, ve::CalibrationState::kWaiting);
+  EXPECT_EQ(e.back().calibration, ve::CalibrationState::kDone);
+  for (std::size_t i = 0; i < ve::kNumImus; ++i) {
+    const ve::ImuBias& b = mkf.bias(static_cast<ve::ImuId>(i));
+    ASSERT_TRUE(b.calibrated);
+    EXPECT_NEAR(b.ax_m_s2, sc.bias[i].ax_m_s2, 0.03) << i;
+    EXPECT_NEAR(b.ay_m_s2, sc.bias[i].ay_m_s2, 0.03) << i;
+    EXPECT_NEAR(b.yaw_rate_rad_s, sc.bias[i].yaw_rate_rad_s, 0.001) << i;
+  }
+  // Without calibration the yaw-rate estimate carries the mean gyro bias.
+  ve::MkfConfig nocal = config(ve::MkfMode::kBaseline);
+  nocal.bias.enabled = false;
+  vt::SyntheticConfig sc2 = sc;
+  sc2.duration_s = 8.0;
+  const vt::Rmse with = run(sc2, config(ve::MkfMode::kBaseline), 1.5);
+  const vt::Rmse without = run(sc2, nocal, 1.5);
+  EXPECT_LT(with.r, 0.5 * without.r);
+}
+
+TEST(Mkf, CalibrationEndsWhenTheCarMovesOff) {
+  vt::SyntheticConfig sc;
+  sc.standstill_s = 0.2;  // shorter than min_samples of IMU2 allow: no bias for it
+  sc.duration_s = 3.0;
+  ve::MixedKalmanFilter mkf(config(ve::MkfMode::kBaseline), ve::VehicleGeometry{});
+  const std::vector<ve::MkfEstimate> e = vt::run_filter(vt::make_drive(sc), mkf);
+  EXPECT_EQ(e.back().calibration, ve::CalibrationState::kDone);
+  EXPECT_FALSE(mkf.bias(ve::ImuId::kImu2).calibrated);
+}
+
+TEST(Mkf, FrozenImuIsDetectedAndRejected) {
+  vt::SyntheticConfig clean;
+  clean.duration_s = 16.0;
+  vt::SyntheticConfig frozen = clean;
+  frozen.imu2_freeze_at_s = 9.0;  // IMU2 keeps sending its last (wrong) reading
+  frozen.imu2_frozen_offset_ay = 4.0;
+
+  ve::MixedKalmanFilter mkf(config(ve::MkfMode::kBaseline), ve::VehicleGeometry{});
+  const vt::Rmse good = run(clean, config(ve::MkfMode::kBaseline), 9.0);
+  const vt::Rmse detected = run(frozen, config(ve::MkfMode::kBaseline), 9.0, &mkf);
+  EXPECT_EQ(mkf.health(ve::MkfSensor::kImu2), ve::SensorHealth::kFrozen);
+  EXPECT_EQ(mkf.health(ve::MkfSensor::kImu1), ve::SensorHealth::kOk);
+  EXPECT_GE(mkf.stats().frozen_events, 1U);
+  EXPECT_GT(mkf.stats().update[static_cast<std::size_t>(ve::MkfUpdate::kImu2Accel)].skipped_unhealthy, 500U);
+  EXPECT_LT(detected.ay, good.ay + 0.05);
+  EXPECT_LT(detected.r, good.r + 0.005);
+
+  // The same drive with freeze detection and gating off: the frozen IMU corrupts the estimate.
+  ve::MkfConfig blind = config(ve::MkfMode::kBaseline);
+  blind.imu_freeze_repeats = 0;
+  blind.gate_1dof = 0.0;
+  blind.gate_2dof = 0.0;
+  const vt::Rmse corrupted = run(frozen, blind, 9.0);
+  EXPECT_GT(corrupted.ay, good.ay + 0.5);
+}
+
+TEST(Mkf, SilentImuIsStaleAndRejected) {
+  vt::SyntheticConfig sc;
+  sc.duration_s = 12.0;
+  sc.imu2_freeze_at_s = 8.0;
+  sc.imu2_freeze_stops = true;
+  ve::MixedKalmanFilter mkf(config(ve::MkfMode::kBaseline), ve::VehicleGeometry{});
+  const vt::Rmse e = run(sc, config(ve::MkfMode::kBaseline), 8.0, &mkf);
+  EXPECT_EQ(mkf.health(ve::MkfSensor::kImu2), ve::SensorHealth::kStale);
+  EXPECT_GE(mkf.stats().stale_events, 1U);
+  EXPECT_LT(e.ay, 0.3);
+}
+
+TEST(Mkf, NonFiniteInputsNeverReachTheState) {
+  vt::SyntheticConfig sc;
+  sc.duration_s = 10.0;
+  const vt::SyntheticDrive d = vt::make_drive(sc);
+  std::vector<ve::ZohFrame> frames;
+  ve::MixedKalmanFilter clean(config(ve::MkfMode::kReference), ve::VehicleGeometry{});
+  const std::vector<ve::MkfEstimate> ref = vt::run_filter(d, clean, &frames);
+
+  // Corrupt every 7th frame directly (the ZOH would already reject these; the filter must too).
+  ve::MixedKalmanFilter mkf(config(ve::MkfMode::kReference), ve::VehicleGeometry{});
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  double worst = 0.0;
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    ve::ZohFrame f = frames[k];
+    if (k % 7 == 3) {
+      switch ((k / 7) % 6) {
+        case 0:
+          f.imu[0].value.ay_m_s2 = nan;
+          break;
+        case 1:
+          f.imu[1].value.yaw_rate_rad_s = inf;
+          break;
+        case 2:
+          f.wheel[(k / 42) % 4].value.omega_rad_s = nan;
+          break;
+        case 3:
+          f.wheel[(k / 42) % 4].value.torque_nm = -inf;
+          break;
+        case 4:
+          f.steering.value.delta_rad = nan;
+          break;
+        default:
+          f.velocity[0].value.vx_m_s = nan;
+          break;
+      }
+    }
+    mkf.step(f);
+    ASSERT_TRUE(mkf.state().allFinite()) << k;
+    ASSERT_TRUE(mkf.covariance().allFinite()) << k;
+    worst = std::fmax(worst, std::fabs(mkf.estimate().vx_m_s - ref[k].vx_m_s));
+  }
+  EXPECT_EQ(mkf.stats().resets, 0U);
+  EXPECT_LT(worst, 0.3);
+}
+
+TEST(Mkf, CovarianceStaysSymmetricBoundedPositiveDefinite) {
+  vt::SyntheticConfig sc;
+  sc.duration_s = 12.0;
+  sc.rear_slip_rad = 0.08;
+  const vt::SyntheticDrive d = vt::make_drive(sc);
+  std::vector<ve::ZohFrame> frames;
+  ve::MixedKalmanFilter tmp(config(ve::MkfMode::kBaseline), ve::VehicleGeometry{});
+  (void)vt::run_filter(d, tmp, &frames);
+  ve::MixedKalmanFilter mkf(config(ve::MkfMode::kBaseline), ve::VehicleGeometry{});
+  for (const ve::ZohFrame& f : frames) {
+    mkf.step(f);
+    const ve::Covariance& P = mkf.covariance();
+    ASSERT_EQ(P, P.transpose());
+    ASSERT_EQ(Eigen::LLT<ve::Covariance>(P).info(), Eigen::Success);
+    for (int i = 0; i < ve::kStateDim; ++i) {
+      ASSERT_LE(P(i, i), mkf.config().max_variance[static_cast<std::size_t>(i)] * (1.0 + 1e-12));
+    }
+  }
+}
+
+TEST(Mkf, WheelUpdateUsesTheWheelWithSmallestSlip) {
+  vt::SyntheticConfig sc;
+  sc.duration_s = 6.0;
+  const vt::SyntheticDrive d = vt::make_drive(sc);
+  std::vector<ve::ZohFrame> frames;
+  ve::MixedKalmanFilter tmp(config(ve::MkfMode::kBaseline), ve::VehicleGeometry{});
+  (void)vt::run_filter(d, tmp, &frames);
+  ve::MixedKalmanFilter mkf(config(ve::MkfMode::kBaseline), ve::VehicleGeometry{});
+  int checked = 0;
+  for (ve::ZohFrame f : frames) {
+    // Load FL with a large drive torque: it must never be chosen while the others are usable.
+    f.wheel[0].value.torque_nm += 150.0;
+    mkf.step(f);
+    const ve::MkfStepInfo& s = mkf.last_step();
+    if (s.wheel_used >= 0) {
+      const double used = std::fabs(s.slip_ratio[static_cast<std::size_t>(s.wheel_used)]);
+      for (std::size_t i = 0; i < ve::kNumWheels; ++i) {
+        if (!std::isnan(s.slip_ratio[i]) && f.wheel[i].fresh()) {
+          EXPECT_LE(used, std::fabs(s.slip_ratio[i]));
+        }
+      }
+      EXPECT_NE(s.wheel_used, 0);
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 500);
+}
+
+TEST(Mkf, StepDoesNotAllocate) {
+  ASSERT_TRUE(velest::platform::alloc_counter_linked());
+  vt::SyntheticConfig sc;
+  sc.duration_s = 8.0;
+  sc.imu2_freeze_at_s = 6.0;
+  const vt::SyntheticDrive d = vt::make_drive(sc);
+  std::vector<ve::ZohFrame> frames;
+  ve::MixedKalmanFilter tmp(config(ve::MkfMode::kReference), ve::VehicleGeometry{});
+  (void)vt::run_filter(d, tmp, &frames);
+  ve::MixedKalmanFilter mkf(config(ve::MkfMode::kReference), ve::VehicleGeometry{});
+  velest::platform::AllocationCounter c;
+  for (const ve::ZohFrame& f : frames) {
+    mkf.step(f);
+  }
+  EXPECT_EQ(c.count(), 0U);
+  EXPECT_GT(mkf.stats().steps, 1000U);
+}
