@@ -17,3 +17,7 @@ if(NOT CMAKE_CROSSCOMPILING)
             --dbc ${PROJECT_SOURCE_DIR}/drivers/velest.dbc --out-dir ${PROJECT_SOURCE_DIR}/drivers)
   set_tests_properties(dbcgen_check PROPERTIES LABELS unit TIMEOUT 60)
 endif()
+
+velest_add_test(test_drivers_spsc_ring LABELS "unit;threads"
+  SOURCES spsc_ring_test.cpp
+  LIBS velest_drivers velest_alloc_counter)
