@@ -1,1 +1,2 @@
 velest_add_test(test_config_reader LABELS unit SOURCES config_reader_test.cpp LIBS velest_app)
+velest_add_test(test_frontend LABELS unit SOURCES frontend_test.cpp LIBS velest_app velest_alloc_counter)

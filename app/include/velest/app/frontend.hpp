@@ -1,0 +1,38 @@
+#pragma once
+/// @file
+/// From decoded CAN messages to the estimators' inputs. The ONE place where
+/// bus units become estimator units (motor rpm and motor torque become
+/// wheel-side rad/s and N m through the gear ratio): the app's 200 Hz loop,
+/// `velest replay` and the feature extraction for training (tools/features)
+/// all go through it, so training and deployment cannot disagree.
+
+#include "velest/app/car.hpp"
+#include "velest/drivers/velest_db.hpp"
+#include "velest/estimation/zoh.hpp"
+#include "velest/nn/features.hpp"
+#include "velest/platform/realtime.hpp"
+
+namespace velest::app {
+
+/// What a message was to the estimators.
+enum class InputKind : std::uint8_t { kSensor, kReference, kNotAnInput };
+
+class SensorFrontend {
+ public:
+  explicit SensorFrontend(const CarConfig& car) noexcept;
+
+  /// Converts `msg`, received at `t_ns`, and pushes it into `zoh`. Reference
+  /// velocity sensors are pushed too (the reference MKF uses them; the
+  /// baseline MKF and the network never read them).
+  VELEST_RT InputKind push(const drivers::Message& msg, estimation::TimeNs t_ns,
+                           estimation::ZeroOrderHold& zoh) noexcept;
+
+ private:
+  double rpm_to_wheel_rad_s_;
+  double motor_to_wheel_torque_;
+};
+
+/// Every network signal from a held frame; NaN where the sensor never reported.
+VELEST_RT void fill_signals(const estimation::ZohFrame& f, nn::SignalFrame& out) noexcept;
+
+}  // namespace velest::app

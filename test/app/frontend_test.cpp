@@ -1,0 +1,129 @@
+// The bus-to-estimator conversion: units, gear ratio, wheel order, and the
+// network's signal frame.
+#include "velest/app/frontend.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "velest/app/car.hpp"
+#include "velest/drivers/codec.hpp"
+#include "velest/platform/alloc_counter.hpp"
+
+namespace {
+
+using velest::app::CarConfig;
+using velest::app::InputKind;
+using velest::app::SensorFrontend;
+namespace drv = velest::drivers;
+namespace est = velest::estimation;
+namespace nn = velest::nn;
+
+CarConfig reference_car() {
+  auto r = velest::app::ConfigReader::from_file(velest::app::default_car_file());
+  CarConfig car = velest::app::read_car(r);
+  r.reject_unread({"vehicle"});
+  EXPECT_TRUE(r.ok()) << (r.errors().empty() ? "" : r.errors().front());
+  return car;
+}
+
+// Through the real codec, as on the bus: encode, decode, convert.
+drv::Message over_the_bus(const auto& msg) {
+  drv::Decoder dec;
+  const auto r = dec.decode(drv::encode(msg, 1));
+  EXPECT_TRUE(r.ok()) << drv::to_string(r.status);
+  return r.message;
+}
+
+}  // namespace
+
+TEST(CarConfig, ReferenceFileMatchesTheEstimatorDefaults) {
+  const CarConfig car = reference_car();
+  const est::VehicleGeometry defaults{};
+  for (std::size_t w = 0; w < est::kNumWheels; ++w) {
+    EXPECT_DOUBLE_EQ(car.geometry.wheel_m[w].x, defaults.wheel_m[w].x) << w;
+    EXPECT_DOUBLE_EQ(car.geometry.wheel_m[w].y, defaults.wheel_m[w].y) << w;
+    EXPECT_DOUBLE_EQ(car.geometry.wheel_radius_m[w], defaults.wheel_radius_m[w]) << w;
+  }
+  for (std::size_t i = 0; i < est::kNumImus; ++i) {
+    EXPECT_DOUBLE_EQ(car.geometry.imu_m[i].x, defaults.imu_m[i].x);
+    EXPECT_DOUBLE_EQ(car.geometry.imu_m[i].y, defaults.imu_m[i].y);
+  }
+  EXPECT_GT(car.gear_ratio, 1.0);
+}
+
+TEST(CarConfig, BadGeometryIsNamed) {
+  auto r = velest::app::ConfigReader::from_string(R"(
+[vehicle]
+name = "x"
+wheel_fl_m = [-0.765, 0.6]
+wheel_fr_m = [0.765, -0.6]
+wheel_rl_m = [0.765, 0.6]
+wheel_rr_m = [-0.765, -0.6]
+wheel_radius_m = [0.231, 0.231, 0.231]
+gear_ratio = 14.0
+imu1_m = [0.1, 0.0]
+imu2_m = [0.1, 0.0]
+optical_m = [1.0, 0.0]
+)",
+                                                  "car.toml");
+  (void)velest::app::read_car(r);
+  ASSERT_EQ(r.errors().size(), 2u);
+  EXPECT_NE(r.errors()[0].find("[vehicle].wheel_radius_m: expected an array of 4 numbers"), std::string::npos);
+  EXPECT_NE(r.errors()[1].find("[vehicle].gnss_m: missing"), std::string::npos);
+}
+
+TEST(SensorFrontend, ConvertsInverterUnitsThroughTheGearRatio) {
+  const CarConfig car = reference_car();
+  SensorFrontend fe{car};
+  est::ZeroOrderHold zoh;
+  drv::Inverter inv{};
+  inv.instance = 2;  // RL
+  inv.motor_speed_rpm = 12000.0F;
+  inv.motor_torque_nm = 10.5F;
+  EXPECT_EQ(fe.push(over_the_bus(inv), 1'000'000, zoh), InputKind::kSensor);
+  const auto& f = zoh.tick(5'000'000);
+  const auto& rl = f.wheel[est::index(est::Wheel::kRL)];
+  ASSERT_TRUE(rl.valid());
+  EXPECT_NEAR(rl.value.omega_rad_s, 12000.0 * 2.0 * std::numbers::pi / 60.0 / car.gear_ratio, 1e-9);
+  EXPECT_NEAR(rl.value.torque_nm, 10.5 * car.gear_ratio, 1e-4);
+  EXPECT_EQ(rl.age_ns, 4'000'000);
+  EXPECT_FALSE(f.wheel[est::index(est::Wheel::kFL)].valid());
+}
+
+TEST(SensorFrontend, ImusSteeringAndReferencesLandInTheirChannels) {
+  SensorFrontend fe{reference_car()};
+  est::ZeroOrderHold zoh;
+  EXPECT_EQ(fe.push(over_the_bus(drv::Imu1{1.5F, -2.25F, 0.5F}), 1, zoh), InputKind::kSensor);
+  EXPECT_EQ(fe.push(over_the_bus(drv::Imu2{-3.0F, 4.0F, -0.25F}), 2, zoh), InputKind::kSensor);
+  drv::Steering st{};
+  st.road_wheel_angle_rad = -0.2F;
+  EXPECT_EQ(fe.push(over_the_bus(st), 3, zoh), InputKind::kSensor);
+  drv::OpticalVelocity ov{};
+  ov.vx_mps = 12.5F;
+  ov.vy_mps = -0.75F;
+  EXPECT_EQ(fe.push(over_the_bus(ov), 4, zoh), InputKind::kReference);
+  const auto& f = zoh.tick(10);
+  EXPECT_NEAR(f.imu[0].value.ay_m_s2, -2.25, 1e-3);
+  EXPECT_NEAR(f.imu[1].value.ax_m_s2, -3.0, 1e-3);
+  EXPECT_NEAR(f.steering.value.delta_rad, -0.2, 1e-4);
+  EXPECT_NEAR(f.velocity[est::index(est::VelocitySource::kOptical)].value.vy_m_s, -0.75, 2e-3);
+
+  nn::SignalFrame s{};
+  velest::platform::AllocationCounter allocs;
+  velest::app::fill_signals(f, s);
+  EXPECT_EQ(allocs.count(), 0u);
+  EXPECT_NEAR(s[nn::index(nn::Signal::imu1_ax)], 1.5F, 1e-3F);
+  EXPECT_NEAR(s[nn::index(nn::Signal::imu2_yaw_rate)], -0.25F, 1e-3F);
+  EXPECT_NEAR(s[nn::index(nn::Signal::steering_angle)], -0.2F, 1e-4F);
+  EXPECT_TRUE(std::isnan(s[nn::index(nn::Signal::wheel_speed_fl)])) << "never received: NaN, not 0";
+  EXPECT_TRUE(std::isnan(s[nn::index(nn::Signal::torque_rr)]));
+}
+
+TEST(SensorFrontend, OwnOutputsAreNotInputs) {
+  SensorFrontend fe{reference_car()};
+  est::ZeroOrderHold zoh;
+  EXPECT_EQ(fe.push(drv::Message{}, 1, zoh), InputKind::kNotAnInput);
+  EXPECT_EQ(zoh.stats().accepted, 0u);
+}
