@@ -1,7 +1,11 @@
 // One time step of each GRU variant, batch 1 (the 200 Hz loop's work).
 #include <benchmark/benchmark.h>
 
+#include <Eigen/Core>
+#include <cstdio>
+#include <cstdlib>
 #include <random>
+#include <string_view>
 
 #include "velest/nn/gru.hpp"
 
@@ -64,6 +68,58 @@ void bench_step(benchmark::State& state, Net& net, Activation act) {
   }
 }
 
+// Same-run reference: the "plain Eigen fixed-size matrices" GRU of
+// shared/notes/measured-here.md (626 ns / 5.08k instructions there), written
+// the obvious way. Eigen uses FMA where the target has it (x86-64-v3 does);
+// velest's own code does not contract (velest_numerics), so this is the
+// speed to meet, not a numerical reference.
+struct EigenGru {
+  Eigen::Matrix<float, 192, 13> wi = Eigen::Matrix<float, 192, 13>::Random() * 0.3F;
+  Eigen::Matrix<float, 192, 64> wh = Eigen::Matrix<float, 192, 64>::Random() * 0.3F;
+  Eigen::Matrix<float, 192, 1> bi = Eigen::Matrix<float, 192, 1>::Random() * 0.3F;
+  Eigen::Matrix<float, 192, 1> bh = Eigen::Matrix<float, 192, 1>::Random() * 0.3F;
+  Eigen::Matrix<float, 5, 64> wd = Eigen::Matrix<float, 5, 64>::Random() * 0.3F;
+  Eigen::Matrix<float, 5, 1> bd = Eigen::Matrix<float, 5, 1>::Zero();
+  Eigen::Matrix<float, 64, 1> h = Eigen::Matrix<float, 64, 1>::Zero();
+  void forward(const Eigen::Matrix<float, 13, 1>& x, Eigen::Matrix<float, 5, 1>& y) noexcept {
+    const Eigen::Matrix<float, 192, 1> gi = wi * x + bi;
+    const Eigen::Matrix<float, 192, 1> gh = wh * h + bh;
+    const Eigen::Matrix<float, 128, 1> rz = (gi.head<128>() + gh.head<128>()).array().logistic().matrix();
+    const Eigen::Matrix<float, 64, 1> n =
+        (gi.tail<64>().array() + rz.head<64>().array() * gh.tail<64>().array()).tanh().matrix();
+    h = ((1.0F - rz.tail<64>().array()) * n.array() + rz.tail<64>().array() * h.array()).matrix();
+    y = wd * h + bd;
+  }
+};
+EigenGru g_eigen;
+
+void BM_Rnn1EigenReference(benchmark::State& state) {
+  Eigen::Matrix<float, 13, 1> x = Eigen::Matrix<float, 13, 1>::Zero();
+  Eigen::Matrix<float, 5, 1> y;
+  float t = 0.0F;
+  for (auto _ : state) {
+    t += 0.01F;
+    for (int i = 0; i < 13; ++i) {
+      x[i] = t * static_cast<float>(i);
+    }
+    g_eigen.forward(x, y);
+    benchmark::DoNotOptimize(y);
+  }
+}
+BENCHMARK(BM_Rnn1EigenReference);
+
+[[gnu::noinline]] float count_eigen(std::size_t n) {
+  Eigen::Matrix<float, 13, 1> x = Eigen::Matrix<float, 13, 1>::Zero();
+  Eigen::Matrix<float, 5, 1> y;
+  float acc = 0.0F;
+  for (std::size_t t = 0; t < n; ++t) {
+    x[static_cast<Eigen::Index>(t % 13)] = static_cast<float>(t % 100) * 0.01F;
+    g_eigen.forward(x, y);
+    acc += y[0];
+  }
+  return acc;
+}
+
 Rnn1 g_rnn1;
 Rnn2 g_rnn2;
 
@@ -74,6 +130,60 @@ BENCHMARK(BM_Rnn1FloatTanh);
 BENCHMARK(BM_Rnn1FloatLeaky);
 BENCHMARK(BM_Rnn2FloatTanh);
 
+// Instruction counts per step, without the benchmark library's own work:
+//   valgrind --tool=callgrind --toggle-collect='*count_steps*' bench_gru --count-steps=rnn1 1000
+// (--toggle-collect='*count_eigen*' for --count-steps=eigen)
+// Ir / 1000 is the count per step (the load is outside the collected function).
+template <typename Net>
+[[gnu::noinline]] float count_steps(Net& net, std::size_t n) {
+  std::array<float, 13> x{};
+  std::array<float, 5> y{};
+  float acc = 0.0F;
+  for (std::size_t t = 0; t < n; ++t) {
+    x[t % 13] = static_cast<float>(t % 100) * 0.01F;
+    (void)net.forward(x, y);
+    acc += y[0];
+  }
+  return acc;
+}
+
+template <typename Net>
+int count_main(Net& net, Activation act, std::size_t n) {
+  if (auto e = net.load(random_spec(Net::kHidden, act), "count")) {
+    std::fprintf(stderr, "%s\n", e->message.c_str());
+    return 1;
+  }
+  std::printf("%g\n", static_cast<double>(count_steps(net, n)));
+  return 0;
+}
+
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  if (argc == 3 && std::string_view{argv[1]}.starts_with("--count-steps=")) {
+    const std::string_view which = std::string_view{argv[1]}.substr(14);
+    const auto n = static_cast<std::size_t>(std::strtoul(argv[2], nullptr, 10));
+    if (which == "rnn1") {
+      return count_main(g_rnn1, Activation::tanh, n);
+    }
+    if (which == "rnn1_leaky") {
+      return count_main(g_rnn1, Activation::leaky_relu, n);
+    }
+    if (which == "rnn2") {
+      return count_main(g_rnn2, Activation::tanh, n);
+    }
+    if (which == "eigen") {
+      std::printf("%g\n", static_cast<double>(count_eigen(n)));
+      return 0;
+    }
+    std::fprintf(stderr, "bench_gru: --count-steps=rnn1|rnn1_leaky|rnn2|eigen|... N\n");
+    return 2;
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) {
+    return 1;
+  }
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

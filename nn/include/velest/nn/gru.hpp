@@ -20,8 +20,8 @@
 /// weights. The r and z gates are fused into one matrix-vector product over
 /// the concatenated [x; h]; the candidate's input and recurrent parts stay
 /// separate because r multiplies only the recurrent part. Rows are packed in
-/// blocks of up to 32 (four 8-lane vectors kept in registers) with the
-/// columns of a block contiguous, so the inner loop is one broadcast and four
+/// blocks of up to 64 (eight 8-lane vectors kept in registers; 32 without AVX) with the
+/// columns of a block contiguous, so the inner loop is one broadcast and eight
 /// multiply-adds per column, reading the weights once, in order.
 
 #include <algorithm>
@@ -44,12 +44,35 @@ namespace detail {
 
 using simd::kLanes;
 using simd::v8f;
+using simd::v8i;
+
+/// Sum of the eight lanes, pairwise.
+VELEST_NN_INLINE float sum_lanes(const v8f& v) noexcept {
+  return ((v[0] + v[4]) + (v[1] + v[5])) + ((v[2] + v[6]) + (v[3] + v[7]));
+}
+
+/// For a vector whose lanes are each 0 or NaN: true when none is NaN.
+VELEST_NN_INLINE bool all_zero(const v8f& v) noexcept { return sum_lanes(v) == 0.0F; }
 
 [[nodiscard]] constexpr std::size_t round_up(std::size_t n, std::size_t m) noexcept { return (n + m - 1) / m * m; }
 
-/// Rows per block: 32, 16 or 8 (the largest that divides n).
+/// Widest row block: eight accumulators where a vector is one register (AVX:
+/// 8 x 8 lanes, which also hides the add latency), four where it is two
+/// (SSE, NEON: 8 registers of accumulators out of 16).
+#if defined(__AVX__)
+inline constexpr std::size_t kMaxBlockRows = 64;
+#else
+inline constexpr std::size_t kMaxBlockRows = 32;
+#endif
+
+/// Rows per block: the largest of kMaxBlockRows, 32, 16, 8 that divides n.
 [[nodiscard]] constexpr std::size_t block_rows(std::size_t n) noexcept {
-  return n % 32 == 0 ? 32 : (n % 16 == 0 ? 16 : 8);
+  for (std::size_t b = kMaxBlockRows; b > 8; b /= 2) {
+    if (n % b == 0) {
+      return b;
+    }
+  }
+  return 8;
 }
 
 /// Dense packed matrix [Rows x Cols] in row blocks of B (B/8 vectors per column).
@@ -81,6 +104,7 @@ VELEST_NN_INLINE void matvec(const PackedMatrix<Rows, C1 + C2>& m, const float* 
     for (std::size_t v = 0; v < kV; ++v) {
       acc[v] = bias[blk * kV + v];
     }
+#pragma GCC unroll 16
     for (std::size_t c = 0; c < C1; ++c) {
       const float s = a[c];
       for (std::size_t v = 0; v < kV; ++v) {
@@ -88,6 +112,7 @@ VELEST_NN_INLINE void matvec(const PackedMatrix<Rows, C1 + C2>& m, const float* 
       }
       w += kV;
     }
+#pragma GCC unroll 8
     for (std::size_t c = 0; c < C2; ++c) {
       const float s = b[c];
       for (std::size_t v = 0; v < kV; ++v) {
@@ -258,10 +283,12 @@ class GruNetwork {
     n_out_ = spec.outputs.size();
     std::copy(spec.inputs.begin(), spec.inputs.end(), inputs_.begin());
     std::copy(spec.outputs.begin(), spec.outputs.end(), outputs_.begin());
-    mean_.fill(0.0F);
-    std_.fill(1.0F);
-    std::copy(spec.input_mean.begin(), spec.input_mean.end(), mean_.begin());
-    std::copy(spec.input_std.begin(), spec.input_std.end(), std_.begin());
+    for (std::size_t i = 0; i < kInPad; ++i) {
+      const bool used = i < n_in_;
+      mean_[i / detail::kLanes][i % detail::kLanes] = used ? spec.input_mean[i] : 0.0F;
+      std_[i / detail::kLanes][i % detail::kLanes] = used ? spec.input_std[i] : 1.0F;
+      used_[i / detail::kLanes][i % detail::kLanes] = used ? -1 : 0;
+    }
     std::copy(spec.output_mean.begin(), spec.output_mean.end(), out_mean_.begin());
     std::copy(spec.output_std.begin(), spec.output_std.end(), out_std_.begin());
     chain_.load(spec, 0);
@@ -270,9 +297,9 @@ class GruNetwork {
     const std::size_t hs = spec.layers.back().hidden_size;
     for (std::size_t o = 0; o < n_out_; ++o) {
       for (std::size_t c = 0; c < hs; ++c) {
-        dense_.at(o, c) = spec.dense_w[o * hs + c];
+        dense_[(o * kLastHidden + c) / detail::kLanes][c % detail::kLanes] = spec.dense_w[o * hs + c];
       }
-      dense_b_[0][o] = spec.dense_b[o];
+      dense_b_[o] = spec.dense_b[o];
     }
     sample_rate_hz_ = spec.sample_rate_hz;
     loaded_ = true;
@@ -289,20 +316,36 @@ class GruNetwork {
   /// refused: the state and `out` stay as they were and it returns false, so
   /// one bad sample cannot poison the hidden state for the rest of the drive.
   [[nodiscard]] VELEST_RT bool forward(const std::array<float, MaxIn>& raw, std::array<float, MaxOut>& out) noexcept {
+    using detail::v8f;
+    using detail::v8i;
     alignas(32) std::array<float, kInPad> x{};
-    bool finite = true;
-    for (std::size_t i = 0; i < n_in_; ++i) {
-      x[i] = (raw[i] - mean_[i]) / std_[i];
-      finite = finite && std::isfinite(x[i]);
+    std::copy(raw.begin(), raw.end(), x.begin());
+    v8f poison{};  // x * 0: 0 when finite, NaN for NaN or Inf
+    for (std::size_t v = 0; v < kInPad / detail::kLanes; ++v) {
+      v8f xv;
+      __builtin_memcpy(&xv, &x[v * detail::kLanes], sizeof xv);
+      xv = (xv - mean_[v]) / std_[v];
+      xv = __builtin_bit_cast(v8f, __builtin_bit_cast(v8i, xv) & used_[v]);  // unused inputs: exactly 0
+      poison += xv * 0.0F;
+      __builtin_memcpy(&x[v * detail::kLanes], &xv, sizeof xv);
     }
-    if (!finite || !loaded_) {
+    if (!loaded_ || !detail::all_zero(poison)) {
       return false;
     }
     const float* h = chain_.step(x.data());
-    detail::v8f y;
-    detail::matvec<8, kLastHidden, 0>(dense_, h, nullptr, dense_b_.data(), &y);
-    for (std::size_t o = 0; o < n_out_; ++o) {
-      out[o] = y[o] * out_std_[o] + out_mean_[o];
+    // Dense head as dot products: the last layer's state stays in registers.
+    constexpr std::size_t kHV = kLastHidden / detail::kLanes;
+    v8f hv[kHV];
+    __builtin_memcpy(&hv[0], h, sizeof hv);
+    for (std::size_t o = 0; o < MaxOut; ++o) {
+      v8f acc = dense_[o * kHV] * hv[0];
+      for (std::size_t v = 1; v < kHV; ++v) {
+        acc += dense_[o * kHV + v] * hv[v];
+      }
+      const float y = detail::sum_lanes(acc) + dense_b_[o];
+      if (o < n_out_) {
+        out[o] = y * out_std_[o] + out_mean_[o];
+      }
     }
     return true;
   }
@@ -332,9 +375,10 @@ class GruNetwork {
 
  private:
   Chain chain_;
-  detail::PackedMatrix<8, kLastHidden> dense_;
-  std::array<detail::v8f, 1> dense_b_{};
-  std::array<float, MaxIn> mean_{}, std_{};
+  std::array<detail::v8f, MaxOut * kLastHidden / detail::kLanes> dense_{};  ///< row-major [o][h]
+  std::array<float, MaxOut> dense_b_{};
+  std::array<detail::v8f, kInPad / detail::kLanes> mean_{}, std_{};
+  std::array<detail::v8i, kInPad / detail::kLanes> used_{};  ///< all ones for the file's inputs
   std::array<float, MaxOut> out_mean_{}, out_std_{};
   std::array<Signal, MaxIn> inputs_{};
   std::array<Output, MaxOut> outputs_{};

@@ -21,13 +21,36 @@ using v8i = std::int32_t __attribute__((vector_size(32)));
 
 #define VELEST_NN_INLINE [[gnu::always_inline]] inline
 
+/// out = min(a, b), out = max(a, b) (b when a is NaN, like minps/maxps).
+VELEST_NN_INLINE void min(const v8f& a, const v8f& b, v8f& out) noexcept {
+#if defined(__AVX__)
+  out = __builtin_ia32_minps256(a, b);
+#else
+  out = a < b ? a : b;
+#endif
+}
+VELEST_NN_INLINE void max(const v8f& a, const v8f& b, v8f& out) noexcept {
+#if defined(__AVX__)
+  out = __builtin_ia32_maxps256(a, b);
+#else
+  out = a > b ? a : b;
+#endif
+}
+
+/// A vector with every lane V (a constant, so no broadcast at run time).
+template <float V>
+inline constexpr v8f kSplat = {V, V, V, V, V, V, V, V};
+
 /// out = exp(x), x clamped to [-87.3, 88.37] (no denormal or infinite results).
 VELEST_NN_INLINE void exp(const v8f& xin, v8f& out) noexcept {
-  v8f x = xin < 88.3762626647949F ? xin : 88.3762626647949F + 0.0F * xin;
-  x = x > -87.3F ? x : -87.3F + 0.0F * x;
-  const v8f t = x * 1.44269504088896341F + 0.5F;
-  v8f fx = __builtin_convertvector(__builtin_convertvector(t, v8i), v8f);
-  fx = fx > t ? fx - 1.0F : fx;  // floor(t)
+  v8f x;
+  min(xin, kSplat<88.3762626647949F>, x);
+  max(x, kSplat<-87.3F>, x);
+  // n = round(x / ln 2) by the 1.5 * 2^23 trick (round to nearest, |t| < 2^22):
+  // the low bits of tm's representation are n in two's complement.
+  const v8f tm = x * 1.44269504088896341F + 12582912.0F;
+  const v8f fx = tm - 12582912.0F;
+  // r = x - n ln 2 with ln 2 in two parts (Cody-Waite): exact for every n here.
   v8f r = x - fx * 0.693359375F;
   r = r - fx * -2.12194440e-4F;
   v8f y = r * 1.9875691500E-4F + 1.3981999507E-3F;
@@ -36,7 +59,7 @@ VELEST_NN_INLINE void exp(const v8f& xin, v8f& out) noexcept {
   y = y * r + 1.6666665459E-1F;
   y = y * r + 5.0000001201E-1F;
   y = y * (r * r) + r + 1.0F;
-  const v8i e = (__builtin_convertvector(fx, v8i) + 127) << 23;
+  const v8i e = (__builtin_bit_cast(v8i, tm) << 23) + (127 << 23);
   out = y * __builtin_bit_cast(v8f, e);
 }
 
