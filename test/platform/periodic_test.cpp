@@ -1,5 +1,6 @@
 // Periodic timer and loop on simulated time: exact deadlines over a million
-// periods, late ticks and the catch-up policy, and the loop on the real clock.
+// periods, late ticks and the catch-up policy, and the loop on the real clock
+// (allocation-free, operator new and malloc counted).
 #include "velest/platform/periodic.hpp"
 
 #include <gtest/gtest.h>
@@ -252,6 +253,8 @@ TEST(RunPeriodic, RunsOnTheMonotonicClock) {
   std::uint64_t n = 0;
   bool ordered = true;
   std::uint64_t last = 0;
+  ASSERT_TRUE(vp::alloc_counter_linked());
+  const vp::AllocationCounter allocations;  // clock_nanosleep and clock_gettime included
   const vp::LoopExit exit = vp::run_periodic(
       timer, stop, telemetry,
       [&](const vp::Tick& t) noexcept {
@@ -262,6 +265,7 @@ TEST(RunPeriodic, RunsOnTheMonotonicClock) {
         return true;
       },
       20);
+  EXPECT_EQ(allocations.count(), 0u);
   EXPECT_EQ(exit, vp::LoopExit::kCycleLimit);
   EXPECT_EQ(n, 20u);
   EXPECT_TRUE(ordered);

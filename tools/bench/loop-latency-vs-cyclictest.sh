@@ -81,19 +81,24 @@ percentiles() {
 
 echo "loop-latency: $rounds rounds of ${seconds} s, SCHED_FIFO $prio, interval $interval us${cpu:+, CPU $cpu}, $load load processes; files in $out"
 echo "$(uname -srv); $(nproc) CPUs; $(cyclictest --help 2>&1 | head -1)"
+ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (a ~ /^>/ || b ~ /^>/ || b == 0) print "n/a"; else printf "%.2f", a / b }'; }
 printf '%-6s %-12s %9s %7s %7s %7s %6s\n' round program samples p50_us p99_us max_us ovfl
 run_cyclictest() { cyclictest "${ct_args[@]}" --histfile="$out/cyclictest.$1.hist" >"$out/cyclictest.$1.log" 2>&1; }
 run_ours() { "$ours" "${our_args[@]}" --histfile "$out/velest.$1.hist" >"$out/velest.$1.log" 2>&1; }
+r50=()
+r99=()
 for ((r = 1; r <= rounds; r++)); do
   if ((r % 2 == 1)); then run_cyclictest "$r"; run_ours "$r"; else run_ours "$r"; run_cyclictest "$r"; fi
-  for prog in cyclictest velest; do
-    read -r n p50 p99 mx ov < <(percentiles "$out/$prog.$r.hist")
-    printf '%-6s %-12s %9s %7s %7s %7s %6s\n' "$r" "$prog" "$n" "$p50" "$p99" "$mx" "$ov"
-  done
+  read -r cn cp50 cp99 cmx cov < <(percentiles "$out/cyclictest.$r.hist")
+  read -r vn vp50 vp99 vmx vov < <(percentiles "$out/velest.$r.hist")
+  printf '%-6s %-12s %9s %7s %7s %7s %6s\n' "$r" cyclictest "$cn" "$cp50" "$cp99" "$cmx" "$cov" \
+    "$r" velest "$vn" "$vp50" "$vp99" "$vmx" "$vov"
+  r50+=("$(ratio "$vp50" "$cp50")")
+  r99+=("$(ratio "$vp99" "$cp99")")
 done
 read -r cn cp50 cp99 cmx cov < <(percentiles "$out"/cyclictest.*.hist)
 read -r vn vp50 vp99 vmx vov < <(percentiles "$out"/velest.*.hist)
 printf '%-6s %-12s %9s %7s %7s %7s %6s\n' all cyclictest "$cn" "$cp50" "$cp99" "$cmx" "$cov" all velest "$vn" "$vp50" "$vp99" "$vmx" "$vov"
-ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (a ~ /^>/ || b ~ /^>/ || b == 0) print "n/a"; else printf "%.2f", a / b }'; }
+echo "ratio velest/cyclictest per round: p50 ${r50[*]}; p99 ${r99[*]}"
 echo "ratio velest/cyclictest (pooled): p50 $(ratio "$vp50" "$cp50")  p99 $(ratio "$vp99" "$cp99")  max $(ratio "$vmx" "$cmx")"
 grep -h -E '^\s+\[(DENIED|PARTIAL)\]' "$out"/velest.*.log | sort -u | sed 's/^/velest set-up: /' || true

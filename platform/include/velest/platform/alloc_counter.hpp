@@ -10,12 +10,17 @@
 
 namespace velest::platform {
 
-/// Number of allocations (operator new, any form, and malloc-family calls
-/// routed through it) made by this thread since it started.
+/// Number of allocations made by this thread since it started: operator new
+/// (any form) and, where alloc_counter_counts_malloc(), the C allocator
+/// (malloc, calloc, realloc, posix_memalign, aligned_alloc, memalign, valloc).
 [[nodiscard]] std::uint64_t thread_allocations() noexcept;
 
 /// True when the counting allocator is linked into this program.
 [[nodiscard]] bool alloc_counter_linked() noexcept;
+
+/// True when malloc and friends are counted too (glibc builds without
+/// Address/ThreadSanitizer, which own malloc themselves).
+[[nodiscard]] bool alloc_counter_counts_malloc() noexcept;
 
 /// Scope guard: allocations made by this thread during its lifetime.
 class AllocationCounter {

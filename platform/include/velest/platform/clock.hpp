@@ -12,8 +12,10 @@
 /// Times are signed 64-bit nanoseconds since the clock's epoch (292 years of
 /// range), the same type on every target (also 32-bit ARM).
 
+#include <cerrno>
 #include <concepts>
 #include <cstdint>
+#include <ctime>
 
 #include "velest/platform/realtime.hpp"
 
@@ -39,10 +41,29 @@ concept LoopClock = requires(C& c, std::int64_t t_ns) {
 /// `sleep_until_ns()` one clock_nanosleep(TIMER_ABSTIME) system call, which
 /// returns kInterrupted when a signal handler ran (never restarted, see
 /// signal(7)), so that a stop request is seen at once.
+/// Both are inline: the path from the kernel's wake-up to reading the time
+/// touches as little code as cyclictest's does.
 class MonotonicClock {
  public:
-  VELEST_RT [[nodiscard]] std::int64_t now_ns() const noexcept;
-  VELEST_RT SleepStatus sleep_until_ns(std::int64_t deadline_ns) const noexcept;
+  VELEST_RT [[nodiscard]] std::int64_t now_ns() const noexcept {
+    timespec ts{};
+    clock_gettime(CLOCK_MONOTONIC, &ts);  // cannot fail for CLOCK_MONOTONIC with a valid pointer
+    return static_cast<std::int64_t>(ts.tv_sec) * kNsPerS + static_cast<std::int64_t>(ts.tv_nsec);
+  }
+  VELEST_RT SleepStatus sleep_until_ns(std::int64_t deadline_ns) const noexcept {
+    if (deadline_ns < 0) {
+      return SleepStatus::kWoke;  // CLOCK_MONOTONIC is never negative: already past
+    }
+    timespec ts{};
+    ts.tv_sec = static_cast<decltype(ts.tv_sec)>(deadline_ns / kNsPerS);
+    ts.tv_nsec = static_cast<decltype(ts.tv_nsec)>(deadline_ns % kNsPerS);
+    // clock_nanosleep returns the error number (it does not set errno).
+    return clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR ? SleepStatus::kInterrupted
+                                                                                  : SleepStatus::kWoke;
+  }
+
+ private:
+  static constexpr std::int64_t kNsPerS = 1'000'000'000;
 };
 
 /// Deterministic simulated time. A sleep never blocks: it sets the time to
