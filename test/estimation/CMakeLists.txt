@@ -6,3 +6,9 @@ velest_add_test(test_kalman_updates LABELS unit SOURCES kalman_test.cpp LIBS vel
 velest_add_test(test_mkf_model LABELS unit SOURCES mkf_model_test.cpp LIBS velest_estimation velest_numerics)
 velest_add_test(test_mkf LABELS unit SOURCES mkf_test.cpp
   LIBS velest_estimation_testkit velest_estimation velest_alloc_counter velest_numerics)
+
+# tools/eval's runner (needs the CAN layer and the app's configuration reader).
+if(TARGET velest_eval)
+  velest_add_test(test_eval_runner LABELS integration SOURCES eval_runner_test.cpp
+    LIBS velest_eval velest_estimation_testkit velest_numerics)
+endif()

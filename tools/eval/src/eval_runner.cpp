@@ -1,0 +1,196 @@
+#include "eval_runner.hpp"
+
+#include <cctype>
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <string_view>
+
+#include "velest/app/config_reader.hpp"
+#include "velest/drivers/candump.hpp"
+#include "velest/drivers/codec.hpp"
+
+namespace velest::eval {
+
+namespace es = velest::estimation;
+namespace dr = velest::drivers;
+
+std::string read_car_params(const std::string& path, CarParams& out) {
+  app::ConfigReader r = app::ConfigReader::from_file(path);
+  if (!r.ok()) {
+    return r.errors().front();
+  }
+  const char* wheel_keys[] = {"wheel_fl_m", "wheel_fr_m", "wheel_rl_m", "wheel_rr_m"};
+  for (std::size_t i = 0; i < es::kNumWheels; ++i) {
+    const auto p = r.numbers<2>("vehicle", wheel_keys[i], -5.0, 5.0);
+    out.geometry.wheel_m[i] = es::Vec2{p[0], p[1]};
+  }
+  const auto radii = r.numbers<4>("vehicle", "wheel_radius_m", 0.05, 1.0);
+  for (std::size_t i = 0; i < es::kNumWheels; ++i) {
+    out.geometry.wheel_radius_m[i] = radii[i];
+  }
+  const auto imu1 = r.numbers<2>("vehicle", "imu1_m", -5.0, 5.0);
+  const auto imu2 = r.numbers<2>("vehicle", "imu2_m", -5.0, 5.0);
+  out.geometry.imu_m = {es::Vec2{imu1[0], imu1[1]}, es::Vec2{imu2[0], imu2[1]}};
+  const auto opt = r.numbers<2>("vehicle", "optical_m", -5.0, 5.0);
+  const auto gnss = r.numbers<2>("vehicle", "gnss_m", -5.0, 5.0);
+  out.geometry.velocity_sensor_m = {es::Vec2{opt[0], opt[1]}, es::Vec2{gnss[0], gnss[1]}};
+  out.gear_ratio = r.number("vehicle", "gear_ratio", 0.1, 100.0);
+  if (!r.ok()) {
+    return r.errors().front();
+  }
+  if (es::validate(out.geometry) != es::GeometryError::kNone) {
+    return path + ": [vehicle]: wheel positions or radii are inconsistent";
+  }
+  return "";
+}
+
+bool push_message(const dr::Message& msg, es::TimeNs t_ns, const CarParams& car, es::ZeroOrderHold& zoh) noexcept {
+  if (const auto* m = std::get_if<dr::Imu1>(&msg)) {
+    zoh.push(es::ImuSample{t_ns, es::ImuId::kImu1, m->ax_mps2, m->ay_mps2, m->yaw_rate_radps});
+    return true;
+  }
+  if (const auto* m = std::get_if<dr::Imu2>(&msg)) {
+    zoh.push(es::ImuSample{t_ns, es::ImuId::kImu2, m->ax_mps2, m->ay_mps2, m->yaw_rate_radps});
+    return true;
+  }
+  if (const auto* m = std::get_if<dr::Inverter>(&msg)) {
+    if (m->instance >= es::kNumWheels) {
+      return false;
+    }
+    const double omega = static_cast<double>(m->motor_speed_rpm) * 2.0 * std::numbers::pi / 60.0 / car.gear_ratio;
+    const double torque = static_cast<double>(m->motor_torque_nm) * car.gear_ratio;
+    zoh.push(es::WheelSample{t_ns, static_cast<es::Wheel>(m->instance), omega, torque});
+    return true;
+  }
+  if (const auto* m = std::get_if<dr::Steering>(&msg)) {
+    zoh.push(es::SteeringSample{t_ns, m->road_wheel_angle_rad});
+    return true;
+  }
+  if (const auto* m = std::get_if<dr::OpticalVelocity>(&msg)) {
+    zoh.push(es::VelocitySample{t_ns, es::VelocitySource::kOptical, m->vx_mps, m->vy_mps});
+    return true;
+  }
+  if (const auto* m = std::get_if<dr::GnssVelocity>(&msg)) {
+    zoh.push(es::VelocitySample{t_ns, es::VelocitySource::kGnss, m->vx_mps, m->vy_mps});
+    return true;
+  }
+  return false;
+}
+
+std::optional<double> read_truth_t0(const std::string& truth_csv) {
+  std::ifstream in(truth_csv);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] != '#') {
+      break;
+    }
+    const std::size_t k = line.find("t0");
+    if (k == std::string::npos) {
+      continue;
+    }
+    std::size_t i = k + 2;
+    while (i < line.size() && !(std::isdigit(static_cast<unsigned char>(line[i])) != 0 || line[i] == '-')) {
+      ++i;
+    }
+    if (i < line.size()) {
+      try {
+        return std::stod(line.substr(i));
+      } catch (...) {
+        return std::nullopt;
+      }
+    }
+  }
+  return std::nullopt;
+}
+
+const char* csv_header() noexcept {
+  return "t_s,vx_m_s,vy_m_s,yaw_rate_rad_s,ax_m_s2,ay_m_s2,"
+         "p_vx_vx,p_vx_vy,p_vx_r,p_vx_ax,p_vx_ay,p_vy_vy,p_vy_r,p_vy_ax,p_vy_ay,p_r_r,p_r_ax,p_r_ay,p_ax_ax,p_ax_ay,"
+         "p_ay_ay,"
+         "nis_imu1_yaw,nis_imu2_yaw,nis_imu1_acc,nis_imu2_acc,nis_wheel,nis_optical,nis_gnss,"
+         "wheel_used,calibration,imu1_health,imu2_health,"
+         "imu1_ax_raw,imu1_ay_raw,imu1_r_raw,imu2_ax_raw,imu2_ay_raw,imu2_r_raw";
+}
+
+namespace {
+
+constexpr es::TimeNs kUsToNs = 1000;
+
+void write_row(std::FILE* out, es::TimeNs t_rel_ns, const es::MixedKalmanFilter& mkf, const es::ZohFrame& f) {
+  const es::MkfEstimate& e = mkf.estimate();
+  const es::Covariance& P = mkf.covariance();
+  std::fprintf(out, "%.3f,%.6g,%.6g,%.6g,%.6g,%.6g", static_cast<double>(t_rel_ns) * 1e-9, e.vx_m_s, e.vy_m_s,
+               e.yaw_rate_rad_s, e.ax_m_s2, e.ay_m_s2);
+  for (int i = 0; i < es::kStateDim; ++i) {
+    for (int j = i; j < es::kStateDim; ++j) {
+      std::fprintf(out, ",%.6g", P(i, j));
+    }
+  }
+  const es::MkfStepInfo& s = mkf.last_step();
+  for (std::size_t u = 0; u < 7; ++u) {
+    if (s.attempted[u]) {
+      std::fprintf(out, ",%.5g", s.nis[u]);
+    } else {
+      std::fputs(",", out);
+    }
+  }
+  std::fprintf(out, ",%d,%d,%d,%d", s.wheel_used, static_cast<int>(e.calibration),
+               static_cast<int>(mkf.health(es::MkfSensor::kImu1)), static_cast<int>(mkf.health(es::MkfSensor::kImu2)));
+  for (std::size_t i = 0; i < es::kNumImus; ++i) {
+    const es::ImuReading& v = f.imu[i].value;
+    std::fprintf(out, ",%.5g,%.5g,%.5g", v.ax_m_s2, v.ay_m_s2, v.yaw_rate_rad_s);
+  }
+  std::fputc('\n', out);
+}
+
+}  // namespace
+
+std::string run_drive(const RunOptions& opt, std::FILE* out, RunSummary& summary) {
+  dr::CandumpReader reader;
+  if (!reader.open(opt.log_path.c_str())) {
+    return opt.log_path + ": cannot open";
+  }
+  reader.report_to(nullptr, opt.log_path.c_str());
+  dr::Decoder decoder;
+  es::ZeroOrderHold zoh;
+  es::MixedKalmanFilter mkf(opt.mkf, opt.car.geometry);
+
+  dr::CandumpRecord rec;
+  bool have = reader.next(rec);
+  if (!have) {
+    return opt.log_path + ": no CAN records";
+  }
+  const es::TimeNs t0 =
+      opt.t0_unix_s ? static_cast<es::TimeNs>(std::llround(*opt.t0_unix_s * 1e6)) * kUsToNs : rec.timestamp_ns;
+  std::fprintf(out, "# velest-eval-run: %s mode=%s t0_unix_s=%.6f\n", opt.log_path.c_str(),
+               opt.mkf.mode == es::MkfMode::kReference ? "reference" : "baseline", static_cast<double>(t0) * 1e-9);
+  std::fprintf(out, "%s\n", csv_header());
+  // Records before t0 feed the first grid instant.
+  for (es::TimeNs k = 0;; ++k) {
+    const es::TimeNs t = t0 + k * es::kGridPeriodNs;
+    while (have && rec.timestamp_ns <= t) {
+      ++summary.records;
+      const dr::DecodeResult r = decoder.decode(rec.frame);
+      if (r.ok()) {
+        summary.inputs += push_message(r.message, rec.timestamp_ns, opt.car, zoh) ? 1U : 0U;
+      }
+      have = reader.next(rec);
+    }
+    const es::ZohFrame& f = zoh.tick(t);
+    mkf.step(f);
+    write_row(out, t - t0, mkf, f);
+    ++summary.steps;
+    if (!have) {
+      break;
+    }
+  }
+  summary.malformed_lines = reader.malformed();
+  summary.decode_errors = decoder.total_errors();
+  summary.unknown_ids = decoder.unknown_id();
+  summary.mkf = mkf.stats();
+  summary.zoh = zoh.stats();
+  return "";
+}
+
+}  // namespace velest::eval

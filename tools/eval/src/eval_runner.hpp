@@ -1,0 +1,62 @@
+#pragma once
+// The estimator runner of tools/eval: a candump log of a drive through the CAN
+// decoder, the conversion into estimator samples, the 200 Hz zero-order hold
+// and the MKF, writing one CSV row per grid step. Off-line tool code: it
+// allocates and does file I/O freely; the per-step path is the same code the
+// app runs (ZeroOrderHold + MixedKalmanFilter).
+
+#include <cstdint>
+#include <cstdio>
+#include <optional>
+#include <string>
+
+#include "velest/drivers/velest_db.hpp"
+#include "velest/estimation/mkf.hpp"
+#include "velest/estimation/vehicle.hpp"
+#include "velest/estimation/zoh.hpp"
+
+namespace velest::eval {
+
+/// The car as the runner needs it ([vehicle] of the configuration file).
+struct CarParams {
+  estimation::VehicleGeometry geometry;
+  double gear_ratio{1.0};  ///< motor revolutions per wheel revolution
+};
+
+/// Reads [vehicle] of a car configuration file (app/config/fs-car.toml). Returns an error message, or "" on success.
+std::string read_car_params(const std::string& path, CarParams& out);
+
+/// The conversion of one decoded CAN message into estimator samples, pushed into the ZOH.
+/// Returns true when the message was a sensor input. The app's velest_pipeline (SensorFrontend)
+/// does the same for the ECU; this thin function is what swaps to it once that lands.
+bool push_message(const drivers::Message& msg, estimation::TimeNs t_ns, const CarParams& car,
+                  estimation::ZeroOrderHold& zoh) noexcept;
+
+/// Reads "# ... t0 ... <number>" comment lines of a ground-truth CSV: the drive's t0 in unix seconds.
+std::optional<double> read_truth_t0(const std::string& truth_csv);
+
+struct RunOptions {
+  std::string log_path;
+  std::optional<double> t0_unix_s;  ///< grid origin; default: the first record's time
+  estimation::MkfConfig mkf{};
+  CarParams car{};
+};
+
+struct RunSummary {
+  std::uint64_t records{0};
+  std::uint64_t malformed_lines{0};
+  std::uint64_t decode_errors{0};
+  std::uint64_t unknown_ids{0};
+  std::uint64_t inputs{0};
+  std::uint64_t steps{0};
+  estimation::MkfStats mkf{};
+  estimation::ZohStats zoh{};
+};
+
+/// The CSV header written by run_drive (one line, no newline).
+const char* csv_header() noexcept;
+
+/// Runs the drive and writes the CSV to `out`. Returns an error message, or "" on success.
+std::string run_drive(const RunOptions& opt, std::FILE* out, RunSummary& summary);
+
+}  // namespace velest::eval

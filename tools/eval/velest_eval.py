@@ -1,0 +1,449 @@
+#!/usr/bin/python3
+"""velest evaluation: the reference-target pipeline and the paper's Table III.
+
+Subcommands (all read the simulator's drives: <name>.log + <name>.truth.csv):
+  run      run the MKF in baseline and reference mode over drives (velest-eval-run) -> <out>/<name>.<mode>.csv
+  targets  reference MKF + non-causal Gaussian moving average -> <out>/<name>.target.csv (200 Hz, the network's target)
+  table    Table III layout (RMSE and % error of vx, vy, yaw rate, ay, ax) against ground truth and against the
+           reference target, Markdown + CSV, plus NEES/NIS consistency of the MKF against ground truth
+  plots    the paper's figures: vy over a lap, vy error along the track, launch, high sideslip, IMU freeze,
+           standstill bias calibration
+  all      run + targets + table + plots
+
+% error = 100 * RMSE / max|comparison signal| over the evaluated rows (the paper's normalised error;
+its Table III matches RMSE / ~15 m/s for vx and ay and RMSE / ~1.5 for vy and yaw rate).
+The first --warmup-s seconds of every drive are excluded (the paper ignores the first 200 RNN outputs).
+"""
+import argparse
+import csv
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+
+STATES = [("vx", "vx_m_s", "m/s"), ("vy", "vy_m_s", "m/s"), ("yaw rate", "yaw_rate_rad_s", "rad/s"),
+          ("ay", "ay_m_s2", "m/s^2"), ("ax", "ax_m_s2", "m/s^2")]
+STATE_COLS = ["vx_m_s", "vy_m_s", "yaw_rate_rad_s", "ax_m_s2", "ay_m_s2"]  # the MKF's state order
+P_COLS = [["p_vx_vx", "p_vx_vy", "p_vx_r", "p_vx_ax", "p_vx_ay"],
+          [None, "p_vy_vy", "p_vy_r", "p_vy_ax", "p_vy_ay"],
+          [None, None, "p_r_r", "p_r_ax", "p_r_ay"],
+          [None, None, None, "p_ax_ax", "p_ax_ay"],
+          [None, None, None, None, "p_ay_ay"]]
+NIS = [("IMU1 yaw rate", "nis_imu1_yaw", 1), ("IMU2 yaw rate", "nis_imu2_yaw", 1), ("IMU1 accel", "nis_imu1_acc", 2),
+       ("IMU2 accel", "nis_imu2_acc", 2), ("wheel UKF", "nis_wheel", 2), ("optical", "nis_optical", 2),
+       ("GNSS", "nis_gnss", 2)]
+MODES = ["baseline", "reference"]
+
+
+# ----------------------------------------------------------------------------------------------- files
+def read_table(path):
+    """A CSV with '#' comment lines: (dict of column -> np.array (float, or str where not numeric), comments)."""
+    comments, rows, header = [], [], None
+    with open(path, newline="") as f:
+        for line in f:
+            if line.startswith("#"):
+                comments.append(line[1:].strip())
+                continue
+            if header is None:
+                header = line.strip().split(",")
+                continue
+            rows.append(line.rstrip("\n").split(","))
+    cols = {}
+    for i, name in enumerate(header):
+        vals = [r[i] if i < len(r) else "" for r in rows]
+        try:
+            cols[name] = np.array([float(v) if v != "" else np.nan for v in vals])
+        except ValueError:
+            cols[name] = np.array(vals, dtype=object)
+    return cols, comments
+
+
+def write_table(path, cols, order, comments=()):
+    with open(path, "w") as f:
+        for c in comments:
+            f.write("# " + c + "\n")
+        f.write(",".join(order) + "\n")
+        n = len(cols[order[0]])
+        for k in range(n):
+            f.write(",".join("%.6g" % cols[c][k] for c in order) + "\n")
+
+
+def drives_of(args):
+    """[(name, log, truth)] from --dataset/--split (manifest.csv or <split>/ folder) and/or explicit logs."""
+    out = []
+    if args.dataset:
+        manifest = os.path.join(args.dataset, "manifest.csv")
+        if os.path.exists(manifest):
+            m, _ = read_table(manifest)
+            for name, split in zip(m["drive"], m["split"]):
+                if args.split in ("all", split):
+                    out.append(os.path.join(args.dataset, name + ".log"))
+        else:
+            d = os.path.join(args.dataset, args.split) if args.split != "all" else args.dataset
+            out += sorted(os.path.join(d, f) for f in os.listdir(d) if f.endswith(".log"))
+    out += args.logs or []
+    drives = []
+    for log in out:
+        base = log[:-4] if log.endswith(".log") else log
+        truth = base + ".truth.csv"
+        if not os.path.exists(log) or not os.path.exists(truth):
+            sys.exit("velest_eval: %s: needs %s and %s" % (base, log, truth))
+        drives.append((os.path.basename(base), log, truth))
+    if not drives:
+        sys.exit("velest_eval: no drives (give --dataset DIR [--split test] or LOG files)")
+    return drives
+
+
+# ----------------------------------------------------------------------------------------------- run + targets
+def cmd_run(args, drives):
+    os.makedirs(args.out, exist_ok=True)
+    for name, log, truth in drives:
+        for mode in MODES:
+            dst = os.path.join(args.out, "%s.%s.csv" % (name, mode))
+            cmd = [args.runner, "--mode", mode, "--truth", truth, "--out", dst, log]
+            if args.config:
+                cmd[1:1] = ["--config", args.config]
+            r = subprocess.run(cmd, capture_output=True, text=True)
+            if r.returncode != 0:
+                sys.exit("velest_eval: %s failed: %s" % (" ".join(cmd), r.stderr.strip()))
+            print(r.stderr.strip())
+
+
+def gaussian_smooth(x, sigma_samples):
+    """Non-causal Gaussian moving average (zero delay), truncated at 4 sigma, renormalised at the ends and over NaN."""
+    half = int(math.ceil(4 * sigma_samples))
+    k = np.exp(-0.5 * (np.arange(-half, half + 1) / sigma_samples) ** 2)
+    valid = np.isfinite(x)
+    num = np.convolve(np.where(valid, x, 0.0), k, mode="same")
+    den = np.convolve(valid.astype(float), k, mode="same")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(den > 1e-9, num / den, np.nan)
+
+
+def cmd_targets(args, drives):
+    for name, _, _ in drives:
+        ref, _ = read_table(os.path.join(args.out, name + ".reference.csv"))
+        cols = {"t_s": ref["t_s"]}
+        for c in STATE_COLS:
+            cols[c] = gaussian_smooth(ref[c], args.sigma_s / 0.005)
+        dst = os.path.join(args.out, name + ".target.csv")
+        write_table(dst, cols, ["t_s"] + STATE_COLS,
+                    ["velest reference target of %s: reference-mode MKF (optical + GNSS) smoothed by a non-causal "
+                     "Gaussian moving average, sigma %.3f s; 200 Hz grid from the truth file's t0" % (name, args.sigma_s)])
+        print("velest_eval: wrote " + dst)
+
+
+# ----------------------------------------------------------------------------------------------- metrics
+def aligned(a, b):
+    """Rows of b matched to a's t_s (both on the 5 ms grid from the same t0)."""
+    ia = np.round(a["t_s"] / 0.005).astype(np.int64)
+    ib = np.round(b["t_s"] / 0.005).astype(np.int64)
+    common, xa, xb = np.intersect1d(ia, ib, return_indices=True)
+    return xa, xb
+
+
+def load_drive(args, name, truth_path, extra):
+    truth, _ = read_table(truth_path)
+    d = {"truth": truth}
+    for mode in MODES + ["target"] + [e for e, _ in extra]:
+        path = os.path.join(args.out, "%s.%s.csv" % (name, mode))
+        if mode in dict(extra):
+            path = os.path.join(args.out, "%s.%s.csv" % (name, dict(extra)[mode]))
+        if os.path.exists(path):
+            d[mode], _ = read_table(path)
+    return d
+
+
+def metric_table(drives_data, estimators, against, warmup_s):
+    """{estimator: {state: (rmse, pct)}} over all drives, against 'truth' or 'target'."""
+    out = {}
+    for est in estimators:
+        res = {}
+        for label, col, _ in STATES:
+            errs, refs = [], []
+            for d in drives_data:
+                if est not in d or against not in d:
+                    continue
+                a, b = d[against], d[est]
+                xa, xb = aligned(a, b)
+                keep = a["t_s"][xa] >= warmup_s
+                e = b[col][xb][keep] - a[col][xa][keep]
+                r = a[col][xa][keep]
+                ok = np.isfinite(e)
+                errs.append(e[ok])
+                refs.append(r[ok])
+            if not errs or sum(len(e) for e in errs) == 0:
+                continue
+            e, r = np.concatenate(errs), np.concatenate(refs)
+            rmse = float(np.sqrt(np.mean(e ** 2)))
+            res[label] = (rmse, 100.0 * rmse / max(float(np.max(np.abs(r))), 1e-9))
+        out[est] = res
+    return out
+
+
+def consistency(drives_data, mode, warmup_s):
+    """NEES of the MKF against ground truth and NIS per update type."""
+    nees, per_state = [], [[] for _ in STATE_COLS]
+    nis = {c: [] for _, c, _ in NIS}
+    for d in drives_data:
+        if mode not in d:
+            continue
+        t, e_ = d["truth"], d[mode]
+        xa, xb = aligned(t, e_)
+        keep = t["t_s"][xa] >= warmup_s
+        xa, xb = xa[keep], xb[keep]
+        err = np.stack([e_[c][xb] - t[c][xa] for c in STATE_COLS], axis=1)
+        P = np.zeros((len(xb), 5, 5))
+        for i in range(5):
+            for j in range(i, 5):
+                P[:, i, j] = P[:, j, i] = e_[P_COLS[i][j]][xb]
+        ok = np.all(np.isfinite(err), axis=1) & np.all(np.isfinite(P.reshape(len(xb), -1)), axis=1)
+        sol = np.linalg.solve(P[ok], err[ok][:, :, None])[:, :, 0]
+        nees.append(np.sum(err[ok] * sol, axis=1))
+        for i in range(5):
+            per_state[i].append(err[ok][:, i] ** 2 / P[ok][:, i, i])
+        for _, c, _ in NIS:
+            v = e_[c][xb]
+            nis[c].append(v[np.isfinite(v)])
+    if not nees:
+        return None
+    nees = np.concatenate(nees)
+    return {"nees_mean": float(np.mean(nees)), "nees_median": float(np.median(nees)),
+            "nees_in95": float(np.mean((nees > 0.831) & (nees < 12.83))),
+            "nes": [float(np.mean(np.concatenate(p))) for p in per_state],
+            "nis": {c: (float(np.mean(np.concatenate(v))) if sum(len(x) for x in v) else float("nan"),
+                        sum(len(x) for x in v),
+                        float(np.mean(np.concatenate(v) > (10.828 if dof == 1 else 13.816)))
+                        if sum(len(x) for x in v) else float("nan"))
+                    for (_, c, dof), v in zip(NIS, [nis[c] for _, c, _ in NIS])}}
+
+
+def cmd_table(args, drives, extra):
+    data = [load_drive(args, n, t, extra) for n, _, t in drives]
+    estimators = MODES + [e for e, _ in extra]
+    lines = ["# velest evaluation: Table III layout", "",
+             "Drives (%d, split `%s`): %s" % (len(drives), args.split, ", ".join(n for n, _, _ in drives)), "",
+             "RMSE and %% error (100 RMSE / max|comparison|), first %.1f s of each drive excluded." % args.warmup_s, ""]
+    csv_rows = [["against", "estimator", "state", "unit", "rmse", "pct_error"]]
+    for against, title in (("truth", "against ground truth"), ("target", "against the reference target")):
+        tab = metric_table(data, [e for e in estimators if e != "target"], against, args.warmup_s)
+        shown = [e for e in estimators if tab.get(e)]
+        if not shown:
+            continue
+        lines += ["## " + title, "",
+                  "| State | " + " | ".join("%s RMSE | %s %%Error" % (e, e) for e in shown) + " |",
+                  "|---|" + "---|---|" * len(shown)]
+        for label, _, unit in STATES:
+            cells = []
+            for e in shown:
+                v = tab[e].get(label)
+                cells += ["%.3f" % v[0], "%.2f" % v[1]] if v else ["", ""]
+                if v:
+                    csv_rows.append([against, e, label, unit, "%.5f" % v[0], "%.3f" % v[1]])
+            lines.append("| %s (%s) | " % (label, unit) + " | ".join(cells) + " |")
+        lines.append("")
+    lines += ["## MKF consistency against ground truth", "",
+              "NEES = e' P^-1 e over the 5 states (consistent: mean 5, 95% of steps in [0.83, 12.8]); "
+              "normalised error squared e_i^2 / P_ii per state (consistent: 1); "
+              "NIS per update (consistent: mean = measurement dimension).", ""]
+    for mode in MODES:
+        c = consistency(data, mode, args.warmup_s)
+        if c is None:
+            continue
+        lines += ["### %s MKF" % mode, "",
+                  "NEES mean %.2f, median %.2f, in the 95%% interval %.1f%% of steps" %
+                  (c["nees_mean"], c["nees_median"], 100 * c["nees_in95"]), "",
+                  "| state | " + " | ".join(["vx", "vy", "yaw rate", "ax", "ay"]) + " |", "|---|" + "---|" * 5,
+                  "| e^2/P | " + " | ".join("%.2f" % v for v in c["nes"]) + " |", "",
+                  "| update | dof | updates | mean NIS | share above the 99.9% gate |", "|---|---|---|---|---|"]
+        for (label, col, dof) in NIS:
+            m, n, above = c["nis"][col]
+            if n:
+                lines.append("| %s | %d | %d | %.2f | %.2f%% |" % (label, dof, n, m, 100 * above))
+        lines.append("")
+    os.makedirs(args.out, exist_ok=True)
+    md = os.path.join(args.out, "table.md")
+    with open(md, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    with open(os.path.join(args.out, "table.csv"), "w", newline="") as f:
+        csv.writer(f).writerows(csv_rows)
+    print("\n".join(lines))
+    print("velest_eval: wrote %s and table.csv" % md)
+
+
+# ----------------------------------------------------------------------------------------------- plots
+def events(t):
+    return t["event"] if "event" in t and t["event"].dtype == object else np.array([""] * len(t["t_s"]), dtype=object)
+
+
+def has_event(t, word):
+    return np.array([word in str(e) for e in events(t)])
+
+
+def cmd_plots(args, drives, extra):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    data = [(n, load_drive(args, n, t, extra)) for n, _, t in drives]
+    pdir = os.path.join(args.out, "plots")
+    os.makedirs(pdir, exist_ok=True)
+    style = {"truth": dict(color="k", lw=1.6, label="ground truth"),
+             "target": dict(color="tab:green", lw=1.0, ls="--", label="reference target"),
+             "reference": dict(color="tab:blue", lw=1.0, label="reference MKF"),
+             "baseline": dict(color="tab:red", lw=1.0, label="baseline MKF")}
+    for e, _ in extra:
+        style[e] = dict(lw=1.0, label=e)
+    written = []
+
+    def series(ax, d, col, t0, t1, which=("truth", "target", "reference", "baseline")):
+        for k in list(which) + [e for e, _ in extra]:
+            if k in d:
+                s = d[k]
+                m = (s["t_s"] >= t0) & (s["t_s"] <= t1)
+                ax.plot(s["t_s"][m], s[col][m], **style[k])
+
+    def save(fig, name):
+        p = os.path.join(pdir, name)
+        fig.tight_layout()
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        written.append(p)
+
+    def pick(score):
+        best = max(data, key=lambda nd: score(nd[1]))
+        return best if score(best[1]) > -np.inf else None
+
+    # vy over a lap: the drive with the largest lateral velocity, the 60 s after it first moves.
+    nd = pick(lambda d: np.nanmax(np.abs(d["truth"]["vy_m_s"])))
+    if nd:
+        n, d = nd
+        t = d["truth"]
+        moving = t["t_s"][t["vx_m_s"] > 1.0]
+        t0 = moving[0] if len(moving) else 0.0
+        fig, ax = plt.subplots(figsize=(10, 4))
+        series(ax, d, "vy_m_s", t0, t0 + 60.0)
+        ax.set(xlabel="t [s]", ylabel="vy [m/s]", title="Lateral velocity over a lap (%s)" % n)
+        ax.legend(loc="upper right", fontsize=8)
+        save(fig, "vy_lap.png")
+        # error along the track map
+        if "x_m" in t and "baseline" in d:
+            fig, axs = plt.subplots(1, 2, figsize=(12, 5))
+            for ax, mode in zip(axs, ["baseline", "reference"]):
+                if mode not in d:
+                    continue
+                xa, xb = aligned(t, d[mode])
+                err = np.abs(d[mode]["vy_m_s"][xb] - t["vy_m_s"][xa])
+                sc = ax.scatter(t["x_m"][xa], t["y_m"][xa], c=err, s=2, cmap="inferno", vmin=0,
+                                vmax=max(0.05, float(np.nanpercentile(err, 99))))
+                ax.set(aspect="equal", xlabel="x [m]", ylabel="y [m]", title="|vy error| %s MKF (%s)" % (mode, n))
+                fig.colorbar(sc, ax=ax, label="m/s")
+            save(fig, "vy_error_map.png")
+
+    # launch
+    nd = pick(lambda d: float(np.sum(has_event(d["truth"], "launch"))) if np.any(has_event(d["truth"], "launch"))
+              else -np.inf)
+    if nd is None:
+        nd = pick(lambda d: float(np.nanmax(d["truth"]["ax_m_s2"])))
+    if nd:
+        n, d = nd
+        t = d["truth"]
+        lm = has_event(t, "launch")
+        t0 = t["t_s"][lm][0] if np.any(lm) else t["t_s"][np.argmax(t["vx_m_s"] > 0.2)]
+        fig, ax = plt.subplots(figsize=(8, 4))
+        series(ax, d, "vx_m_s", t0 - 0.5, t0 + 3.5)
+        ax.set(xlabel="t [s]", ylabel="vx [m/s]", title="Launch (%s)" % n)
+        ax.legend(fontsize=8)
+        save(fig, "launch_vx.png")
+
+    # high sideslip
+    col = "beta_rear_rad"
+    nd = pick(lambda d: float(np.nanmax(np.abs(d["truth"][col]))) if col in d["truth"] else -np.inf)
+    if nd:
+        n, d = nd
+        t = d["truth"]
+        k = int(np.nanargmax(np.abs(t[col])))
+        tc = t["t_s"][k]
+        fig, axs = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+        series(axs[0], d, "vy_m_s", tc - 3, tc + 3)
+        axs[0].set(ylabel="vy [m/s]", title="High sideslip: %.1f deg at the rear axle (%s)" % (
+            math.degrees(abs(t[col][k])), n))
+        axs[0].legend(fontsize=8)
+        m = (t["t_s"] >= tc - 3) & (t["t_s"] <= tc + 3)
+        axs[1].plot(t["t_s"][m], np.degrees(t[col][m]), "k")
+        axs[1].set(xlabel="t [s]", ylabel="rear sideslip [deg]")
+        save(fig, "high_sideslip_vy.png")
+
+    # IMU freeze
+    nd = pick(lambda d: 1.0 if np.any(has_event(d["truth"], "freeze")) else -np.inf)
+    if nd:
+        n, d = nd
+        t = d["truth"]
+        fm = has_event(t, "freeze")
+        tf0, tf1 = t["t_s"][fm][0], t["t_s"][fm][-1]
+        fig, ax = plt.subplots(figsize=(10, 4))
+        if "baseline" in d:
+            b = d["baseline"]
+            m = (b["t_s"] >= tf0 - 3) & (b["t_s"] <= tf0 + 6)
+            ax.plot(b["t_s"][m], b["imu1_ay_raw"][m], color="0.6", lw=0.6, label="IMU1 ay (raw)")
+            ax.plot(b["t_s"][m], b["imu2_ay_raw"][m], color="gold", lw=1.2, label="IMU2 ay (raw, frozen)")
+        series(ax, d, "ay_m_s2", tf0 - 3, tf0 + 6)
+        ax.axvspan(tf0, min(tf1, tf0 + 6), color="gold", alpha=0.15)
+        ax.set(xlabel="t [s]", ylabel="ay [m/s^2]", title="IMU2 freeze at t = %.1f s (%s)" % (tf0, n))
+        ax.legend(fontsize=8, loc="upper right")
+        save(fig, "imu_freeze_ay.png")
+
+    # standstill bias calibration
+    n, d = data[0]
+    if "baseline" in d:
+        b = d["baseline"]
+        t = d["truth"]
+        moving = t["t_s"][t["vx_m_s"] > 0.5]
+        t1 = (moving[0] if len(moving) else 3.0) + 1.0
+        m = b["t_s"] <= t1
+        fig, axs = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+        for ax, c, raw in ((axs[0], "ax_m_s2", "ax_raw"), (axs[1], "yaw_rate_rad_s", "r_raw")):
+            ax.plot(b["t_s"][m], b["imu1_" + raw][m], color="0.55", lw=0.7, label="IMU1 raw")
+            ax.plot(b["t_s"][m], b["imu2_" + raw][m], color="tab:orange", lw=0.7, label="IMU2 raw")
+            series(ax, d, c, 0, t1, which=("truth", "baseline"))
+            cal = b["t_s"][b["calibration"] >= 1]
+            if len(cal):
+                ax.axvline(cal[0], color="tab:purple", ls=":", label="calibration done")
+            ax.set(ylabel=c)
+            ax.legend(fontsize=7, loc="upper left")
+        axs[0].set(title="Standstill bias calibration (%s)" % n)
+        axs[1].set(xlabel="t [s]")
+        save(fig, "bias_calibration.png")
+    for p in written:
+        print("velest_eval: wrote " + p)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("command", choices=["run", "targets", "table", "plots", "all"])
+    ap.add_argument("logs", nargs="*", help="drive logs <name>.log (next to <name>.truth.csv)")
+    ap.add_argument("--dataset", help="dataset folder (manifest.csv from velest-sim, or <split>/ subfolders)")
+    ap.add_argument("--split", default="test", help="train/test/validation/all (default test)")
+    ap.add_argument("--out", default="build/eval", help="output folder (default build/eval)")
+    ap.add_argument("--runner", default="build/release/tools/eval/velest-eval-run")
+    ap.add_argument("--config", help="car configuration (default: the runner's, app/config/fs-car.toml)")
+    ap.add_argument("--sigma-s", type=float, default=0.025, help="Gaussian sigma of the target smoothing (s)")
+    ap.add_argument("--warmup-s", type=float, default=1.0)
+    ap.add_argument("--estimator", action="append", default=[], metavar="NAME=SUFFIX",
+                    help="another estimator's per-drive CSV <out>/<name>.<SUFFIX>.csv (same columns), e.g. rnn1=rnn1")
+    args = ap.parse_args()
+    extra = [tuple(e.split("=", 1)) if "=" in e else (e, e) for e in args.estimator]
+    drives = drives_of(args)
+    if args.command in ("run", "all"):
+        cmd_run(args, drives)
+    if args.command in ("targets", "all"):
+        cmd_targets(args, drives)
+    if args.command in ("table", "all"):
+        cmd_table(args, drives, extra)
+    if args.command in ("plots", "all"):
+        cmd_plots(args, drives, extra)
+
+
+if __name__ == "__main__":
+    main()
