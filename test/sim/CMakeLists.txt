@@ -1,0 +1,17 @@
+# Tests of the vehicle simulator (tools/sim).
+velest_add_test(test_sim_rng LABELS unit SOURCES rng_test.cpp LIBS velest_sim)
+velest_add_test(test_sim_tyre LABELS unit SOURCES tyre_test.cpp LIBS velest_sim)
+velest_add_test(test_sim_vehicle LABELS unit SOURCES vehicle_test.cpp LIBS velest_sim)
+velest_add_test(test_sim_track LABELS unit SOURCES track_test.cpp LIBS velest_sim)
+velest_add_test(test_sim_sensors LABELS unit SOURCES sensors_test.cpp LIBS velest_sim)
+velest_add_test(test_sim_truth LABELS unit SOURCES truth_test.cpp LIBS velest_sim)
+velest_add_test(test_sim_calibration LABELS unit SOURCES calibration_test.cpp LIBS velest_sim)
+if(TARGET tomlplusplus::tomlplusplus)
+  velest_add_test(test_sim_car_config LABELS unit SOURCES car_config_test.cpp LIBS velest_sim tomlplusplus::tomlplusplus)
+  target_compile_definitions(test_sim_car_config PRIVATE VELEST_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
+if(TARGET velest_drivers AND EXISTS ${PROJECT_SOURCE_DIR}/drivers/include/velest/drivers/codec.hpp)
+  velest_add_test(test_sim_can_log LABELS integration SOURCES can_log_test.cpp LIBS velest_sim velest_drivers)
+endif()
+# Generates the whole standard dataset twice (determinism, Table I composition).
+velest_add_test(test_sim_dataset LABELS slow SOURCES dataset_test.cpp LIBS velest_sim TIMEOUT 600)

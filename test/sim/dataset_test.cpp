@@ -1,0 +1,111 @@
+// The standard dataset: Table I composition, surface shares, scenarios, and
+// byte-identical files for the same seed.
+#include "velest/sim/dataset.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <sstream>
+
+namespace velest::sim {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+class Dataset : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_a_ = fs::temp_directory_path() / "velest_dataset_test_a";
+    dir_b_ = fs::temp_directory_path() / "velest_dataset_test_b";
+    fs::remove_all(dir_a_);
+    fs::remove_all(dir_b_);
+    rows_ = generate_dataset(dir_a_.string(), 7, write_drive_files, false);
+    (void)generate_dataset(dir_b_.string(), 7, write_drive_files, false);
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(dir_a_);
+    fs::remove_all(dir_b_);
+  }
+  static fs::path dir_a_, dir_b_;
+  static std::vector<ManifestRow> rows_;
+};
+fs::path Dataset::dir_a_;
+fs::path Dataset::dir_b_;
+std::vector<ManifestRow> Dataset::rows_;
+
+TEST_F(Dataset, SplitsMirrorTableOne) {
+  std::map<std::string, double> dur;
+  std::map<std::string, int> n;
+  for (const auto& r : rows_) {
+    dur[r.split] += r.duration_s;
+    ++n[r.split];
+  }
+  EXPECT_EQ(n["train"], 11);
+  EXPECT_EQ(n["test"], 3);
+  EXPECT_EQ(n["validation"], 4);
+  EXPECT_NEAR(dur["train"], 1348.440, 1.0);
+  EXPECT_NEAR(dur["test"], 308.485, 1.0);
+  EXPECT_NEAR(dur["validation"], 280.990, 1.0);
+}
+
+TEST_F(Dataset, SurfaceSharesAndTemperatures) {
+  std::map<std::string, double> dur;
+  double total = 0.0;
+  for (const auto& r : rows_) {
+    dur[r.surface] += r.duration_s;
+    total += r.duration_s;
+    EXPECT_GE(r.ambient_C, 20.0);
+    EXPECT_LE(r.ambient_C, 60.0);
+  }
+  EXPECT_NEAR(dur["flat"] / total, 0.35, 0.015);
+  EXPECT_NEAR(dur["gravel"] / total, 0.29, 0.015);
+  EXPECT_NEAR(dur["bumpy"] / total, 0.27, 0.015);
+  EXPECT_NEAR(dur["wet"] / total, 0.09, 0.015);
+}
+
+TEST_F(Dataset, ScenariosArePresent) {
+  bool launch = false;
+  bool skidpad = false;
+  bool freeze_in_test = false;
+  double max_slip_deg = 0.0;
+  for (const auto& r : rows_) {
+    launch = launch || r.track == "acceleration";
+    skidpad = skidpad || r.track == "skidpad";
+    freeze_in_test = freeze_in_test || (r.split == "test" && r.faults.find("freeze:imu2") != std::string::npos);
+    max_slip_deg = std::max(max_slip_deg, r.peak_beta_rear_deg);
+  }
+  EXPECT_TRUE(launch);
+  EXPECT_TRUE(skidpad);
+  EXPECT_TRUE(freeze_in_test);
+  EXPECT_GT(max_slip_deg, 8.0);
+}
+
+TEST_F(Dataset, SameSeedByteIdenticalFiles) {
+  std::size_t files = 0;
+  for (const auto& e : fs::directory_iterator(dir_a_)) {
+    const fs::path other = dir_b_ / e.path().filename();
+    ASSERT_TRUE(fs::exists(other)) << other;
+    ASSERT_EQ(slurp(e.path()), slurp(other)) << e.path().filename();
+    ++files;
+  }
+  EXPECT_GE(files, 18U * 2U + 1U);
+}
+
+TEST(DatasetPlan, DifferentSeedsDifferentDrives) {
+  const auto a = standard_plan(1);
+  const auto b = standard_plan(2);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_NE(a[2].spec.track_seed, b[2].spec.track_seed);
+  EXPECT_EQ(a[2].spec.name, b[2].spec.name);
+}
+
+}  // namespace
+}  // namespace velest::sim

@@ -1,0 +1,61 @@
+#pragma once
+/// @file
+/// The standard dataset: drives that mirror Table I of Srinivasan et al. (RA-L 2020):
+/// training 22 min 28.440 s (11 drives), testing 5 min 8.485 s (3), validation
+/// 4 min 40.990 s (4); flat 35 %, gravel 29 %, bumpy 27 %, wet 9 % of the total
+/// time; 20-60 degC; launches, skidpad, high-slip cornering, and the paper's
+/// IMU2 freeze in the test split. Deterministic in the seed.
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "velest/sim/drive.hpp"
+
+namespace velest::sim {
+
+struct SplitTarget {
+  std::string_view name;
+  double duration_s;
+};
+/// Table I of the paper.
+inline constexpr std::array<SplitTarget, 3> kPaperSplits{{
+    {"train", 1348.440},
+    {"test", 308.485},
+    {"validation", 280.990},
+}};
+/// Surface shares of the whole dataset [paper]: flat, gravel, bumpy, wet.
+inline constexpr std::array<double, kSurfaceKinds> kPaperSurfaceShares{0.35, 0.29, 0.27, 0.09};
+
+/// A planned drive: `fill` drives (closed tracks) get their duration so that every
+/// split and surface reaches its target after the open-track drives have run.
+struct PlannedDrive {
+  DriveSpec spec;
+  bool fill = false;
+};
+
+/// The plan of the standard dataset for `seed` (durations of fill drives unset).
+std::vector<PlannedDrive> standard_plan(std::uint64_t seed);
+
+struct ManifestRow {
+  std::string drive, split, surface, track;
+  double duration_s, ambient_C, aggression;
+  std::uint64_t seed;
+  std::string faults;
+  std::size_t frames;
+  double peak_ay_g, peak_beta_rear_deg;
+};
+
+/// Writes a drive's files to <dir>/<name>.{truth.csv,log,meta.toml}; returns the frame count.
+using DriveWriter = std::function<std::size_t(const DriveResult&, const std::string& dir)>;
+
+/// Runs the plan (fill durations computed from the split/surface targets), writes every
+/// drive with `writer` and <dir>/manifest.csv. Returns the manifest rows.
+std::vector<ManifestRow> generate_dataset(const std::string& dir, std::uint64_t seed, const DriveWriter& writer,
+                                          bool verbose = true);
+
+/// Writes the truth CSV, the meta file and (when the CAN layer is built in) the candump log.
+std::size_t write_drive_files(const DriveResult& r, const std::string& dir);
+
+}  // namespace velest::sim

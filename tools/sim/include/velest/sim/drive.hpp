@@ -1,0 +1,97 @@
+#pragma once
+/// @file
+/// One drive: a car on a track on a surface, the driver, the sensors and the
+/// faults, simulated at 1 kHz; the ground truth on the 200 Hz grid and the
+/// sensor event stream. Writers for the drive's files (see tools/sim/README.md):
+///   <name>.truth.csv   ground truth, 200 Hz
+///   <name>.log         candump -L log of the sensor frames (can_log.hpp)
+///   <name>.meta.toml   what the drive is (track, surface, temperature, seed, faults)
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "velest/sim/car.hpp"
+#include "velest/sim/driver.hpp"
+#include "velest/sim/sensors.hpp"
+#include "velest/sim/surface.hpp"
+#include "velest/sim/track.hpp"
+
+namespace velest::sim {
+
+inline constexpr int kTruthFormatVersion = 1;
+inline constexpr double kTruthRate_hz = 200.0;
+inline constexpr double kSimStep_s = 0.001;
+/// Unix time of t = 0 of a drive unless the spec sets one (2026-06-01T10:00:00Z).
+inline constexpr double kDefaultT0_unix_s = 1780308000.0;
+
+enum class TrackKind : std::uint8_t { kSkidpad, kAcceleration, kAutocross, kCsv };
+std::string_view track_kind_name(TrackKind k);
+
+struct DriveSpec {
+  std::string name = "drive";
+  TrackKind track = TrackKind::kAutocross;
+  std::uint64_t track_seed = 1;   ///< autocross layout
+  double track_length_m = 450.0;  ///< autocross target length
+  std::string track_csv;          ///< kCsv: path of the centreline CSV
+  SurfaceKind surface = SurfaceKind::kFlat;
+  double ambient_C = 25.0;
+  double duration_s = 60.0;  ///< closed tracks: exact; open tracks: at most this
+  double aggression = 1.0;
+  double start_delay_s = 2.0;  ///< standstill at the start
+  std::uint64_t seed = 1;      ///< sensors, bumps
+  std::vector<Fault> faults;
+  double t0_unix_s = kDefaultT0_unix_s;
+  std::string split;  ///< dataset split, for the meta file ("" for none)
+};
+
+/// One row of the truth file (200 Hz grid).
+struct TruthRow {
+  double t_s, vx, vy, r, ax, ay, beta, beta_rear;
+  std::array<double, kWheels> slip;
+  double x, y, psi;
+  std::uint32_t event_mask;  ///< bits of TruthEvent
+  double steer;
+  std::array<double, kWheels> omega, motor_torque, alpha, fz;
+  double tyre_temp_C, sensor_temp_C, progress_m;
+};
+
+/// Bits of TruthRow::event_mask; the truth file writes them as '|'-joined names.
+enum TruthEvent : std::uint32_t {
+  kEvStandstill = 1U << 0U,
+  kEvLaunch = 1U << 1U,
+  kEvDriving = 1U << 2U,
+  kEvBraking = 1U << 3U,
+  kEvStopped = 1U << 4U,
+  kEvHighSlip = 1U << 5U,  ///< |beta_rear| > 6 deg
+  kEvFault = 1U << 6U,     ///< a fault is active (names follow from the spec's faults)
+};
+
+struct DriveResult {
+  DriveSpec spec;
+  std::string track_name;
+  double track_length_m = 0.0;
+  std::vector<TruthRow> truth;
+  std::vector<SensorEvent> events;  ///< sorted by t_rx_s
+  std::vector<Fault> faults;
+  double duration_s = 0.0;
+  double peak_ay_m_s2 = 0.0;         ///< largest |ay| (0.1 s moving average)
+  double peak_beta_rear_rad = 0.0;   ///< largest |beta_rear| above 3 m/s
+  double peak_launch_slip = 0.0;     ///< largest 4-wheel mean slip ratio, first 1.5 s of a launch, vx >= 1 m/s
+  double time_0_100_s = -1.0;        ///< from the start of the launch, -1 if not reached
+  double max_lateral_error_m = 0.0;  ///< largest distance of the CoG from the centreline
+};
+
+/// Builds the track of a spec (throws on a bad CSV).
+Track make_track(const DriveSpec& spec);
+/// Runs the drive (deterministic: same spec, same result, bit for bit).
+DriveResult run_drive(const DriveSpec& spec, const CarParams& car = kDefaultCar,
+                      const SensorSpecs& sensors = kDefaultSensors);
+
+/// Writers. Each throws std::runtime_error if the file cannot be written.
+void write_truth_csv(const DriveResult& r, const std::string& path);
+void write_meta(const DriveResult& r, const std::string& path, std::size_t frames_written);
+/// The '|'-joined event names of a row.
+std::string event_names(const DriveResult& r, const TruthRow& row);
+
+}  // namespace velest::sim

@@ -1,0 +1,61 @@
+#pragma once
+/// @file
+/// The driver and the car's vehicle control unit: a path follower at the grip
+/// limit (speed profile from curvature and grip, pure pursuit on the velocity
+/// vector plus yaw-rate feedback, which countersteers in a slide), torque
+/// allocation with torque vectoring, traction control and regenerative/
+/// hydraulic braking. `aggression` > 1 enters corners above the steady-state
+/// limit and shifts torque rearwards: the rear axle slides (high sideslip).
+
+#include <vector>
+
+#include "velest/sim/track.hpp"
+#include "velest/sim/vehicle.hpp"
+
+namespace velest::sim {
+
+struct DriverParams {
+  double aggression = 1.0;          ///< lateral-limit multiplier of the speed profile [-]
+  double grip_estimate = 1.35;      ///< friction coefficient the driver plans with [-]
+  double max_speed_m_s = 28.0;      ///< speed cap [m/s]
+  double start_delay_s = 2.0;       ///< standstill before moving (IMU bias calibration)
+  double stop_at_s = 1e9;           ///< brake to a stop so as to be at rest by this time
+  double slip_target = 0.17;        ///< traction-control slip ratio target [-]
+  bool launch = false;              ///< full-throttle standing start (acceleration event)
+  double launch_distance_m = 75.0;  ///< full throttle for this distance, then brake to a stop
+};
+
+enum class DriverPhase : unsigned char { kStandstill, kLaunch, kDriving, kBraking, kStopped };
+
+class Driver {
+ public:
+  Driver(const CarParams& car, const Track& track, const DriverParams& p);
+
+  /// Commands for the next step (called every simulation step).
+  VehicleInput control(const VehicleState& s, const VehicleOutputs& o, double dt_s);
+
+  [[nodiscard]] DriverPhase phase() const { return phase_; }
+  [[nodiscard]] double progress_m() const { return progress_m_; }
+  [[nodiscard]] double lateral_error_m() const { return lat_err_m_; }
+  [[nodiscard]] bool finished() const { return finished_; }
+  [[nodiscard]] double speed_profile(std::size_t i) const { return v_profile_[i]; }
+
+ private:
+  void build_speed_profile();
+  [[nodiscard]] double lat_capacity(double v_m_s) const;  ///< planned lateral acceleration limit
+  void project(const VehicleState& s);
+
+  CarParams car_;
+  const Track& track_;
+  DriverParams p_;
+  std::vector<double> v_profile_;
+  std::size_t idx_ = 0;
+  double progress_m_ = 0.0;
+  double lat_err_m_ = 0.0;
+  DriverPhase phase_ = DriverPhase::kStandstill;
+  bool finished_ = false;
+  std::array<double, kWheels> tc_limit_{};  ///< traction-control torque limit per motor [Nm]
+  double speed_int_ = 0.0;
+};
+
+}  // namespace velest::sim
