@@ -144,9 +144,9 @@ int main(int argc, char** argv) {
       timer, vp::process_stop_flag(), telemetry,
       [&](const vp::Tick& t) noexcept {
         if (!t.late) {
-          const auto us = static_cast<std::uint64_t>(t.latency_ns / 1000);
-          if (us < hist.size()) {
-            ++hist[us];
+          const std::int64_t us = t.latency_ns / 1000;
+          if (us >= 0 && us < static_cast<std::int64_t>(hist.size())) {
+            ++hist[static_cast<std::size_t>(us)];
           } else {
             ++overflows;
           }

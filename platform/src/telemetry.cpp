@@ -59,57 +59,59 @@ void TimingTelemetry::LiveHistogram::record(std::int64_t v) noexcept {
   }
   auto& bin = bins[Histogram::bin_of(v)];
   // Single writer: load + store, no read-modify-write needed.
-  bin.store(bin.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+  bin.store(bin.load(std::memory_order_relaxed) + 1, std::memory_order_release);
   const std::uint64_t n = count.load(std::memory_order_relaxed);
   if (n == 0 || v < min.load(std::memory_order_relaxed)) {
-    min.store(v, std::memory_order_relaxed);
+    min.store(v, std::memory_order_release);
   }
   if (n == 0 || v > max.load(std::memory_order_relaxed)) {
-    max.store(v, std::memory_order_relaxed);
+    max.store(v, std::memory_order_release);
   }
-  count.store(n + 1, std::memory_order_relaxed);
-  sum.store(sum.load(std::memory_order_relaxed) + v, std::memory_order_relaxed);
+  count.store(n + 1, std::memory_order_release);
+  sum.store(sum.load(std::memory_order_relaxed) + v, std::memory_order_release);
 }
 
 void TimingTelemetry::LiveHistogram::copy_to(Histogram& h) const noexcept {
   for (std::size_t i = 0; i < Histogram::kBins; ++i) {
-    h.bins_[i] = bins[i].load(std::memory_order_relaxed);
+    h.bins_[i] = bins[i].load(std::memory_order_acquire);
   }
-  h.count_ = count.load(std::memory_order_relaxed);
-  h.sum_ = sum.load(std::memory_order_relaxed);
-  h.min_ = min.load(std::memory_order_relaxed);
-  h.max_ = max.load(std::memory_order_relaxed);
+  h.count_ = count.load(std::memory_order_acquire);
+  h.sum_ = sum.load(std::memory_order_acquire);
+  h.min_ = min.load(std::memory_order_acquire);
+  h.max_ = max.load(std::memory_order_acquire);
 }
 
 void TimingTelemetry::record(const Tick& tick, std::int64_t compute_ns) noexcept {
-  // Sequence lock, writer side: odd while writing (Boehm, "Can seqlocks get
-  // along with programming language memory models?", 2012).
+  // Sequence lock, writer side: odd while writing. Fence-free form (Boehm,
+  // "Can seqlocks get along with programming language memory models?", 2012):
+  // data stores are release, so a reader whose acquire load sees one of them
+  // then sees seq_ >= s + 1 and discards its copy. (ThreadSanitizer does not
+  // model fences; x86 pays nothing for either form.)
   const std::uint32_t s = seq_.load(std::memory_order_relaxed);
-  seq_.store(s + 1, std::memory_order_relaxed);
-  std::atomic_thread_fence(std::memory_order_release);
+  seq_.store(s + 1, std::memory_order_release);
 
   const std::uint64_t cycle = tick.index;
   if (tick.late) {
-    late_.store(late_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+    late_.store(late_.load(std::memory_order_relaxed) + 1, std::memory_order_release);
     if (tick.latency_ns > worst_late_.load(std::memory_order_relaxed)) {
-      worst_late_.store(tick.latency_ns, std::memory_order_relaxed);
+      worst_late_.store(tick.latency_ns, std::memory_order_release);
     }
   } else {
     latency_.record(tick.latency_ns);
     if (tick.latency_ns > worst_latency_.load(std::memory_order_relaxed)) {
-      worst_latency_.store(tick.latency_ns, std::memory_order_relaxed);
-      worst_latency_cycle_.store(cycle, std::memory_order_relaxed);
+      worst_latency_.store(tick.latency_ns, std::memory_order_release);
+      worst_latency_cycle_.store(cycle, std::memory_order_release);
     }
   }
   compute_.record(compute_ns);
   if (compute_ns > worst_compute_.load(std::memory_order_relaxed)) {
-    worst_compute_.store(compute_ns, std::memory_order_relaxed);
-    worst_compute_cycle_.store(cycle, std::memory_order_relaxed);
+    worst_compute_.store(compute_ns, std::memory_order_release);
+    worst_compute_cycle_.store(cycle, std::memory_order_release);
   }
   if (tick.skipped > 0) {
-    skipped_.store(skipped_.load(std::memory_order_relaxed) + tick.skipped, std::memory_order_relaxed);
+    skipped_.store(skipped_.load(std::memory_order_relaxed) + tick.skipped, std::memory_order_release);
   }
-  cycles_.store(cycles_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+  cycles_.store(cycles_.load(std::memory_order_relaxed) + 1, std::memory_order_release);
 
   seq_.store(s + 2, std::memory_order_release);
 }
@@ -117,14 +119,14 @@ void TimingTelemetry::record(const Tick& tick, std::int64_t compute_ns) noexcept
 void TimingTelemetry::copy_to(TimingSnapshot& out) const noexcept {
   latency_.copy_to(out.wake_latency);
   compute_.copy_to(out.compute);
-  out.cycles = cycles_.load(std::memory_order_relaxed);
-  out.late_ticks = late_.load(std::memory_order_relaxed);
-  out.skipped_periods = skipped_.load(std::memory_order_relaxed);
-  out.worst_late_ns = worst_late_.load(std::memory_order_relaxed);
-  out.worst_latency_ns = worst_latency_.load(std::memory_order_relaxed);
-  out.worst_latency_cycle = worst_latency_cycle_.load(std::memory_order_relaxed);
-  out.worst_compute_ns = worst_compute_.load(std::memory_order_relaxed);
-  out.worst_compute_cycle = worst_compute_cycle_.load(std::memory_order_relaxed);
+  out.cycles = cycles_.load(std::memory_order_acquire);
+  out.late_ticks = late_.load(std::memory_order_acquire);
+  out.skipped_periods = skipped_.load(std::memory_order_acquire);
+  out.worst_late_ns = worst_late_.load(std::memory_order_acquire);
+  out.worst_latency_ns = worst_latency_.load(std::memory_order_acquire);
+  out.worst_latency_cycle = worst_latency_cycle_.load(std::memory_order_acquire);
+  out.worst_compute_ns = worst_compute_.load(std::memory_order_acquire);
+  out.worst_compute_cycle = worst_compute_cycle_.load(std::memory_order_acquire);
   out.period_ns = period_ns_;
 }
 
@@ -134,8 +136,7 @@ bool TimingTelemetry::snapshot(TimingSnapshot& out) const noexcept {
     if ((before & 1U) != 0) {
       continue;  // a record() is in progress
     }
-    copy_to(out);
-    std::atomic_thread_fence(std::memory_order_acquire);
+    copy_to(out);  // acquire loads: the seq_ load below cannot move above them
     if (seq_.load(std::memory_order_relaxed) == before) {
       return true;
     }

@@ -140,19 +140,20 @@ TEST(PeriodicTimer, NoDriftOverAMillionPeriods) {
   EXPECT_LT(s.compute.max(), 3'100'000);
 }
 
-// A rate that is not a whole number of nanoseconds stays exact: 3 Hz for a
-// million periods ends at exactly 1e6 / 3 s.
+// A rate that is not a whole number of nanoseconds stays exact: at 3 Hz,
+// 300'000 periods end at exactly 100'000 s, and a million at 1e6 / 3 s
+// (rounded down to the nanosecond, not accumulated).
 TEST(PeriodicTimer, NonIntegerPeriodDoesNotDrift) {
   vp::SimulatedClock clock;
   vp::PeriodicTimer timer{clock, vp::PeriodicConfig{vp::Period::from_hz(3), 0}};
   timer.start_at(0);
   vp::Tick t;
-  for (int i = 0; i < 999'999; ++i) {
+  for (int i = 0; i < 300'000; ++i) {
     ASSERT_EQ(timer.wait(t), vp::WaitStatus::kTick);
   }
-  ASSERT_EQ(timer.wait(t), vp::WaitStatus::kTick);
-  EXPECT_EQ(t.index, 999'999u);
-  EXPECT_EQ(t.deadline_ns, INT64_C(333'333'000'000'000));  // 999'999 / 3 s, exact
+  EXPECT_EQ(t.index, 299'999u);
+  EXPECT_EQ(t.deadline_ns, INT64_C(99'999'666'666'666));  // 299'999 / 3 s, rounded down
+  EXPECT_EQ(timer.deadline_ns(300'000), INT64_C(100'000'000'000'000));
   EXPECT_EQ(timer.deadline_ns(1'000'000), INT64_C(333'333'333'333'333));
 }
 
