@@ -4,13 +4,13 @@
 # velest_app too.
 configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/include/velest/app/version.hpp @ONLY)
 
-velest_module(app STATIC src/config_reader.cpp src/car.cpp src/frontend.cpp)
+velest_module(app STATIC src/config_reader.cpp src/car.cpp src/frontend.cpp src/estimator.cpp src/app_config.cpp src/outputs.cpp src/pipeline.cpp src/startup.cpp)
 target_compile_definitions(velest_app PRIVATE VELEST_DEFAULT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(velest_app PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>)
 target_link_libraries(velest_app PUBLIC velest_drivers velest_estimation velest_nn velest_platform
   PRIVATE velest::toml)
 
-add_executable(velest src/main.cpp)
+add_executable(velest src/main.cpp src/replay.cpp src/run.cpp)
 target_link_libraries(velest PRIVATE velest_app velest_warnings)
 include(GNUInstallDirs)
 install(TARGETS velest RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,19 +1,150 @@
-// velest: the ECU application. Until the application issue lands, this is a
-// placeholder that says so and exits with an error code for anything but
-// `--version` and `demo`.
+// velest: the ECU application.
+//
+//   velest run    --can can0 [--config car.toml] [options]   on the car (SocketCAN)
+//   velest replay drive.log [--config car.toml] [--out estimates.csv] [--frames out.log] [--realtime]
+//   velest --version
 #include <cstdio>
 #include <cstring>
+#include <optional>
+#include <string>
 
+#include "replay.hpp"
+#include "run.hpp"
 #include "velest/app/version.hpp"
 
+namespace {
+
+using velest::app::OutputPolicy;
+
+void usage(std::FILE* to) {
+  std::fprintf(to,
+               "usage:\n"
+               "  velest run --can <iface> [--config <car.toml>] [common options]\n"
+               "      the 200 Hz estimator on a SocketCAN interface: reads the sensor frames, sends\n"
+               "      the estimate (200 Hz) and diagnostics (10 Hz) frames on the same interface\n"
+               "  velest replay <drive.log> [--out <estimates.csv>] [--frames <out.log>] [--realtime]\n"
+               "      [--iface <name>] [common options]\n"
+               "      the same pipeline fed from a candump -L log; deterministic unless --realtime\n"
+               "  velest --version\n"
+               "common options:\n"
+               "  --config <car.toml>   configuration (default: the reference car, app/config/fs-car.toml)\n"
+               "  --weights <file.vnn>  network weights (overrides [gru].weights; \"\" for none)\n"
+               "  --output mkf|gru|gru_with_mkf_fallback   which estimate is sent (overrides [estimator].output)\n"
+               "  --quiet               no start-up and summary lines\n");
+}
+
+// Parses the options common to both commands; returns false on an unknown one.
+bool common_option(const std::string& a, int& i, int argc, char** argv, velest::app::StartupOptions& s, bool& quiet,
+                   bool& bad) {
+  const auto value = [&]() -> std::optional<std::string> {
+    if (i + 1 >= argc) {
+      std::fprintf(stderr, "velest: %s needs a value\n", a.c_str());
+      bad = true;
+      return std::nullopt;
+    }
+    return std::string{argv[++i]};
+  };
+  if (a == "--config") {
+    if (auto v = value()) {
+      s.config_path = *v;
+    }
+  } else if (a == "--weights") {
+    if (auto v = value()) {
+      s.weights = *v;
+    }
+  } else if (a == "--output") {
+    if (auto v = value()) {
+      s.policy = velest::app::parse_policy(*v);
+      if (!s.policy) {
+        std::fprintf(stderr, "velest: --output %s: expected mkf, gru or gru_with_mkf_fallback\n", v->c_str());
+        bad = true;
+      }
+    }
+  } else if (a == "--quiet") {
+    quiet = true;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+int replay(int argc, char** argv) {
+  velest::app::ReplayOptions o;
+  bool bad = false;
+  for (int i = 2; i < argc && !bad; ++i) {
+    const std::string a = argv[i];
+    if (common_option(a, i, argc, argv, o.startup, o.quiet, bad)) {
+      continue;
+    }
+    if ((a == "--out" || a == "--frames" || a == "--iface") && i + 1 < argc) {
+      (a == "--out" ? o.out : a == "--frames" ? o.frames : o.iface) = argv[++i];
+    } else if (a == "--realtime") {
+      o.realtime = true;
+    } else if (!a.empty() && a[0] != '-' && o.log.empty()) {
+      o.log = a;
+    } else {
+      std::fprintf(stderr, "velest replay: unexpected argument '%s'\n", a.c_str());
+      bad = true;
+    }
+  }
+  if (!bad && o.log.empty()) {
+    std::fprintf(stderr, "velest replay: which log? (velest replay <drive.log>)\n");
+    bad = true;
+  }
+  if (bad) {
+    usage(stderr);
+    return 2;
+  }
+  return velest::app::replay_command(o);
+}
+
+int run(int argc, char** argv) {
+  velest::app::RunOptions o;
+  bool bad = false;
+  for (int i = 2; i < argc && !bad; ++i) {
+    const std::string a = argv[i];
+    if (common_option(a, i, argc, argv, o.startup, o.quiet, bad)) {
+      continue;
+    }
+    if (a == "--can" && i + 1 < argc) {
+      o.can = argv[++i];
+    } else if (a == "--cycles" && i + 1 < argc) {
+      o.max_cycles = std::strtoull(argv[++i], nullptr, 10);
+    } else {
+      std::fprintf(stderr, "velest run: unexpected argument '%s'\n", a.c_str());
+      bad = true;
+    }
+  }
+  if (bad) {
+    usage(stderr);
+    return 2;
+  }
+  return velest::app::run_command(o);
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
-  if (argc > 1 && std::strcmp(argv[1], "--version") == 0) {
+  if (argc < 2) {
+    usage(stderr);
+    return 2;
+  }
+  const std::string cmd = argv[1];
+  if (cmd == "--version") {
     std::printf("velest %s\n", velest::app::kVersion);
     return 0;
   }
-  std::printf(
-      "velest %s: placeholder. The estimator pipeline (CAN in, MKF, GRU, CAN out) is not built yet;\n"
-      "this binary only proves the build, install and test set-up work.\n",
-      velest::app::kVersion);
-  return (argc > 1 && std::strcmp(argv[1], "demo") == 0) ? 0 : 2;
+  if (cmd == "--help" || cmd == "-h" || cmd == "help") {
+    usage(stdout);
+    return 0;
+  }
+  if (cmd == "replay") {
+    return replay(argc, argv);
+  }
+  if (cmd == "run") {
+    return run(argc, argv);
+  }
+  std::fprintf(stderr, "velest: unknown command '%s'\n", cmd.c_str());
+  usage(stderr);
+  return 2;
 }

@@ -1,0 +1,51 @@
+#pragma once
+/// @file
+/// velest's configuration file: the car, the CAN interface, the estimators'
+/// tuning, the weights file, the output selection and the real-time set-up.
+/// Every table but [vehicle] is optional and every key in it has a default;
+/// a bad value or an unknown key is an error naming the key, and velest does
+/// not start. app/config/fs-car.toml documents every key.
+
+#include <string>
+#include <vector>
+
+#include "velest/app/car.hpp"
+#include "velest/app/estimator.hpp"
+#include "velest/estimation/mkf_config.hpp"
+#include "velest/platform/rt_setup.hpp"
+
+namespace velest::app {
+
+struct CanConfig {
+  std::string interface { "can0" };
+  /// Optional run-time CAN database and signal mapping (empty: the built-in velest.dbc).
+  std::string dbc;
+  std::string mapping;
+};
+
+struct GruConfig {
+  /// Weights file; empty: no network (the MKF runs alone). Relative paths are
+  /// relative to the configuration file's folder.
+  std::string weights;
+};
+
+struct AppConfig {
+  std::string path;
+  CarConfig car;
+  CanConfig can;
+  estimation::MkfConfig mkf;
+  EstimatorConfig estimator;
+  GruConfig gru;
+  platform::RtConfig realtime;
+  /// Diagnostics frames every this many cycles (20: 10 Hz at 200 Hz).
+  std::uint32_t diagnostics_every{20};
+};
+
+/// Reads `path`. On failure returns the errors, one line each, every one naming its key.
+[[nodiscard]] AppConfig load_app_config(const std::string& path, std::vector<std::string>& errors);
+
+/// Parses configuration text (tests); `origin` names it in messages.
+[[nodiscard]] AppConfig parse_app_config(std::string_view text, const std::string& origin,
+                                         std::vector<std::string>& errors);
+
+}  // namespace velest::app

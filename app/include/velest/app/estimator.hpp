@@ -1,0 +1,113 @@
+#pragma once
+/// @file
+/// One 5 ms cycle of velest, independent of where the frames come from (the
+/// SocketCAN ring on the car, a candump log in `velest replay`) and of the
+/// clock: push the decoded messages received since the last cycle, then
+/// step() at the grid instant. Inside: the zero-order hold, the baseline MKF,
+/// the GRU (when a weights file was accepted) and the output selection.
+///
+/// Output selection (EstimatorConfig::policy):
+/// - kMkf: the MKF always;
+/// - kGru: the GRU only; invalid while the GRU cannot run;
+/// - kGruWithFallback (default): the GRU when it is loaded, warmed up (its
+///   first `gru_warmup_steps` cycles after start are the paper's 1 s
+///   set-up period) and every one of its inputs is fresh (held sample younger
+///   than `gru_max_input_age_ns`, so a dead inverter or a frozen feed cannot
+///   drive the network); otherwise the MKF. The estimate frame's `source`
+///   field says which one was sent.
+/// The GRU keeps running on held values while it is not selected, so its
+/// hidden state stays current and it can take over again as soon as its
+/// inputs are fresh.
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <variant>
+
+#include "velest/app/car.hpp"
+#include "velest/app/frontend.hpp"
+#include "velest/drivers/velest_db.hpp"
+#include "velest/estimation/mkf.hpp"
+#include "velest/estimation/zoh.hpp"
+#include "velest/nn/gru.hpp"
+#include "velest/platform/realtime.hpp"
+
+namespace velest::app {
+
+enum class OutputPolicy : std::uint8_t { kMkf, kGru, kGruWithFallback };
+
+struct EstimatorConfig {
+  OutputPolicy policy{OutputPolicy::kGruWithFallback};
+  std::uint32_t gru_warmup_steps{200};
+  estimation::TimeNs gru_max_input_age_ns{50'000'000};
+};
+
+/// The states velest publishes, in nn::Output order (vx, vy, yaw rate, ax, ay).
+struct Estimate {
+  estimation::TimeNs t_ns{0};
+  drivers::EstimatorSource source{drivers::EstimatorSource::kNone};
+  std::array<double, nn::kOutputCount> value{};
+  std::array<bool, nn::kOutputCount> valid{};
+  /// 1-sigma uncertainty; NaN when the source gives none.
+  std::array<double, nn::kOutputCount> std_dev{};
+  /// Both estimators, whatever was selected (for logs and evaluation).
+  std::array<double, nn::kOutputCount> mkf{};
+  std::array<double, nn::kOutputCount> gru{};
+  bool gru_ran{false};     ///< the network stepped this cycle
+  bool gru_usable{false};  ///< warmed up and every input fresh
+};
+
+struct EstimatorCounters {
+  std::uint64_t steps{0};
+  std::uint64_t gru_steps{0};
+  std::uint64_t gru_refused_input{0};  ///< a network input was not finite: the network did not step
+  std::uint64_t gru_stale_input{0};    ///< cycles with a network input older than the limit
+  std::uint64_t fallback_to_mkf{0};    ///< kGruWithFallback cycles that sent the MKF
+};
+
+/// The networks this build can run (shapes are compile-time, see nn/gru.hpp).
+using GruModel = std::variant<std::monostate, nn::Rnn1, nn::Rnn2>;
+
+/// Loads and checks a weights file for this app (start-up only). On success
+/// `model` holds the network; on failure it is left empty and the message
+/// names the file and the reason.
+[[nodiscard]] std::optional<std::string> load_gru(const std::string& path, float rate_hz, GruModel& model);
+
+class Estimator {
+ public:
+  /// `model` may be empty (no GRU: the MKF runs alone). The estimator keeps a
+  /// reference to it; it must outlive the estimator.
+  Estimator(const CarConfig& car, const estimation::MkfConfig& mkf, const EstimatorConfig& config,
+            GruModel& model) noexcept;
+
+  /// One decoded message, stamped with its receive time.
+  VELEST_RT InputKind push(const drivers::Message& msg, estimation::TimeNs t_ns) noexcept {
+    return frontend_.push(msg, t_ns, zoh_);
+  }
+  /// The cycle at grid instant `t_ns`.
+  VELEST_RT const Estimate& step(estimation::TimeNs t_ns) noexcept;
+
+  [[nodiscard]] const Estimate& estimate() const noexcept { return out_; }
+  [[nodiscard]] const estimation::MixedKalmanFilter& mkf() const noexcept { return mkf_; }
+  [[nodiscard]] const estimation::ZeroOrderHold& zoh() const noexcept { return zoh_; }
+  [[nodiscard]] const EstimatorCounters& counters() const noexcept { return counters_; }
+  [[nodiscard]] bool has_gru() const noexcept { return !std::holds_alternative<std::monostate>(model_); }
+  [[nodiscard]] const EstimatorConfig& config() const noexcept { return config_; }
+
+ private:
+  VELEST_RT bool gru_inputs_fresh(const estimation::ZohFrame& f) const noexcept;
+
+  EstimatorConfig config_;
+  SensorFrontend frontend_;
+  estimation::ZeroOrderHold zoh_;
+  estimation::MixedKalmanFilter mkf_;
+  GruModel& model_;
+  nn::SignalFrame signals_{};
+  std::array<float, nn::kOutputCount> gru_out_{};
+  std::uint32_t gru_valid_steps_{0};
+  EstimatorCounters counters_{};
+  Estimate out_{};
+};
+
+}  // namespace velest::app

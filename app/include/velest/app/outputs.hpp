@@ -1,0 +1,43 @@
+#pragma once
+/// @file
+/// velest's own CAN frames: the estimate (three frames every cycle) and the
+/// diagnostics (three frames every `diagnostics_every` cycles), encoded with
+/// the drivers' codecs from drivers/velest.dbc, alive counters included.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+#include "velest/app/estimator.hpp"
+#include "velest/drivers/can_frame.hpp"
+#include "velest/drivers/codec.hpp"
+#include "velest/platform/realtime.hpp"
+#include "velest/platform/telemetry.hpp"
+
+namespace velest::app {
+
+/// What the diagnostics frames report besides the estimator's own state.
+struct DiagnosticsInput {
+  platform::TimingSummary timing{};
+  drivers::LoopState loop_state{drivers::LoopState::kInit};
+  std::uint64_t decode_errors{0};
+  std::uint64_t bus_errors{0};
+  std::uint64_t ring_overflows{0};
+  std::uint32_t model_id{0};   ///< CRC-32 of the weights file, 0: no network
+  std::uint16_t config_id{0};  ///< low 16 bits of the configuration file's CRC-32
+};
+
+inline constexpr std::size_t kEstimateFrames = 3;
+inline constexpr std::size_t kDiagnosticsFrames = 3;
+
+class OutputEncoder {
+ public:
+  VELEST_RT void estimate(const Estimate& e, std::array<drivers::CanFrame, kEstimateFrames>& out) noexcept;
+  VELEST_RT void diagnostics(const Estimator& est, const DiagnosticsInput& in,
+                             std::array<drivers::CanFrame, kDiagnosticsFrames>& out) noexcept;
+
+ private:
+  drivers::Encoder enc_;
+};
+
+}  // namespace velest::app

@@ -1,0 +1,38 @@
+#pragma once
+/// @file
+/// Start-up shared by `velest run` and `velest replay`: the configuration,
+/// the network, the identities sent in the diagnostics. Every failure is one
+/// line naming the file and the key or the reason.
+
+#include <cstdio>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "velest/app/app_config.hpp"
+#include "velest/app/estimator.hpp"
+
+namespace velest::app {
+
+struct StartupOptions {
+  std::string config_path;             ///< empty: the reference car (app/config/fs-car.toml)
+  std::optional<std::string> weights;  ///< overrides [gru].weights ("" : no network)
+  std::optional<OutputPolicy> policy;  ///< overrides [estimator].output
+};
+
+struct Startup {
+  AppConfig config;
+  std::uint32_t model_id{0};
+  std::uint16_t config_id{0};
+  std::string gru_status;  ///< one line: what happened to the network
+};
+
+/// Fills `out` and `model`. Returns the fatal errors (empty: start). A refused
+/// weights file is not fatal unless the output policy is "gru": the MKF runs
+/// alone and gru_status says why.
+[[nodiscard]] std::vector<std::string> start_up(const StartupOptions& opts, Startup& out, GruModel& model);
+
+[[nodiscard]] const char* policy_name(OutputPolicy p) noexcept;
+[[nodiscard]] std::optional<OutputPolicy> parse_policy(const std::string& s) noexcept;
+
+}  // namespace velest::app

@@ -1,0 +1,117 @@
+#include "velest/app/app_config.hpp"
+
+#include <filesystem>
+
+namespace velest::app {
+namespace {
+
+using estimation::TimeNs;
+
+TimeNs ms(ConfigReader& r, std::string_view t, std::string_view k, double lo, double hi, TimeNs fallback) {
+  const double v = r.number_or(t, k, lo, hi, static_cast<double>(fallback) * 1e-6);
+  return static_cast<TimeNs>(v * 1e6);
+}
+
+void read_mkf(ConfigReader& r, estimation::MkfConfig& m) {
+  constexpr std::string_view t = "mkf";
+  m.mode = estimation::MkfMode::kBaseline;  // the car has no velocity sensor; reference mode is for tools
+  m.process.vel_m_s2 = r.number_or(t, "process_vel_m_s2", 1e-4, 100, m.process.vel_m_s2);
+  m.process.yaw_acc_rad_s2 = r.number_or(t, "process_yaw_acc_rad_s2", 1e-4, 1000, m.process.yaw_acc_rad_s2);
+  m.process.jerk_m_s3 = r.number_or(t, "process_jerk_m_s3", 1e-4, 10000, m.process.jerk_m_s3);
+  m.imu[0].accel_m_s2 = r.number_or(t, "imu1_accel_m_s2", 1e-4, 100, m.imu[0].accel_m_s2);
+  m.imu[0].gyro_rad_s = r.number_or(t, "imu1_gyro_rad_s", 1e-6, 10, m.imu[0].gyro_rad_s);
+  m.imu[1].accel_m_s2 = r.number_or(t, "imu2_accel_m_s2", 1e-4, 100, m.imu[1].accel_m_s2);
+  m.imu[1].gyro_rad_s = r.number_or(t, "imu2_gyro_rad_s", 1e-6, 10, m.imu[1].gyro_rad_s);
+  m.wheel.omega_rad_s = r.number_or(t, "wheel_omega_rad_s", 1e-4, 100, m.wheel.omega_rad_s);
+  m.wheel.long_m_s = r.number_or(t, "wheel_long_m_s", 1e-4, 100, m.wheel.long_m_s);
+  m.wheel.lat_m_s = r.number_or(t, "wheel_lat_m_s", 1e-4, 100, m.wheel.lat_m_s);
+  m.slip.mf_b = r.number_or(t, "slip_mf_b", 0.1, 100, m.slip.mf_b);
+  m.slip.mf_c = r.number_or(t, "slip_mf_c", 0.1, 10, m.slip.mf_c);
+  m.slip.mf_d = r.number_or(t, "slip_mf_d", 0.1, 5, m.slip.mf_d);
+  m.slip.mass_kg = r.number_or(t, "mass_kg", 10, 5000, m.slip.mass_kg);
+  m.slip.cog_height_m = r.number_or(t, "cog_height_m", 0.0, 2.0, m.slip.cog_height_m);
+  m.slip.downforce_n_s2_m2 = r.number_or(t, "downforce_n_s2_m2", 0.0, 100, m.slip.downforce_n_s2_m2);
+  m.bias.enabled = r.boolean_or(t, "bias_calibration", m.bias.enabled);
+  m.staleness.imu_ns[0] = ms(r, t, "stale_imu1_ms", 1, 10000, m.staleness.imu_ns[0]);
+  m.staleness.imu_ns[1] = ms(r, t, "stale_imu2_ms", 1, 10000, m.staleness.imu_ns[1]);
+  m.staleness.wheel_ns = ms(r, t, "stale_wheel_ms", 1, 10000, m.staleness.wheel_ns);
+  m.staleness.steering_ns = ms(r, t, "stale_steering_ms", 1, 10000, m.staleness.steering_ns);
+  m.gate_1dof = r.number_or(t, "gate_1dof", 0, 1000, m.gate_1dof);
+  m.gate_2dof = r.number_or(t, "gate_2dof", 0, 1000, m.gate_2dof);
+}
+
+std::vector<int> read_cpus(ConfigReader& r) {
+  std::vector<int> cpus;
+  if (!r.has("realtime", "cpus")) {
+    (void)r.string_or("realtime", "cpus", "");
+    return cpus;
+  }
+  const std::string s = r.string("realtime", "cpus");
+  if (s.empty()) {
+    return cpus;
+  }
+  if (auto parsed = platform::parse_cpu_list(s)) {
+    return *parsed;
+  }
+  r.fail("realtime", "cpus", "\"" + s + "\" is not a CPU list such as \"1\" or \"2-3\"");
+  return cpus;
+}
+
+AppConfig read(ConfigReader& r, std::vector<std::string>& errors) {
+  AppConfig c;
+  c.path = r.origin();
+  if (!r.ok()) {
+    errors = r.errors();
+    return c;
+  }
+  c.car = read_car(r);
+  c.can.interface = r.string_or("can", "interface", c.can.interface);
+  c.can.dbc = r.string_or("can", "dbc", "");
+  c.can.mapping = r.string_or("can", "mapping", "");
+  read_mkf(r, c.mkf);
+
+  constexpr std::string_view e = "estimator";
+  c.estimator.policy = static_cast<OutputPolicy>(r.choice_or(e, "output", {"mkf", "gru", "gru_with_mkf_fallback"}, 2));
+  c.estimator.gru_warmup_steps =
+      static_cast<std::uint32_t>(r.integer_or(e, "gru_warmup_steps", 0, 100000, c.estimator.gru_warmup_steps));
+  c.estimator.gru_max_input_age_ns = ms(r, e, "gru_max_input_age_ms", 1, 10000, c.estimator.gru_max_input_age_ns);
+  c.diagnostics_every = static_cast<std::uint32_t>(r.integer_or(e, "diagnostics_every", 1, 10000, 20));
+
+  c.gru.weights = r.string_or("gru", "weights", "");
+  if (!c.gru.weights.empty() && std::filesystem::path{c.gru.weights}.is_relative()) {
+    c.gru.weights = (std::filesystem::path{c.path}.parent_path() / c.gru.weights).lexically_normal().string();
+  }
+
+  constexpr std::string_view t = "realtime";
+  const auto policy_name = r.string_or(t, "policy", "fifo");
+  if (const auto p = platform::parse_sched_policy(policy_name)) {
+    c.realtime.policy = *p;
+  } else {
+    r.fail(t, "policy", "\"" + policy_name + "\" is not one of \"fifo\", \"rr\", \"other\"");
+  }
+  c.realtime.priority = static_cast<int>(r.integer_or(t, "priority", 1, 99, 80));
+  c.realtime.cpus = read_cpus(r);
+  c.realtime.lock_memory = r.boolean_or(t, "lock_memory", true);
+  c.realtime.strict = r.boolean_or(t, "strict", false);
+
+  r.reject_unread();
+  errors = r.errors();
+  if (c.estimator.policy == OutputPolicy::kGru && c.gru.weights.empty() && errors.empty()) {
+    errors.push_back(c.path + ": [estimator].output: \"gru\" needs [gru].weights");
+  }
+  return c;
+}
+
+}  // namespace
+
+AppConfig load_app_config(const std::string& path, std::vector<std::string>& errors) {
+  auto r = ConfigReader::from_file(path);
+  return read(r, errors);
+}
+
+AppConfig parse_app_config(std::string_view text, const std::string& origin, std::vector<std::string>& errors) {
+  auto r = ConfigReader::from_string(text, origin);
+  return read(r, errors);
+}
+
+}  // namespace velest::app

@@ -1,0 +1,189 @@
+#include "velest/app/estimator.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "velest/nn/weights.hpp"
+
+namespace velest::app {
+
+using estimation::TimeNs;
+using nn::Output;
+using nn::Signal;
+
+std::optional<std::string> load_gru(const std::string& path, float rate_hz, GruModel& model) {
+  model = std::monostate{};
+  nn::ModelSpec spec;
+  if (const auto err = nn::load_weights_file(path, spec)) {
+    return err->message;
+  }
+  if (const auto err = nn::check_runnable(spec, nn::SignalSet::all(), rate_hz, path)) {
+    return err->message;
+  }
+  const auto try_load = [&](auto& net) -> std::optional<std::string> {
+    if (const auto err = net.load(spec, path)) {
+      return err->message;
+    }
+    return std::nullopt;
+  };
+  // The first network shape that accepts the file.
+  std::optional<std::string> first_error;
+  for (int shape = 0; shape < 2; ++shape) {
+    std::optional<std::string> err;
+    if (shape == 0) {
+      err = try_load(model.emplace<nn::Rnn1>());
+    } else {
+      err = try_load(model.emplace<nn::Rnn2>());
+    }
+    if (!err) {
+      return std::nullopt;
+    }
+    if (!first_error) {
+      first_error = err;
+    }
+  }
+  model = std::monostate{};
+  return first_error;
+}
+
+Estimator::Estimator(const CarConfig& car, const estimation::MkfConfig& mkf, const EstimatorConfig& config,
+                     GruModel& model) noexcept
+    : config_{config}, frontend_{car}, mkf_{mkf, car.geometry}, model_{model} {
+  out_.std_dev.fill(std::numeric_limits<double>::quiet_NaN());
+}
+
+bool Estimator::gru_inputs_fresh(const estimation::ZohFrame& f) const noexcept {
+  const auto inputs = std::visit(
+      [](const auto& net) -> std::span<const Signal> {
+        if constexpr (std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
+          return {};
+        } else {
+          return net.inputs();
+        }
+      },
+      model_);
+  const TimeNs limit = config_.gru_max_input_age_ns;
+  for (const Signal s : inputs) {
+    TimeNs age = estimation::kNeverNs;
+    switch (s) {
+      case Signal::imu1_ax:
+      case Signal::imu1_ay:
+      case Signal::imu1_yaw_rate:
+        age = f.imu[0].age_ns;
+        break;
+      case Signal::imu2_ax:
+      case Signal::imu2_ay:
+      case Signal::imu2_yaw_rate:
+        age = f.imu[1].age_ns;
+        break;
+      case Signal::torque_fl:
+      case Signal::wheel_speed_fl:
+        age = f.wheel[0].age_ns;
+        break;
+      case Signal::torque_fr:
+      case Signal::wheel_speed_fr:
+        age = f.wheel[1].age_ns;
+        break;
+      case Signal::torque_rl:
+      case Signal::wheel_speed_rl:
+        age = f.wheel[2].age_ns;
+        break;
+      case Signal::torque_rr:
+      case Signal::wheel_speed_rr:
+        age = f.wheel[3].age_ns;
+        break;
+      case Signal::steering_angle:
+        age = f.steering.age_ns;
+        break;
+    }
+    if (age > limit) {
+      return false;
+    }
+  }
+  return true;
+}
+
+const Estimate& Estimator::step(TimeNs t_ns) noexcept {
+  ++counters_.steps;
+  const estimation::ZohFrame& f = zoh_.tick(t_ns);
+  mkf_.step(f);
+  const estimation::MkfEstimate& m = mkf_.estimate();
+  out_.t_ns = t_ns;
+  out_.mkf = {m.vx_m_s, m.vy_m_s, m.yaw_rate_rad_s, m.ax_m_s2, m.ay_m_s2};
+
+  // The network.
+  out_.gru_ran = false;
+  bool fresh = false;
+  std::array<bool, nn::kOutputCount> gru_has{};
+  if (has_gru()) {
+    fill_signals(f, signals_);
+    out_.gru_ran = std::visit(
+        [this, &gru_has](auto& net) -> bool {
+          if constexpr (std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
+            return false;
+          } else {
+            for (const Output o : net.outputs()) {
+              gru_has[nn::index(o)] = true;
+            }
+            return net.step(signals_, gru_out_);
+          }
+        },
+        model_);
+    if (out_.gru_ran) {
+      ++counters_.gru_steps;
+      ++gru_valid_steps_;
+    } else {
+      ++counters_.gru_refused_input;
+    }
+    fresh = gru_inputs_fresh(f);
+    if (!fresh) {
+      ++counters_.gru_stale_input;
+    }
+  }
+  for (std::size_t i = 0; i < nn::kOutputCount; ++i) {
+    out_.gru[i] = gru_has[i] ? static_cast<double>(gru_out_[i]) : std::numeric_limits<double>::quiet_NaN();
+  }
+  out_.gru_usable = out_.gru_ran && fresh && gru_valid_steps_ > config_.gru_warmup_steps;
+
+  // Selection.
+  const bool mkf_valid = m.initialised;
+  const auto send_mkf = [&] {
+    out_.source = mkf_valid ? drivers::EstimatorSource::kMkf : drivers::EstimatorSource::kNone;
+    out_.value = out_.mkf;
+    out_.valid.fill(mkf_valid);
+    for (std::size_t i = 0; i < nn::kOutputCount; ++i) {
+      out_.std_dev[i] = m.std_dev[i];
+    }
+  };
+  const auto send_gru = [&] {
+    out_.source = drivers::EstimatorSource::kGru;
+    for (std::size_t i = 0; i < nn::kOutputCount; ++i) {
+      out_.value[i] = gru_has[i] ? out_.gru[i] : out_.mkf[i];
+      out_.valid[i] = gru_has[i] ? out_.gru_usable : mkf_valid;
+      // The network gives no uncertainty of its own (the paper's stated
+      // limitation): report NaN rather than a made-up figure.
+      out_.std_dev[i] = gru_has[i] ? std::numeric_limits<double>::quiet_NaN() : m.std_dev[i];
+    }
+  };
+  switch (config_.policy) {
+    case OutputPolicy::kMkf:
+      send_mkf();
+      break;
+    case OutputPolicy::kGru:
+      send_gru();
+      break;
+    case OutputPolicy::kGruWithFallback:
+      if (out_.gru_usable) {
+        send_gru();
+      } else {
+        send_mkf();
+        if (has_gru()) {
+          ++counters_.fallback_to_mkf;
+        }
+      }
+      break;
+  }
+  return out_;
+}
+
+}  // namespace velest::app

@@ -1,0 +1,90 @@
+#include "velest/app/outputs.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace velest::app {
+namespace {
+
+using estimation::MkfSensor;
+using estimation::SensorHealth;
+
+// Saturating narrowing for counters and times (the DBC fields are modulo-free maxima).
+template <class T>
+constexpr T sat(std::uint64_t v) noexcept {
+  constexpr auto kMax = static_cast<std::uint64_t>(std::numeric_limits<T>::max());
+  return static_cast<T>(std::min(v, kMax));
+}
+
+float f(double v) noexcept { return static_cast<float>(v); }
+
+// NaN (no uncertainty from the source) is sent as the field's maximum: "unknown, assume large".
+float std_or_max(double v, float max) noexcept { return std::isfinite(v) ? static_cast<float>(v) : max; }
+
+}  // namespace
+
+void OutputEncoder::estimate(const Estimate& e, std::array<drivers::CanFrame, kEstimateFrames>& out) noexcept {
+  using nn::Output;
+  const auto v = [&e](Output o) { return e.value[nn::index(o)]; };
+  const auto ok = [&e](Output o) { return e.valid[nn::index(o)]; };
+  const auto sd = [&e](Output o) { return e.std_dev[nn::index(o)]; };
+
+  drivers::EstimateVelocity vel{};
+  vel.vx_mps = f(v(Output::vx));
+  vel.vy_mps = f(v(Output::vy));
+  vel.yaw_rate_radps = f(v(Output::yaw_rate));
+  vel.vx_valid = ok(Output::vx);
+  vel.vy_valid = ok(Output::vy);
+  vel.yaw_rate_valid = ok(Output::yaw_rate);
+  out[0] = enc_.encode(vel);
+
+  drivers::EstimateAcceleration acc{};
+  acc.ax_mps2 = f(v(Output::ax));
+  acc.ay_mps2 = f(v(Output::ay));
+  acc.ax_valid = ok(Output::ax);
+  acc.ay_valid = ok(Output::ay);
+  acc.source = e.source;
+  out[1] = enc_.encode(acc);
+
+  drivers::EstimateStd s{};
+  s.vx_std_mps = std_or_max(sd(Output::vx), 2.55F);
+  s.vy_std_mps = std_or_max(sd(Output::vy), 2.55F);
+  s.yaw_rate_std_radps = std_or_max(sd(Output::yaw_rate), 0.255F);
+  s.ax_std_mps2 = std_or_max(sd(Output::ax), 5.1F);
+  s.ay_std_mps2 = std_or_max(sd(Output::ay), 5.1F);
+  s.source = e.source;
+  out[2] = enc_.encode(s);
+}
+
+void OutputEncoder::diagnostics(const Estimator& est, const DiagnosticsInput& in,
+                                std::array<drivers::CanFrame, kDiagnosticsFrames>& out) noexcept {
+  drivers::DiagTiming t{};
+  t.exec_time_max_us = sat<std::uint16_t>(in.timing.compute_max_us);
+  t.wakeup_latency_max_us = sat<std::uint16_t>(in.timing.latency_max_us);
+  t.deadline_misses = sat<std::uint8_t>(static_cast<std::uint64_t>(in.timing.late_ticks) + in.timing.skipped_periods);
+  t.loop_state = in.loop_state;
+  out[0] = enc_.encode(t);
+
+  const auto& mkf = est.mkf();
+  const auto ok = [&mkf](MkfSensor s) { return mkf.health(s) == SensorHealth::kOk; };
+  drivers::DiagStatus st{};
+  st.imu1_ok = ok(MkfSensor::kImu1);
+  st.imu2_ok = ok(MkfSensor::kImu2);
+  st.inverter_fl_ok = ok(MkfSensor::kWheelFL);
+  st.inverter_fr_ok = ok(MkfSensor::kWheelFR);
+  st.inverter_rl_ok = ok(MkfSensor::kWheelRL);
+  st.inverter_rr_ok = ok(MkfSensor::kWheelRR);
+  st.steering_ok = ok(MkfSensor::kSteering);
+  st.decode_errors = sat<std::uint16_t>(in.decode_errors);
+  st.bus_errors = sat<std::uint16_t>(in.bus_errors);
+  st.ring_overflows = static_cast<std::uint16_t>(std::min<std::uint64_t>(in.ring_overflows, 4095));
+  out[1] = enc_.encode(st);
+
+  drivers::DiagIdent id{};
+  id.model_id = in.model_id;
+  id.config_id = in.config_id;
+  id.estimator = est.estimate().source;
+  out[2] = enc_.encode(id);
+}
+
+}  // namespace velest::app

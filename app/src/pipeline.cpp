@@ -1,0 +1,40 @@
+#include "velest/app/pipeline.hpp"
+
+namespace velest::app {
+
+Pipeline::Pipeline(const AppConfig& config, GruModel& model, std::uint32_t model_id, std::uint16_t config_id) noexcept
+    : estimator_{config.car, config.mkf, config.estimator, model}, diagnostics_every_{config.diagnostics_every} {
+  diag_.model_id = model_id;
+  diag_.config_id = config_id;
+}
+
+void Pipeline::on_frame(const drivers::CanFrame& frame, estimation::TimeNs t_ns) noexcept {
+  const drivers::DecodeResult r = decoder_.decode(frame);
+  if (r.ok()) {
+    (void)estimator_.push(r.message, t_ns);
+  }
+}
+
+std::size_t Pipeline::cycle(estimation::TimeNs t_ns, std::array<drivers::CanFrame, kMaxCycleFrames>& out) noexcept {
+  const Estimate& e = estimator_.step(t_ns);
+  std::array<drivers::CanFrame, kEstimateFrames> est{};
+  encoder_.estimate(e, est);
+  std::size_t n = 0;
+  for (const auto& f : est) {
+    out[n++] = f;
+  }
+  if (cycles_ % diagnostics_every_ == 0) {
+    // decode errors: the loop's (receive thread) plus this pipeline's own decoder's
+    DiagnosticsInput d = diag_;
+    d.decode_errors += decoder_.total_errors();
+    std::array<drivers::CanFrame, kDiagnosticsFrames> diag{};
+    encoder_.diagnostics(estimator_, d, diag);
+    for (const auto& f : diag) {
+      out[n++] = f;
+    }
+  }
+  ++cycles_;
+  return n;
+}
+
+}  // namespace velest::app

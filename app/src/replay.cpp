@@ -1,0 +1,193 @@
+// velest replay: the pipeline fed from a candump log. Without --realtime the
+// clock is simulated (as fast as the machine goes) and the output is
+// deterministic; with it, the log is paced on CLOCK_MONOTONIC like the car.
+#include "replay.hpp"
+
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+#include "velest/app/pipeline.hpp"
+#include "velest/drivers/candump.hpp"
+#include "velest/platform/clock.hpp"
+#include "velest/platform/loop.hpp"
+#include "velest/platform/periodic.hpp"
+#include "velest/platform/signals.hpp"
+#include "velest/platform/telemetry.hpp"
+
+namespace velest::app {
+namespace {
+
+using estimation::TimeNs;
+
+class CsvSink {
+ public:
+  bool open(const std::string& path, TimeNs t0) {
+    if (path.empty()) {
+      return true;
+    }
+    f_ = std::fopen(path.c_str(), "w");
+    if (f_ == nullptr) {
+      return false;
+    }
+    std::fprintf(f_, "# velest replay estimates v1\n# t0_unix_s: %.6f\n", static_cast<double>(t0) * 1e-9);
+    std::fprintf(
+        f_,
+        "t_s,source,vx_m_s,vy_m_s,yaw_rate_rad_s,ax_m_s2,ay_m_s2,valid,vx_std,vy_std,yaw_rate_std,ax_std,"
+        "ay_std,mkf_vx,mkf_vy,mkf_yaw_rate,mkf_ax,mkf_ay,gru_vx,gru_vy,gru_yaw_rate,gru_ax,gru_ay,gru_usable\n");
+    t0_ = t0;
+    return true;
+  }
+  void row(const Estimate& e) {
+    if (f_ == nullptr) {
+      return;
+    }
+    unsigned valid = 0;
+    for (std::size_t i = 0; i < e.valid.size(); ++i) {
+      valid |= (e.valid[i] ? 1U : 0U) << i;
+    }
+    std::fprintf(f_, "%.3f,%u", static_cast<double>(e.t_ns - t0_) * 1e-9, static_cast<unsigned>(e.source));
+    for (const double v : e.value) {
+      std::fprintf(f_, ",%.6f", v);
+    }
+    std::fprintf(f_, ",%u", valid);
+    for (const double v : e.std_dev) {
+      std::fprintf(f_, ",%.6f", v);
+    }
+    for (const double v : e.mkf) {
+      std::fprintf(f_, ",%.6f", v);
+    }
+    for (const double v : e.gru) {
+      std::fprintf(f_, ",%.6f", v);
+    }
+    std::fprintf(f_, ",%d\n", e.gru_usable ? 1 : 0);
+  }
+  bool close() {
+    if (f_ == nullptr) {
+      return true;
+    }
+    const bool ok = std::fflush(f_) == 0 && std::ferror(f_) == 0;
+    std::fclose(f_);
+    f_ = nullptr;
+    return ok;
+  }
+  ~CsvSink() { close(); }
+
+ private:
+  std::FILE* f_{nullptr};
+  TimeNs t0_{0};
+};
+
+// One replay over any clock: frames stamped up to each deadline (mapped to
+// log time by `offset`) go in, the cycle runs, its frames go out.
+template <class Clock>
+platform::LoopExit replay_loop(Clock& clock, TimeNs grid0_log, TimeNs offset, drivers::CandumpReader& log,
+                               drivers::CandumpRecord rec, Pipeline& pipe, CsvSink& csv, drivers::CandumpWriter* frames,
+                               const std::string& out_iface, platform::TimingTelemetry& telemetry) {
+  platform::PeriodicConfig pc;
+  pc.period = platform::Period::from_ns(estimation::kGridPeriodNs);
+  platform::PeriodicTimer<Clock> timer{clock, pc};
+  timer.start_at(grid0_log + offset);
+  bool have = true;
+  std::array<drivers::CanFrame, kMaxCycleFrames> out{};
+  auto body = [&](const platform::Tick& tick) noexcept -> bool {
+    const TimeNs t = tick.deadline_ns - offset;
+    while (have && rec.timestamp_ns <= t) {
+      pipe.on_frame(rec.frame, rec.timestamp_ns);
+      have = log.next(rec);
+    }
+    pipe.diagnostics().timing = telemetry.summary();
+    pipe.diagnostics().loop_state = drivers::LoopState::kRunning;
+    const std::size_t n = pipe.cycle(t, out);
+    csv.row(pipe.estimator().estimate());
+    if (frames != nullptr) {
+      for (std::size_t i = 0; i < n; ++i) {
+        frames->write(t, out_iface, out[i]);
+      }
+    }
+    return have;
+  };
+  return platform::run_periodic(timer, platform::process_stop_flag(), telemetry, body);
+}
+
+}  // namespace
+
+int replay_command(const ReplayOptions& o) {
+  static GruModel model;  // static storage: a network is tens of kB
+  Startup s;
+  const auto errors = start_up(o.startup, s, model);
+  if (!errors.empty()) {
+    for (const auto& e : errors) {
+      std::fprintf(stderr, "velest: %s\n", e.c_str());
+    }
+    return 1;
+  }
+  if (!o.quiet) {
+    std::fprintf(stderr, "velest: %s; output: %s\n", s.gru_status.c_str(), policy_name(s.config.estimator.policy));
+  }
+
+  drivers::CandumpReader log;
+  if (!log.open(o.log.c_str())) {
+    std::fprintf(stderr, "velest: %s: cannot open the log\n", o.log.c_str());
+    return 1;
+  }
+  log.report_to(stderr, o.log.c_str());
+  drivers::CandumpRecord first{};
+  if (!log.next(first)) {
+    std::fprintf(stderr, "velest: %s: no CAN frames in the log\n", o.log.c_str());
+    return 1;
+  }
+  // Grid instants on multiples of the period in log time (the simulator's truth grid too).
+  const TimeNs p = estimation::kGridPeriodNs;
+  const TimeNs grid0 = (first.timestamp_ns + p - 1) / p * p;
+
+  auto pipe = std::make_unique<Pipeline>(s.config, model, s.model_id, s.config_id);
+  CsvSink csv;
+  if (!csv.open(o.out, grid0)) {
+    std::fprintf(stderr, "velest: %s: cannot write\n", o.out.c_str());
+    return 1;
+  }
+  drivers::CandumpWriter frames;
+  if (!o.frames.empty() && !frames.open(o.frames.c_str())) {
+    std::fprintf(stderr, "velest: %s: cannot write\n", o.frames.c_str());
+    return 1;
+  }
+  (void)platform::install_stop_handlers();
+
+  platform::TimingTelemetry telemetry{p};
+  platform::MonotonicClock mono;
+  if (o.realtime) {
+    const TimeNs offset = mono.now_ns() + p - grid0;
+    replay_loop(mono, grid0, offset, log, first, *pipe, csv, o.frames.empty() ? nullptr : &frames, o.iface, telemetry);
+  } else {
+    platform::SimulatedClock sim{grid0 - p};
+    replay_loop(sim, grid0, 0, log, first, *pipe, csv, o.frames.empty() ? nullptr : &frames, o.iface, telemetry);
+  }
+  const bool csv_ok = csv.close();
+  const bool frames_ok = o.frames.empty() || frames.close();
+
+  const auto& c = pipe->estimator().counters();
+  const auto& dec = pipe->decoder();
+  if (!o.quiet) {
+    std::fprintf(stderr,
+                 "velest: replayed %s: %zu frames, %" PRIu64 " cycles (%.1f s), %" PRIu64
+                 " decode errors, %zu malformed lines;"
+                 " GRU steps %" PRIu64 ", fallbacks to MKF %" PRIu64 "\n",
+                 o.log.c_str(), log.records(), pipe->cycles(), static_cast<double>(pipe->cycles()) * 0.005,
+                 dec.total_errors(), log.malformed(), c.gru_steps, c.fallback_to_mkf);
+    if (o.realtime) {
+      platform::TimingSnapshot snap;
+      if (telemetry.snapshot(snap)) {
+        std::fprintf(stderr, "%s", platform::format_timing_report(snap).c_str());
+      }
+    }
+  }
+  if (!csv_ok || !frames_ok) {
+    std::fprintf(stderr, "velest: writing the output failed\n");
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace velest::app

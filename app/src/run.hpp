@@ -1,0 +1,18 @@
+#pragma once
+#include <cstdint>
+#include <string>
+
+#include "velest/app/startup.hpp"
+
+namespace velest::app {
+
+struct RunOptions {
+  StartupOptions startup;
+  std::string can;              ///< empty: [can].interface of the configuration
+  std::uint64_t max_cycles{0};  ///< 0: until SIGINT/SIGTERM
+  bool quiet{false};
+};
+
+int run_command(const RunOptions& o);
+
+}  // namespace velest::app

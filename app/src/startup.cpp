@@ -1,0 +1,80 @@
+#include "velest/app/startup.hpp"
+
+#include <fstream>
+#include <iterator>
+
+#include "velest/nn/crc32.hpp"
+
+namespace velest::app {
+namespace {
+
+std::optional<std::uint32_t> file_crc(const std::string& path) {
+  std::ifstream in{path, std::ios::binary};
+  if (!in) {
+    return std::nullopt;
+  }
+  const std::vector<std::uint8_t> bytes{std::istreambuf_iterator<char>{in}, std::istreambuf_iterator<char>{}};
+  return nn::crc32(bytes);
+}
+
+}  // namespace
+
+const char* policy_name(OutputPolicy p) noexcept {
+  switch (p) {
+    case OutputPolicy::kMkf:
+      return "mkf";
+    case OutputPolicy::kGru:
+      return "gru";
+    case OutputPolicy::kGruWithFallback:
+      return "gru_with_mkf_fallback";
+  }
+  return "?";
+}
+
+std::optional<OutputPolicy> parse_policy(const std::string& s) noexcept {
+  for (const auto p : {OutputPolicy::kMkf, OutputPolicy::kGru, OutputPolicy::kGruWithFallback}) {
+    if (s == policy_name(p)) {
+      return p;
+    }
+  }
+  return std::nullopt;
+}
+
+std::vector<std::string> start_up(const StartupOptions& opts, Startup& out, GruModel& model) {
+  std::vector<std::string> errors;
+  const std::string path = opts.config_path.empty() ? default_car_file() : opts.config_path;
+  out.config = load_app_config(path, errors);
+  if (!errors.empty()) {
+    return errors;
+  }
+  if (const auto crc = file_crc(path)) {
+    out.config_id = static_cast<std::uint16_t>(*crc & 0xFFFFU);
+  }
+  if (opts.weights) {
+    out.config.gru.weights = *opts.weights;
+  }
+  if (opts.policy) {
+    out.config.estimator.policy = *opts.policy;
+  }
+  model = std::monostate{};
+  if (out.config.gru.weights.empty()) {
+    out.gru_status = "no network configured: the MKF runs alone";
+    if (out.config.estimator.policy == OutputPolicy::kGru) {
+      errors.push_back(path + ": [estimator].output is \"gru\" but no weights file is configured ([gru].weights)");
+    }
+    return errors;
+  }
+  constexpr float kRateHz = 1e9F / static_cast<float>(estimation::kGridPeriodNs);
+  if (auto err = load_gru(out.config.gru.weights, kRateHz, model)) {
+    out.gru_status = "network refused: " + *err + "; the MKF runs alone";
+    if (out.config.estimator.policy == OutputPolicy::kGru) {
+      errors.push_back(*err);
+    }
+    return errors;
+  }
+  out.model_id = file_crc(out.config.gru.weights).value_or(0);
+  out.gru_status = "network " + out.config.gru.weights + " loaded";
+  return errors;
+}
+
+}  // namespace velest::app
