@@ -13,7 +13,7 @@ namespace vp = velest::platform;
 
 static void BM_MonotonicNow(benchmark::State& state) {
   const vp::MonotonicClock clock;
-  for (auto _ : state) {
+  for (auto _ : state) {  // NOLINT(clang-analyzer-deadcode.DeadStores): Google Benchmark loop variable
     benchmark::DoNotOptimize(clock.now_ns());
   }
 }
@@ -25,7 +25,7 @@ static void BM_PeriodicWaitSimulated(benchmark::State& state) {
   vp::PeriodicTimer timer{clock, vp::PeriodicConfig{}};
   timer.start_at(0);
   vp::Tick t;
-  for (auto _ : state) {
+  for (auto _ : state) {  // NOLINT(clang-analyzer-deadcode.DeadStores): Google Benchmark loop variable
     benchmark::DoNotOptimize(timer.wait(t));
     benchmark::DoNotOptimize(t);
   }
@@ -35,7 +35,7 @@ BENCHMARK(BM_PeriodicWaitSimulated);
 static void BM_HistogramRecord(benchmark::State& state) {
   vp::Histogram h;
   std::int64_t v = 38'000;
-  for (auto _ : state) {
+  for (auto _ : state) {  // NOLINT(clang-analyzer-deadcode.DeadStores): Google Benchmark loop variable
     h.record(v);
     v = (v * 1103515245 + 12345) & 0xfffff;
   }
@@ -47,7 +47,7 @@ static void BM_TelemetryRecord(benchmark::State& state) {
   vp::TimingTelemetry tel{5'000'000};
   vp::Tick t;
   std::int64_t v = 38'000;
-  for (auto _ : state) {
+  for (auto _ : state) {  // NOLINT(clang-analyzer-deadcode.DeadStores): Google Benchmark loop variable
     t.latency_ns = v;
     ++t.index;
     tel.record(t, v * 3);
@@ -62,7 +62,7 @@ static void BM_Percentile(benchmark::State& state) {
   for (std::int64_t i = 0; i < 100'000; ++i) {
     h.record(30'000 + (i * 7919) % 60'000);
   }
-  for (auto _ : state) {
+  for (auto _ : state) {  // NOLINT(clang-analyzer-deadcode.DeadStores): Google Benchmark loop variable
     benchmark::DoNotOptimize(h.percentile(99.0));
   }
 }
@@ -76,7 +76,7 @@ static void BM_TelemetrySnapshot(benchmark::State& state) {
     tel.record(t, 1'000'000);
   }
   vp::TimingSnapshot s;
-  for (auto _ : state) {
+  for (auto _ : state) {  // NOLINT(clang-analyzer-deadcode.DeadStores): Google Benchmark loop variable
     benchmark::DoNotOptimize(tel.snapshot(s));
   }
 }
@@ -89,7 +89,7 @@ static void BM_TelemetrySummary(benchmark::State& state) {
     t.latency_ns = 30'000 + i;
     tel.record(t, 1'000'000);
   }
-  for (auto _ : state) {
+  for (auto _ : state) {  // NOLINT(clang-analyzer-deadcode.DeadStores): Google Benchmark loop variable
     benchmark::DoNotOptimize(tel.summary());
   }
 }

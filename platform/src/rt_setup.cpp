@@ -603,7 +603,7 @@ RtReport setup_realtime(const RtConfig& config) {
     r.checks.push_back(make(RtItem::kStack, RtStatus::kNotRequested, "not pre-faulted"));
   } else {
     const std::size_t headroom = stack_headroom();
-    constexpr std::size_t kMargin = 64 * 1024;  // left for the frames of this call and signal handlers
+    constexpr std::size_t kMargin = std::size_t{64} * 1024;  // left for the frames of this call and signal handlers
     std::size_t bytes = config.stack_prefault_bytes;
     const bool capped = headroom != 0 && bytes + kMargin > headroom;
     if (capped) {

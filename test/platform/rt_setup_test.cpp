@@ -184,7 +184,7 @@ TEST(RtSetup, DeniedRequestsAreReportedAndDegrade) {
     vp::RtConfig cfg;
     cfg.priority = 80;
     cfg.cpus = {first_cpu, 4095};
-    cfg.stack_prefault_bytes = 128 * 1024;
+    cfg.stack_prefault_bytes = std::size_t{128} * 1024;
     report = vp::setup_realtime(cfg);
     after = vp::current_thread_scheduling();
   });
@@ -255,7 +255,7 @@ TEST(RtSetup, ReportMatchesTheThreadsState) {
     if (!facts.allowed_cpus.empty()) {
       cfg.cpus = {facts.allowed_cpus.back()};
     }
-    cfg.stack_prefault_bytes = 256 * 1024;
+    cfg.stack_prefault_bytes = std::size_t{256} * 1024;
     cfg.heap_prefault_bytes = 1 << 20;
     report = vp::setup_realtime(cfg);
     after = vp::current_thread_scheduling();

@@ -41,11 +41,11 @@ enum class SchedPolicy : std::uint8_t { kOther, kFifo, kRoundRobin };
 
 struct RtConfig {
   SchedPolicy policy = SchedPolicy::kFifo;
-  int priority = 80;                              ///< 1..99 for FIFO/RR (ignored for OTHER)
-  std::vector<int> cpus;                          ///< pin the thread to these CPUs; empty: leave as is
-  bool lock_memory = true;                        ///< mlockall(MCL_CURRENT | MCL_FUTURE)
-  std::size_t stack_prefault_bytes = 256 * 1024;  ///< 0: none
-  std::size_t heap_prefault_bytes = 0;            ///< 0: none (and malloc not tuned)
+  int priority = 80;                                           ///< 1..99 for FIFO/RR (ignored for OTHER)
+  std::vector<int> cpus;                                       ///< pin the thread to these CPUs; empty: leave as is
+  bool lock_memory = true;                                     ///< mlockall(MCL_CURRENT | MCL_FUTURE)
+  std::size_t stack_prefault_bytes = std::size_t{256} * 1024;  ///< 0: none
+  std::size_t heap_prefault_bytes = 0;                         ///< 0: none (and malloc not tuned)
   /// PM QoS request on /dev/cpu_dma_latency (as cyclictest makes): keeps CPUs
   /// out of idle states whose exit latency exceeds this. Held for the life
   /// of the process. nullopt: no request.
