@@ -2,7 +2,7 @@
 # network's feature vector and feature files. No CAN or threads; the only files
 # are the weights file (loaded at start-up) and the feature-file writer used by
 # the off-car tools.
-velest_module(nn STATIC src/weights.cpp src/gru.cpp src/feature_file.cpp)
+velest_module(nn STATIC src/weights.cpp src/gru.cpp src/gru_fixed.cpp src/feature_file.cpp)
 target_link_libraries(velest_nn PUBLIC velest_platform velest_numerics Eigen3::Eigen)
 
 # bench_gru: one time step of each variant (bench preset).

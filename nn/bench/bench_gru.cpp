@@ -8,6 +8,7 @@
 #include <string_view>
 
 #include "velest/nn/gru.hpp"
+#include "velest/nn/gru_fixed.hpp"
 
 namespace {
 
@@ -122,13 +123,21 @@ BENCHMARK(BM_Rnn1EigenReference);
 
 Rnn1 g_rnn1;
 Rnn2 g_rnn2;
+FixedRnn1 g_fixed1;
+FixedRnn2 g_fixed2;
 
 void BM_Rnn1FloatTanh(benchmark::State& s) { bench_step(s, g_rnn1, Activation::tanh); }
 void BM_Rnn1FloatLeaky(benchmark::State& s) { bench_step(s, g_rnn1, Activation::leaky_relu); }
 void BM_Rnn2FloatTanh(benchmark::State& s) { bench_step(s, g_rnn2, Activation::tanh); }
 BENCHMARK(BM_Rnn1FloatTanh);
 BENCHMARK(BM_Rnn1FloatLeaky);
+void BM_Rnn1FixedTanh(benchmark::State& s) { bench_step(s, g_fixed1, Activation::tanh); }
+void BM_Rnn1FixedLeaky(benchmark::State& s) { bench_step(s, g_fixed1, Activation::leaky_relu); }
+void BM_Rnn2FixedTanh(benchmark::State& s) { bench_step(s, g_fixed2, Activation::tanh); }
 BENCHMARK(BM_Rnn2FloatTanh);
+BENCHMARK(BM_Rnn1FixedTanh);
+BENCHMARK(BM_Rnn1FixedLeaky);
+BENCHMARK(BM_Rnn2FixedTanh);
 
 // Instruction counts per step, without the benchmark library's own work:
 //   valgrind --tool=callgrind --toggle-collect='*count_steps*' bench_gru --count-steps=rnn1 1000
@@ -172,11 +181,20 @@ int main(int argc, char** argv) {
     if (which == "rnn2") {
       return count_main(g_rnn2, Activation::tanh, n);
     }
+    if (which == "fixed1") {
+      return count_main(g_fixed1, Activation::tanh, n);
+    }
+    if (which == "fixed1_leaky") {
+      return count_main(g_fixed1, Activation::leaky_relu, n);
+    }
+    if (which == "fixed2") {
+      return count_main(g_fixed2, Activation::tanh, n);
+    }
     if (which == "eigen") {
       std::printf("%g\n", static_cast<double>(count_eigen(n)));
       return 0;
     }
-    std::fprintf(stderr, "bench_gru: --count-steps=rnn1|rnn1_leaky|rnn2|eigen|... N\n");
+    std::fprintf(stderr, "bench_gru: --count-steps=rnn1|rnn1_leaky|rnn2|fixed1|fixed1_leaky|fixed2|eigen N\n");
     return 2;
   }
   benchmark::Initialize(&argc, argv);

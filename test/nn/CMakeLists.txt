@@ -2,3 +2,14 @@ velest_add_test(test_nn_features LABELS unit SOURCES features_test.cpp LIBS vele
 velest_add_test(test_nn_weights LABELS unit SOURCES weights_test.cpp LIBS velest_nn)
 velest_add_test(test_nn_feature_file LABELS unit SOURCES feature_file_test.cpp LIBS velest_nn)
 velest_add_test(test_nn_gru_golden LABELS unit SOURCES gru_golden_test.cpp LIBS velest_nn velest_alloc_counter)
+velest_add_test(test_nn_gru_fixed LABELS unit SOURCES gru_fixed_test.cpp LIBS velest_nn velest_alloc_counter)
+
+# The training pipeline end to end (Python + torch, host only): trains a few
+# epochs on synthetic drives, exports, and checks the C++ loader reproduces
+# PyTorch. See tools/train/smoke_test.py.
+if(NOT CMAKE_CROSSCOMPILING AND TARGET velest-nn AND EXISTS /usr/bin/python3)
+  add_test(NAME test_nn_train_smoke
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/train/smoke_test.py $<TARGET_FILE:velest-nn>)
+  set_tests_properties(test_nn_train_smoke PROPERTIES LABELS "integration;slow" TIMEOUT 600
+    ENVIRONMENT "MALLOC_MMAP_THRESHOLD_=4294967296;MALLOC_TRIM_THRESHOLD_=4294967296;OPENBLAS_NUM_THREADS=1")
+endif()

@@ -35,12 +35,15 @@ class LeakyGru(nn.Module):
         b, t, _ = x.shape
         hs = self.hidden_size
         h = x.new_zeros(b, hs) if h0 is None else h0[0]
-        gi = torch.nn.functional.linear(x, self.weight_ih_l0, self.bias_ih_l0)  # [B, T, 3H]
+        # Input projections of all steps in one product; unbind (not gi[:, k]) so
+        # that backward assembles their gradient once, not a full-size zero
+        # tensor per step.
+        gis = torch.nn.functional.linear(x, self.weight_ih_l0, self.bias_ih_l0).unbind(1)  # T x [B, 3H]
         w_hh_t = self.weight_hh_l0.t()
         outs = []
         for k in range(t):
             gh = torch.addmm(self.bias_hh_l0, h, w_hh_t)
-            g = gi[:, k]
+            g = gis[k]
             rz = torch.sigmoid(g[:, : 2 * hs] + gh[:, : 2 * hs])
             r, z = rz[:, :hs], rz[:, hs:]
             pre = g[:, 2 * hs :] + r * gh[:, 2 * hs :]

@@ -1,0 +1,130 @@
+// Fixed-point GRU against PyTorch's float outputs on the golden sequences, and
+// its number formats. Tolerances are in units of each output's std (the
+// normalised outputs the network computes), measured over whole sequences.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "golden.hpp"
+#include "velest/nn/gru.hpp"
+#include "velest/nn/gru_fixed.hpp"
+#include "velest/platform/alloc_counter.hpp"
+
+namespace velest::nn {
+namespace {
+
+using test::Golden;
+using test::load_golden;
+
+struct Errors {
+  double max_norm = 0.0;   ///< max |error| / output std
+  double rmse_norm = 0.0;  ///< RMSE / output std, all outputs
+};
+
+template <typename Net>
+Errors errors(const Golden& g, Net& net) {
+  net.reset();
+  Errors e;
+  double se = 0.0;
+  std::size_t n = 0;
+  for (std::size_t t = 0; t < g.steps(); ++t) {
+    std::array<float, Net::kMaxIn> x{};
+    for (std::size_t i = 0; i < g.spec.inputs.size(); ++i) {
+      x[i] = g.input(t, i);
+    }
+    std::array<float, Net::kMaxOut> y{};
+    EXPECT_TRUE(net.forward(x, y));
+    for (std::size_t o = 0; o < g.spec.outputs.size(); ++o) {
+      const double d = (y[o] - g.expected(t, o)) / g.spec.output_std[o];
+      e.max_norm = std::max(e.max_norm, std::fabs(d));
+      se += d * d;
+      ++n;
+    }
+  }
+  e.rmse_norm = std::sqrt(se / static_cast<double>(n));
+  return e;
+}
+
+template <typename Net>
+void expect_close(const std::string& name, double max_tol, double rmse_tol) {
+  const Golden g = load_golden(name);
+  static Net net;
+  const auto err = net.load(g.spec, name);
+  ASSERT_FALSE(err) << err->message;
+  const Errors e = errors(g, net);
+  std::printf("fixed golden %s: max |error| %.3g std, RMSE %.3g std over %zu steps\n", name.c_str(), e.max_norm,
+              e.rmse_norm, g.steps());
+  EXPECT_LE(e.max_norm, max_tol) << name;
+  EXPECT_LE(e.rmse_norm, rmse_tol) << name;
+}
+
+// The golden weights are 2-2.5x PyTorch's initialisation, so the gates saturate
+// often: a harder case for int16 than a trained model.
+TEST(GruFixedGolden, Rnn1Tanh) { expect_close<FixedRnn1>("rnn1_tanh", 0.02, 0.004); }
+TEST(GruFixedGolden, Rnn1LeakyRelu) { expect_close<FixedRnn1>("rnn1_leaky", 0.02, 0.004); }
+TEST(GruFixedGolden, Rnn2Tanh) { expect_close<FixedRnn2>("rnn2_tanh", 0.02, 0.004); }
+TEST(GruFixedGolden, Rnn2LeakyRelu) { expect_close<FixedRnn2>("rnn2_leaky", 0.02, 0.004); }
+TEST(GruFixedGolden, ReducedModelRunsPaddedInRnn1) { expect_close<FixedRnn1>("reduced_vy", 0.02, 0.004); }
+
+TEST(GruFixed, TablesAreAccurate) {
+  const auto& t = fixed::tables();
+  double worst_s = 0.0;
+  double worst_t = 0.0;
+  for (int q = -32768; q < 32768; q += 7) {
+    fixed::v8i v = fixed::v8i{} + q;
+    fixed::lookup(t.sigmoid, v);
+    const double x = q / 4096.0;
+    worst_s = std::max(worst_s, std::fabs(v[0] / 32767.0 - 1.0 / (1.0 + std::exp(-x))));
+    v = fixed::v8i{} + q;
+    fixed::lookup(t.tanh, v);
+    worst_t = std::max(worst_t, std::fabs(v[3] / 32767.0 - std::tanh(x)));
+  }
+  std::printf("table max error: sigmoid %.3g, tanh %.3g\n", worst_s, worst_t);
+  EXPECT_LT(worst_s, 1e-4);
+  EXPECT_LT(worst_t, 1.5e-4);
+  fixed::v8i big = fixed::v8i{} + 1000000;  // saturates, no wrap
+  fixed::lookup(t.tanh, big);
+  EXPECT_GE(big[0], 32760);
+}
+
+TEST(GruFixed, WeightScaleKeepsAccumulatorsInRange) {
+  EXPECT_EQ(fixed::weight_frac_bits(0.5F, 10.0F), 12);    // 10 * 2^12 * 2^15 < 2^31
+  EXPECT_EQ(fixed::weight_frac_bits(1.5F, 1.5F), 14);     // int16 limit: 1.5 * 2^14 < 32767
+  EXPECT_FALSE(fixed::weight_frac_bits(0.1F, 40000.0F));  // no f >= 1 fits
+}
+
+TEST(GruFixed, HugeWeightsAreRefused) {
+  Golden g = load_golden("rnn2_tanh");
+  for (auto& w : g.spec.layers[0].w_hh) {
+    w *= 1e5F;
+  }
+  static FixedRnn2 net;
+  const auto e = net.load(g.spec, "big.vnn");
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, LoadErrorCode::bad_value);
+  EXPECT_NE(e->message.find("too large for the fixed-point formats"), std::string::npos) << e->message;
+}
+
+TEST(GruFixed, ForwardDoesNotAllocateAndRefusesNaN) {
+  ASSERT_TRUE(platform::alloc_counter_linked());
+  const Golden g = load_golden("rnn1_tanh");
+  static FixedRnn1 net;
+  ASSERT_FALSE(net.load(g.spec, "rnn1_tanh"));
+  std::array<float, 13> x{};
+  std::array<float, 5> y{};
+  bool ok = true;
+  const platform::AllocationCounter c;
+  for (std::size_t t = 0; t < g.steps(); ++t) {
+    for (std::size_t i = 0; i < 13; ++i) {
+      x[i] = g.input(t, i);
+    }
+    ok = net.forward(x, y) && ok;
+  }
+  EXPECT_EQ(c.count(), 0U);
+  EXPECT_TRUE(ok);
+  x[0] = std::nanf("");
+  EXPECT_FALSE(net.forward(x, y));
+}
+
+}  // namespace
+}  // namespace velest::nn

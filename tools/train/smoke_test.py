@@ -1,0 +1,129 @@
+#!/usr/bin/python3
+"""Training smoke test (ctest test_nn_train_smoke): the whole pipeline on a
+small synthetic set, in about a minute on the CPU.
+
+1. The Python side's signal names (parsed from features.hpp) equal what the C++
+   side prints (`velest-nn names`).
+2. train.py trains RNN-1 (leaky-ReLU) and RNN-2 (tanh) a few epochs: the
+   training loss falls, checkpoints and the weights file appear.
+3. The C++ loader loads the exported file (`velest-nn info`) and runs it over a
+   whole drive (`velest-nn run`): float within 1e-4 of PyTorch (float32 on
+   both sides, thousands of steps), fixed point within 2% of the outputs' std.
+4. A reduced model (steering + wheel speeds -> vy at 100 Hz) trains and runs.
+5. The same seed reproduces the same losses.
+
+    /usr/bin/python3 tools/train/smoke_test.py PATH/TO/velest-nn
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+import torch
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+import synth  # noqa: E402
+import train  # noqa: E402
+import velest_formats as vf  # noqa: E402
+
+failures = []
+
+
+def check(ok: bool, what: str) -> None:
+    print(("ok   " if ok else "FAIL ") + what, flush=True)
+    if not ok:
+        failures.append(what)
+
+
+def run_cpp(tool, *args) -> str:
+    r = subprocess.run([tool, *args], capture_output=True, text=True)
+    if r.returncode != 0:
+        raise SystemExit(f"{tool} {' '.join(args)}: exit {r.returncode}: {r.stderr}")
+    return r.stdout
+
+
+def compare_with_cpp(tool, tmp, model_path, result, drive, label, features):
+    table = vf.read_feature_file(drive)
+    x = np.stack([table.column(f) for f in features], axis=1)
+    model = result["model"]
+    with torch.no_grad():
+        y_py = model(torch.from_numpy(x)[None].float())[0].numpy()
+    info = run_cpp(tool, "info", str(model_path))
+    check(model.activation in info, f"{label}: velest-nn info reads the weights file: {info.splitlines()[0]}")
+    for fixed in (False, True):
+        out = tmp / f"{label}_{'fixed' if fixed else 'float'}.vfeat"
+        run_cpp(tool, "run", str(model_path), str(drive), str(out), *(["--fixed"] if fixed else []))
+        y_cpp = vf.read_feature_file(out).data
+        err = np.abs(y_cpp - y_py).max(axis=0)
+        if fixed:
+            norm = err / model.out_std.numpy()
+            check(norm.max() < 0.02, f"{label}: fixed point vs PyTorch over {len(x)} steps: max {norm.max():.3g} std")
+        else:
+            check(err.max() < 1e-4, f"{label}: C++ float vs PyTorch over {len(x)} steps: max |error| {err.max():.3g}")
+
+
+def main() -> int:
+    tool = sys.argv[1]
+    torch.set_num_threads(1)
+    names = run_cpp(tool, "names").split("\n")
+    cpp_signals = [l.split()[1] for l in names if l.startswith("signal ")]
+    cpp_outputs = [l.split()[1] for l in names if l.startswith("output ")]
+    cpp_paper = [l.split()[1] for l in names if l.startswith("paper ")]
+    check(cpp_signals == vf.SIGNALS and cpp_outputs == vf.OUTPUTS and cpp_paper == vf.PAPER_FEATURES,
+          "Python's signal tables (parsed from features.hpp) equal the C++ ones")
+    check(set(l.split()[2] for l in names if l.startswith("signal ")) and
+          all(vf.SIGNAL_UNITS[l.split()[1]] == " ".join(l.split()[2:]) for l in names if l.startswith("signal ")),
+          "units agree")
+
+    with tempfile.TemporaryDirectory() as d:
+        tmp = pathlib.Path(d)
+        synth.main([str(tmp / "data"), "--drives", "3", "--seconds", "24", "--seed", "5"])
+        common = ["--data", str(tmp / "data" / "*.vfeat"), "--window", "300", "--stride", "100", "--warmup", "100",
+                  "--batch", "16", "--quiet", "--patience", "100", "--lr", "3e-3"]
+        r1 = train.train(train.parse_args(common + ["--arch", "rnn1", "--activation", "leaky_relu", "--epochs", "6",
+                                                    "--out", str(tmp / "rnn1")]))
+        losses = [h[1] for h in r1["history"]]
+        check(losses[-1] < 0.8 * losses[0], f"rnn1 leaky: training loss falls {losses[0]:.3f} -> {losses[-1]:.3f}")
+        for f in ("model.vnn", "best.pt", "last.pt", "history.csv"):
+            check((tmp / "rnn1" / f).exists(), f"rnn1: wrote {f}")
+        drive = tmp / "data" / "synth_02.vfeat"
+        compare_with_cpp(tool, tmp, tmp / "rnn1" / "model.vnn", r1, drive, "rnn1", vf.PAPER_FEATURES)
+
+        r2 = train.train(train.parse_args(common + ["--arch", "rnn2", "--activation", "tanh", "--epochs", "4",
+                                                    "--out", str(tmp / "rnn2")]))
+        l2 = [h[1] for h in r2["history"]]
+        check(l2[-1] < l2[0], f"rnn2 tanh: training loss falls {l2[0]:.3f} -> {l2[-1]:.3f}")
+        compare_with_cpp(tool, tmp, tmp / "rnn2" / "model.vnn", r2, drive, "rnn2", vf.PAPER_FEATURES)
+
+        # A team without torques or IMUs, logging at 100 Hz, with a reference for vy only.
+        synth.main([str(tmp / "d100"), "--drives", "2", "--seconds", "30", "--rate", "100", "--seed", "6"])
+        feats = "steering_angle,wheel_speed_fl,wheel_speed_fr,wheel_speed_rl,wheel_speed_rr"
+        r3 = train.train(train.parse_args(["--data", str(tmp / "d100" / "*.vfeat"), "--window", "200", "--stride",
+                                           "50", "--warmup", "50", "--batch", "16", "--quiet", "--arch", "48",
+                                           "--activation", "tanh", "--features", feats, "--outputs", "vy",
+                                           "--target", "truth", "--epochs", "2", "--out", str(tmp / "red")]))
+        info = run_cpp(tool, "info", str(tmp / "red" / "model.vnn"))
+        check("GRU(5->48)+Dense(48->1)" in info and "100" in info and "outputs: vy" in info,
+              f"reduced model records features, outputs and rate: {' / '.join(info.splitlines())}")
+        compare_with_cpp(tool, tmp, tmp / "red" / "model.vnn", r3, tmp / "d100" / "synth_01.vfeat", "reduced",
+                         feats.split(","))
+
+        again = train.train(train.parse_args(common + ["--arch", "rnn2", "--activation", "tanh", "--epochs", "2",
+                                                       "--out", str(tmp / "rnn2b")]))
+        check([h[1] for h in again["history"]] == l2[:2], "the same seed reproduces the same training losses")
+
+        r = subprocess.run([tool, "info", str(tmp / "data" / "synth_00.vfeat")], capture_output=True, text=True)
+        check(r.returncode == 1 and "not a velest weights file" in r.stderr, "a feature file is refused as weights")
+    print("smoke test:", "FAILED: " + "; ".join(failures) if failures else "passed")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    for k, v in train._ENV.items():
+        os.environ.setdefault(k, v)
+    sys.exit(main())

@@ -1,0 +1,291 @@
+#!/usr/bin/python3
+"""Trains velest's GRU network on feature files (*.vfeat) and exports a weights file.
+
+The paper's recipe (Srinivasan et al. 2020, Sec. III-C/IV-B): input and output
+normalisation, windows whose first 200 steps only warm the hidden state up and
+are excluded from the RMSE loss, Adam at 5e-4, gradient clipping by global
+norm, 7.5% output dropout, early stopping on the validation split. RNN-1 (one
+GRU layer of 64) or RNN-2 (two of 32); candidate activation tanh or leaky-ReLU.
+
+    /usr/bin/python3 tools/train/train.py --data 'data/train/*.vfeat' --val 'data/val/*.vfeat' \\
+        --arch rnn1 --activation leaky_relu --out out/rnn1
+
+Inputs are chosen by name (--features paper|all|a,b,c), outputs likewise
+(--outputs all|vy,...); the targets are the feature files' target.<output>
+columns (the reference pipeline) or truth.<output> (--target truth). Without
+--val, the last --val-fraction of every drive is the validation split (a split
+by time range). A fixed --seed reproduces a run (on the CPU bit for bit).
+
+Writes OUT/model.vnn (the best validation epoch), OUT/best.pt, OUT/last.pt
+(checkpoints; --resume OUT/last.pt continues) and OUT/history.csv.
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import math
+import os
+import pathlib
+import sys
+import time
+
+# Fast CPU settings (shared/notes/measured-here.md): large malloc thresholds
+# avoid page-fault storms; they only take effect at process start, so re-exec.
+_ENV = {"MALLOC_MMAP_THRESHOLD_": "4294967296", "MALLOC_TRIM_THRESHOLD_": "4294967296", "OPENBLAS_NUM_THREADS": "1"}
+if __name__ == "__main__" and any(os.environ.get(k) != v for k, v in _ENV.items()) and "VELEST_NO_REEXEC" not in os.environ:
+    os.environ.update(_ENV)
+    os.environ["VELEST_NO_REEXEC"] = "1"
+    os.execv(sys.executable, [sys.executable] + sys.argv)
+
+import numpy as np
+import torch
+
+import velest_formats as vf
+from export import export
+from model import GruNet
+
+ARCHS = {"rnn1": [64], "rnn2": [32, 32]}
+
+
+def parse_args(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--data", action="append", required=True, help="feature files (glob; repeatable)")
+    ap.add_argument("--val", action="append", default=[], help="validation feature files (glob; repeatable)")
+    ap.add_argument("--val-fraction", type=float, default=0.15, help="without --val: last fraction of each drive")
+    ap.add_argument("--features", default="paper", help="paper | all | comma-separated signal names")
+    ap.add_argument("--outputs", default="all", help="all | comma-separated of vx,vy,yaw_rate,ax,ay")
+    ap.add_argument("--target", choices=("target", "truth"), default="target")
+    ap.add_argument("--arch", default="rnn1", help="rnn1 | rnn2 | hidden sizes, e.g. 48 or 32,32")
+    ap.add_argument("--activation", choices=("tanh", "leaky_relu"), default="leaky_relu")
+    ap.add_argument("--slope", type=float, default=0.2, help="leaky-ReLU negative slope (TensorFlow's default)")
+    ap.add_argument("--window", type=int, default=500, help="steps per training window")
+    ap.add_argument("--stride", type=int, default=100)
+    ap.add_argument("--warmup", type=int, default=200, help="steps excluded from the loss")
+    ap.add_argument("--batch", type=int, default=64)
+    ap.add_argument("--lr", type=float, default=5e-4)
+    ap.add_argument("--clip", type=float, default=1.0, help="gradient clipping: max global norm")
+    ap.add_argument("--dropout", type=float, default=0.075)
+    ap.add_argument("--epochs", type=int, default=200)
+    ap.add_argument("--patience", type=int, default=20, help="early stopping: epochs without a better validation")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--device", default="auto", help="auto | cpu | cuda")
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--resume", help="a last.pt checkpoint to continue from")
+    ap.add_argument("--quiet", action="store_true", help="one line per epoch, no progress bar")
+    a = ap.parse_args(argv)
+    a.features = vf.resolve_features(a.features)
+    a.outputs = vf.resolve_outputs(a.outputs)
+    a.hidden = ARCHS.get(a.arch) or [int(h) for h in a.arch.split(",")]
+    if a.warmup >= a.window:
+        ap.error("--warmup must be shorter than --window")
+    return a
+
+
+def expand(patterns) -> list[str]:
+    files = []
+    for p in patterns:
+        hits = sorted(glob.glob(p))
+        if not hits:
+            raise SystemExit(f"train: no files match {p}")
+        files += hits
+    return files
+
+
+def load_drive(path, features, outputs, target):
+    t = vf.read_feature_file(path)
+    missing = [f for f in features if not t.has(f)]
+    prefix = vf.TARGET_PREFIX if target == "target" else vf.TRUTH_PREFIX
+    missing += [prefix + o for o in outputs if not t.has(prefix + o)]
+    if missing:
+        raise SystemExit(f"train: {path} lacks the columns {missing} (has {t.columns})")
+    x = np.stack([t.column(f) for f in features], axis=1)
+    y = np.stack([t.column(prefix + o) for o in outputs], axis=1)
+    return t.sample_rate_hz, x.astype(np.float32), y.astype(np.float32)
+
+
+def windows(x, y, window, stride):
+    """[N, window, .] windows without NaN."""
+    xs, ys = [], []
+    for s in range(0, len(x) - window + 1, stride):
+        wx, wy = x[s : s + window], y[s : s + window]
+        if np.isfinite(wx).all() and np.isfinite(wy).all():
+            xs.append(wx)
+            ys.append(wy)
+    if not xs:
+        return np.zeros((0, window, x.shape[1]), np.float32), np.zeros((0, window, y.shape[1]), np.float32)
+    return np.stack(xs), np.stack(ys)
+
+
+def build_dataset(a):
+    train_files, val_files = expand(a.data), expand(a.val) if a.val else []
+    rates = set()
+    train_parts, val_parts = [], []
+    for f in train_files:
+        rate, x, y = load_drive(f, a.features, a.outputs, a.target)
+        rates.add(rate)
+        if val_files:
+            train_parts.append((x, y))
+        else:  # split by time range: the last val_fraction of every drive validates
+            cut = int(len(x) * (1 - a.val_fraction))
+            train_parts.append((x[:cut], y[:cut]))
+            val_parts.append((x[cut:], y[cut:]))
+    for f in val_files:
+        rate, x, y = load_drive(f, a.features, a.outputs, a.target)
+        rates.add(rate)
+        val_parts.append((x, y))
+    if len(rates) != 1:
+        raise SystemExit(f"train: the drives have different sample rates {sorted(rates)}")
+    cat_x = np.concatenate([p[0] for p in train_parts])
+    cat_y = np.concatenate([p[1] for p in train_parts])
+    norm = {
+        "in_mean": np.nanmean(cat_x, axis=0), "in_std": np.maximum(np.nanstd(cat_x, axis=0), 1e-6),
+        "out_mean": np.nanmean(cat_y, axis=0), "out_std": np.maximum(np.nanstd(cat_y, axis=0), 1e-6),
+    }
+    tw = [windows(x, y, a.window, a.stride) for x, y in train_parts]
+    vw = [windows(x, y, a.window, a.stride) for x, y in val_parts]
+    tx, ty = np.concatenate([w[0] for w in tw]), np.concatenate([w[1] for w in tw])
+    vx, vy = np.concatenate([w[0] for w in vw]), np.concatenate([w[1] for w in vw])
+    if len(tx) == 0 or len(vx) == 0:
+        raise SystemExit(f"train: {len(tx)} training and {len(vx)} validation windows of {a.window} steps: "
+                         "need at least one of each (shorter --window or more data)")
+    nx = lambda v: (v - norm["in_mean"]) / norm["in_std"]  # noqa: E731
+    ny = lambda v: (v - norm["out_mean"]) / norm["out_std"]  # noqa: E731
+    return (rates.pop(), norm, torch.from_numpy(nx(tx)).float(), torch.from_numpy(ny(ty)).float(),
+            torch.from_numpy(nx(vx)).float(), torch.from_numpy(ny(vy)).float(), len(train_files), len(val_files))
+
+
+def rmse_after_warmup(pred, target, warmup):
+    """The paper's loss: RMSE over all outputs (normalised) of the steps after the warm-up."""
+    return torch.sqrt(torch.mean((pred[:, warmup:] - target[:, warmup:]) ** 2))
+
+
+def make_model(n_in, n_out, hidden, activation, slope, dropout) -> GruNet:
+    return GruNet(n_in, hidden, n_out, activation=activation, slope=slope, dropout=dropout)
+
+
+def model_from_checkpoint(ck) -> GruNet:
+    c = ck["config"]
+    m = make_model(len(c["features"]), len(c["outputs"]), c["hidden"], c["activation"], c["slope"], c["dropout"])
+    m.load_state_dict(ck["model"])
+    m.eval()
+    return m
+
+
+class Progress:
+    def __init__(self, quiet):
+        self.tty = sys.stderr.isatty() and not quiet
+
+    def batch(self, epoch, epochs, i, n, loss):
+        if self.tty:
+            filled = int(30 * i / n)
+            sys.stderr.write(f"\rquepoch {epoch}/{epochs} [{'#' * filled}{'.' * (30 - filled)}] {i}/{n} "
+                             f"loss {loss:.4f}".replace("quepoch", "epoch"))
+            sys.stderr.flush()
+
+    def epoch(self, text):
+        if self.tty:
+            sys.stderr.write("\r" + " " * 78 + "\r")
+        print(text, flush=True)
+
+
+def evaluate(model, vx, vy, warmup, batch, device):
+    model.eval()
+    total, count = 0.0, 0
+    per_out = torch.zeros(vy.shape[2])
+    with torch.no_grad():
+        for s in range(0, len(vx), batch):
+            xb, yb = vx[s : s + batch].to(device), vy[s : s + batch].to(device)
+            p = model.forward_normalised(xb)
+            se = ((p[:, warmup:] - yb[:, warmup:]) ** 2).cpu()
+            total += se.sum().item()
+            count += se.numel()
+            per_out += se.sum(dim=(0, 1))
+    n_steps = count / vy.shape[2]
+    return math.sqrt(total / count), torch.sqrt(per_out / n_steps).numpy()
+
+
+def train(a) -> dict:
+    torch.manual_seed(a.seed)
+    np.random.seed(a.seed)
+    torch.set_num_threads(a.threads)
+    device = torch.device("cuda" if (a.device == "auto" and torch.cuda.is_available()) else
+                          ("cpu" if a.device == "auto" else a.device))
+    if device.type == "cpu":
+        torch.use_deterministic_algorithms(True)
+    rate, norm, tx, ty, vx, vy, n_train, n_val = build_dataset(a)
+    model = make_model(len(a.features), len(a.outputs), a.hidden, a.activation, a.slope, a.dropout)
+    with torch.no_grad():
+        for k, v in norm.items():
+            getattr(model, k).copy_(torch.from_numpy(v.astype(np.float32)))
+    model.to(device)
+    opt = torch.optim.Adam(model.parameters(), lr=a.lr)
+    out = pathlib.Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    config = {k: v for k, v in vars(a).items() if k not in ("resume",)}
+    start, best, best_epoch, history = 1, float("inf"), 0, []
+    gen = torch.Generator().manual_seed(a.seed)
+    if a.resume:
+        ck = torch.load(a.resume, map_location=device)
+        model.load_state_dict(ck["model"])
+        opt.load_state_dict(ck["optimizer"])
+        gen.set_state(ck["generator"])
+        start, best, best_epoch, history = ck["epoch"] + 1, ck["best"], ck["best_epoch"], ck["history"]
+    print(f"train: {n_train} drives ({len(tx)} windows of {a.window}) + {n_val or 'time-split'} validation "
+          f"({len(vx)} windows), {rate:g} Hz; {a.features} -> {a.outputs} ({a.target}); GRU {a.hidden} "
+          f"{a.activation}; {device}", flush=True)
+    prog = Progress(a.quiet)
+    for epoch in range(start, a.epochs + 1):
+        t0 = time.time()
+        model.train()
+        perm = torch.randperm(len(tx), generator=gen)
+        nb = math.ceil(len(tx) / a.batch)
+        running = 0.0
+        for i in range(nb):
+            idx = perm[i * a.batch : (i + 1) * a.batch]
+            xb, yb = tx[idx].to(device), ty[idx].to(device)
+            loss = rmse_after_warmup(model.forward_normalised(xb), yb, a.warmup)
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(model.parameters(), a.clip)
+            opt.step()
+            running += loss.item()
+            prog.batch(epoch, a.epochs, i + 1, nb, running / (i + 1))
+        train_loss = running / nb
+        val_loss, val_per = evaluate(model, vx, vy, a.warmup, 256, device)
+        seconds = time.time() - t0
+        improved = val_loss < best
+        if improved:
+            best, best_epoch = val_loss, epoch
+        history.append((epoch, train_loss, val_loss, seconds))
+        ck = {"config": config, "model": model.state_dict(), "optimizer": opt.state_dict(),
+              "generator": gen.get_state(), "epoch": epoch, "best": best, "best_epoch": best_epoch,
+              "history": history, "sample_rate_hz": rate}
+        torch.save(ck, out / "last.pt")
+        if improved:
+            torch.save(ck, out / "best.pt")
+        phys = " ".join(f"{o} {r * s:.3g}" for o, r, s in zip(a.outputs, val_per, norm["out_std"]))
+        prog.epoch(f"epoch {epoch:4d} train {train_loss:.4f} val {val_loss:.4f}{' *' if improved else '  '} "
+                   f"(val RMSE {phys}) {seconds:.2f} s")
+        if epoch - best_epoch >= a.patience:
+            print(f"train: early stop: no better validation for {a.patience} epochs")
+            break
+    with open(out / "history.csv", "w") as f:
+        f.write("epoch,train_loss,val_loss,seconds\n")
+        for h in history:
+            f.write(",".join(str(v) for v in h) + "\n")
+    best_ck = torch.load(out / "best.pt", map_location="cpu")
+    best_model = model_from_checkpoint(best_ck)
+    export(best_model, a.features, a.outputs, rate, out / "model.vnn")
+    print(f"train: best validation {best:.4f} at epoch {best_epoch}; exported {out / 'model.vnn'}")
+    return {"history": history, "best": best, "best_epoch": best_epoch, "model": best_model, "rate": rate}
+
+
+def main(argv=None) -> int:
+    train(parse_args(argv))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
