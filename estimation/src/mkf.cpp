@@ -79,6 +79,7 @@ void MixedKalmanFilter::reset() noexcept {
   last_imu_ = {};
   imu_repeats_ = {};
   wheel_gated_run_ = 0;
+  velocity_gated_run_ = {};
   cal_state_ = cfg_.bias.enabled ? CalibrationState::kWaiting : CalibrationState::kSkipped;
   cal_start_ns_ = 0;
   cal_started_ = false;
@@ -392,9 +393,13 @@ void MixedKalmanFilter::update_wheels(const ZohFrame& f) noexcept {
   Qn(0, 0) = wn.omega_rad_s * wn.omega_rad_s;
   Qn(1, 1) = is_front(w) ? wn.delta_rad * wn.delta_rad : 1e-12;
   Qn(2, 2) = wn.torque_nm * wn.torque_nm;
+  // Additive model error: the SR map's uncertainty grows with |SR|, the unmodelled slip angle with |ay|.
+  const double wheel_speed = std::fabs(omega0 * radius);
+  const double e_long = wn.slip_rel_uncertainty * best_abs * wheel_speed;
+  const double e_lat = wn.slip_angle_per_ay * std::fabs(x_(kAy)) * std::fabs(x_(kVx));
   Mat<2, 2> R = Mat<2, 2>::Zero();
-  R(0, 0) = wn.long_m_s * wn.long_m_s;
-  R(1, 1) = wn.lat_m_s * wn.lat_m_s;
+  R(0, 0) = wn.long_m_s * wn.long_m_s + e_long * e_long;
+  R(1, 1) = wn.lat_m_s * wn.lat_m_s + e_lat * e_lat;
   // Implicit measurement 0 = v - v_wheel,cog(sensors + n, r): the wheel's velocity moved to the CoG
   // with the yaw rate of each sigma point, compared with the state's CoG velocity.
   auto h = [&](const State& xs, const Vec<3>& n) noexcept -> Vec<2> {
@@ -433,7 +438,15 @@ void MixedKalmanFilter::update_velocity_sensor(const ZohFrame& f, std::size_t i)
   z << h.value.vx_m_s, h.value.vy_m_s;
   const double s = cfg_.velocity_sensor_m_s[i];
   const Mat<2, 2> R = Mat<2, 2>::Identity() * (s * s);
-  record(u, kf_update<kStateDim, 2>(x_, P_, H, z, R, cfg_.gate_2dof));
+  double gate = cfg_.gate_2dof;
+  std::uint32_t& run = velocity_gated_run_[i];
+  if (cfg_.velocity_reacquire_after > 0 && run >= cfg_.velocity_reacquire_after) {
+    gate = 0.0;
+    ++stats_.velocity_reacquired;
+  }
+  const UpdateResult r = kf_update<kStateDim, 2>(x_, P_, H, z, R, gate);
+  run = r.outcome == UpdateOutcome::kGated ? run + 1 : 0;
+  record(u, r);
 }
 
 void MixedKalmanFilter::bound_covariance() noexcept {

@@ -12,3 +12,10 @@ if(TARGET velest_eval)
   velest_add_test(test_eval_runner LABELS integration SOURCES eval_runner_test.cpp
     LIBS velest_eval velest_estimation_testkit velest_numerics)
 endif()
+# tools/eval/velest_eval.py on the drive that test_eval_runner writes (host only: Debian's python3 + numpy + matplotlib).
+if(TARGET velest-eval-run AND NOT CMAKE_CROSSCOMPILING AND EXISTS /usr/bin/python3)
+  add_test(NAME test_eval_script COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/eval_script_test.py
+    $<TARGET_FILE:velest-eval-run> ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test-eval)
+  set_tests_properties(test_eval_runner PROPERTIES FIXTURES_SETUP eval_synthetic)
+  set_tests_properties(test_eval_script PROPERTIES LABELS integration FIXTURES_REQUIRED eval_synthetic TIMEOUT 120)
+endif()

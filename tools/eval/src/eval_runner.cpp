@@ -3,10 +3,10 @@
 #include <cctype>
 #include <cmath>
 #include <fstream>
-#include <numbers>
 #include <string_view>
 
 #include "velest/app/config_reader.hpp"
+#include "velest/app/frontend.hpp"
 #include "velest/drivers/candump.hpp"
 #include "velest/drivers/codec.hpp"
 
@@ -17,65 +17,10 @@ namespace dr = velest::drivers;
 
 std::string read_car_params(const std::string& path, CarParams& out) {
   app::ConfigReader r = app::ConfigReader::from_file(path);
-  if (!r.ok()) {
-    return r.errors().front();
+  if (r.ok()) {
+    out = app::read_car(r);
   }
-  const char* wheel_keys[] = {"wheel_fl_m", "wheel_fr_m", "wheel_rl_m", "wheel_rr_m"};
-  for (std::size_t i = 0; i < es::kNumWheels; ++i) {
-    const auto p = r.numbers<2>("vehicle", wheel_keys[i], -5.0, 5.0);
-    out.geometry.wheel_m[i] = es::Vec2{p[0], p[1]};
-  }
-  const auto radii = r.numbers<4>("vehicle", "wheel_radius_m", 0.05, 1.0);
-  for (std::size_t i = 0; i < es::kNumWheels; ++i) {
-    out.geometry.wheel_radius_m[i] = radii[i];
-  }
-  const auto imu1 = r.numbers<2>("vehicle", "imu1_m", -5.0, 5.0);
-  const auto imu2 = r.numbers<2>("vehicle", "imu2_m", -5.0, 5.0);
-  out.geometry.imu_m = {es::Vec2{imu1[0], imu1[1]}, es::Vec2{imu2[0], imu2[1]}};
-  const auto opt = r.numbers<2>("vehicle", "optical_m", -5.0, 5.0);
-  const auto gnss = r.numbers<2>("vehicle", "gnss_m", -5.0, 5.0);
-  out.geometry.velocity_sensor_m = {es::Vec2{opt[0], opt[1]}, es::Vec2{gnss[0], gnss[1]}};
-  out.gear_ratio = r.number("vehicle", "gear_ratio", 0.1, 100.0);
-  if (!r.ok()) {
-    return r.errors().front();
-  }
-  if (es::validate(out.geometry) != es::GeometryError::kNone) {
-    return path + ": [vehicle]: wheel positions or radii are inconsistent";
-  }
-  return "";
-}
-
-bool push_message(const dr::Message& msg, es::TimeNs t_ns, const CarParams& car, es::ZeroOrderHold& zoh) noexcept {
-  if (const auto* m = std::get_if<dr::Imu1>(&msg)) {
-    zoh.push(es::ImuSample{t_ns, es::ImuId::kImu1, m->ax_mps2, m->ay_mps2, m->yaw_rate_radps});
-    return true;
-  }
-  if (const auto* m = std::get_if<dr::Imu2>(&msg)) {
-    zoh.push(es::ImuSample{t_ns, es::ImuId::kImu2, m->ax_mps2, m->ay_mps2, m->yaw_rate_radps});
-    return true;
-  }
-  if (const auto* m = std::get_if<dr::Inverter>(&msg)) {
-    if (m->instance >= es::kNumWheels) {
-      return false;
-    }
-    const double omega = static_cast<double>(m->motor_speed_rpm) * 2.0 * std::numbers::pi / 60.0 / car.gear_ratio;
-    const double torque = static_cast<double>(m->motor_torque_nm) * car.gear_ratio;
-    zoh.push(es::WheelSample{t_ns, static_cast<es::Wheel>(m->instance), omega, torque});
-    return true;
-  }
-  if (const auto* m = std::get_if<dr::Steering>(&msg)) {
-    zoh.push(es::SteeringSample{t_ns, m->road_wheel_angle_rad});
-    return true;
-  }
-  if (const auto* m = std::get_if<dr::OpticalVelocity>(&msg)) {
-    zoh.push(es::VelocitySample{t_ns, es::VelocitySource::kOptical, m->vx_mps, m->vy_mps});
-    return true;
-  }
-  if (const auto* m = std::get_if<dr::GnssVelocity>(&msg)) {
-    zoh.push(es::VelocitySample{t_ns, es::VelocitySource::kGnss, m->vx_mps, m->vy_mps});
-    return true;
-  }
-  return false;
+  return r.ok() ? "" : r.errors().front();
 }
 
 std::optional<double> read_truth_t0(const std::string& truth_csv) {
@@ -153,6 +98,8 @@ std::string run_drive(const RunOptions& opt, std::FILE* out, RunSummary& summary
   }
   reader.report_to(nullptr, opt.log_path.c_str());
   dr::Decoder decoder;
+  // The app's conversion of bus units into estimator samples (the same code the ECU runs).
+  app::SensorFrontend frontend(opt.car);
   es::ZeroOrderHold zoh;
   es::MixedKalmanFilter mkf(opt.mkf, opt.car.geometry);
 
@@ -173,7 +120,7 @@ std::string run_drive(const RunOptions& opt, std::FILE* out, RunSummary& summary
       ++summary.records;
       const dr::DecodeResult r = decoder.decode(rec.frame);
       if (r.ok()) {
-        summary.inputs += push_message(r.message, rec.timestamp_ns, opt.car, zoh) ? 1U : 0U;
+        summary.inputs += frontend.push(r.message, rec.timestamp_ns, zoh) != app::InputKind::kNotAnInput ? 1U : 0U;
       }
       have = reader.next(rec);
     }

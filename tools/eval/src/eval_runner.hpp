@@ -10,6 +10,7 @@
 #include <optional>
 #include <string>
 
+#include "velest/app/car.hpp"
 #include "velest/drivers/velest_db.hpp"
 #include "velest/estimation/mkf.hpp"
 #include "velest/estimation/vehicle.hpp"
@@ -17,20 +18,12 @@
 
 namespace velest::eval {
 
-/// The car as the runner needs it ([vehicle] of the configuration file).
-struct CarParams {
-  estimation::VehicleGeometry geometry;
-  double gear_ratio{1.0};  ///< motor revolutions per wheel revolution
-};
+/// The car ([vehicle] of the configuration file), as the app reads it.
+using CarParams = app::CarConfig;
 
-/// Reads [vehicle] of a car configuration file (app/config/fs-car.toml). Returns an error message, or "" on success.
+/// Reads [vehicle] of a car configuration file (app/config/fs-car.toml) with the app's reader
+/// (app::read_car). Returns the first error message, or "" on success.
 std::string read_car_params(const std::string& path, CarParams& out);
-
-/// The conversion of one decoded CAN message into estimator samples, pushed into the ZOH.
-/// Returns true when the message was a sensor input. The app's velest_pipeline (SensorFrontend)
-/// does the same for the ECU; this thin function is what swaps to it once that lands.
-bool push_message(const drivers::Message& msg, estimation::TimeNs t_ns, const CarParams& car,
-                  estimation::ZeroOrderHold& zoh) noexcept;
 
 /// Reads "# ... t0 ... <number>" comment lines of a ground-truth CSV: the drive's t0 in unix seconds.
 std::optional<double> read_truth_t0(const std::string& truth_csv);

@@ -95,6 +95,7 @@ struct MkfStats {
   std::uint64_t covariance_clamps{0};
   std::uint64_t wheel_none_usable{0};  ///< wheel update due but no wheel with a usable slip ratio
   std::uint64_t wheel_reacquired{0};
+  std::uint64_t velocity_reacquired{0};
   std::uint64_t frozen_events{0};  ///< transitions into kFrozen
   std::uint64_t stale_events{0};   ///< transitions into kStale
 };
@@ -183,6 +184,7 @@ class MixedKalmanFilter {
   std::array<ImuReading, kNumImus> last_imu_{};
   std::array<std::uint32_t, kNumImus> imu_repeats_{};
   std::uint32_t wheel_gated_run_{0};
+  std::array<std::uint32_t, kNumVelocitySources> velocity_gated_run_{};
 
   CalibrationState cal_state_{CalibrationState::kWaiting};
   TimeNs cal_start_ns_{0};

@@ -21,8 +21,8 @@ enum class MkfMode : std::uint8_t {
 /// as white-noise spectral densities: the variance added per step is sigma^2 * dt.
 struct MkfProcessNoise {
   double vel_m_s2{0.5};        ///< n_v, sqrt((m/s^2)^2 s): model error of v'
-  double yaw_acc_rad_s2{6.0};  ///< n_r, sqrt((rad/s^2)^2 s): yaw acceleration
-  double jerk_m_s3{60.0};      ///< n_a, sqrt((m/s^3)^2 s): rate of change of acceleration
+  double yaw_acc_rad_s2{1.5};  ///< n_r, sqrt((rad/s^2)^2 s): yaw acceleration
+  double jerk_m_s3{20.0};      ///< n_a, sqrt((m/s^3)^2 s): rate of change of acceleration
 };
 
 /// Noise of one IMU.
@@ -36,8 +36,15 @@ struct MkfWheelNoise {
   double omega_rad_s{0.3};  ///< wheel-speed noise (rad/s), passed through the UKF
   double delta_rad{0.01};   ///< steering-angle noise (rad), passed through the UKF
   double torque_nm{8.0};    ///< torque noise (N m), passed through SR(T) in the UKF
-  double long_m_s{0.15};    ///< additive model error along x (m/s): SR map and radius errors
-  double lat_m_s{0.25};     ///< additive model error along y (m/s): the wheel's own slip angle is not modelled
+  double long_m_s{0.15};    ///< additive model error along x (m/s): radius errors
+  double lat_m_s{0.15};     ///< additive model error along y (m/s) at zero lateral acceleration
+  /// The SR map is uncertain away from zero slip (grip, surface): an extra longitudinal error of
+  /// slip_rel_uncertainty * |SR| * wheel speed (1 sigma).
+  double slip_rel_uncertainty{0.5};
+  /// The wheel's own slip angle is not modelled (it is assumed to roll along its heading): an extra lateral error
+  /// of slip_angle_per_ay * |ay| * |vx| (1 sigma), the slip angle growing with the lateral acceleration
+  /// (rad per m/s^2; about 6 degrees at 15 m/s^2).
+  double slip_angle_per_ay{0.007};
 };
 
 /// The torque-to-slip-ratio map SR(T): the inverse of a pure longitudinal Magic
@@ -78,7 +85,8 @@ struct MkfBiasCalibration {
 struct MkfConfig {
   MkfMode mode{MkfMode::kBaseline};
   MkfProcessNoise process{};
-  std::array<MkfImuNoise, kNumImus> imu{};
+  /// IMU1 (the finer one) and IMU2 (coarser, +-15 g class); includes vibration and unmodelled roll/pitch.
+  std::array<MkfImuNoise, kNumImus> imu{{{0.15, 0.004}, {0.25, 0.008}}};
   MkfWheelNoise wheel{};
   SlipMapConfig slip{};
   std::array<double, kNumVelocitySources> velocity_sensor_m_s{{0.05, 0.10}};  ///< optical, GNSS noise (m/s)
@@ -91,6 +99,8 @@ struct MkfConfig {
   /// After this many consecutive gated wheel updates, the next one is applied ungated (re-acquisition:
   /// in the baseline the wheels are the only velocity information). 0: never.
   std::uint32_t wheel_reacquire_after{50};
+  /// The same for the optical and GNSS velocity updates in reference mode.
+  std::uint32_t velocity_reacquire_after{20};
   /// An IMU whose fresh samples repeat the identical (ax, ay, r) this many times in a row is frozen.
   std::uint32_t imu_freeze_repeats{4};
   /// Time constant of the yaw-acceleration estimate used for the IMU lever-arm correction (s).
