@@ -13,13 +13,10 @@ velest_module(sim STATIC
 # Deterministic numerics: no fast-math, no FP contraction (byte-identical datasets).
 target_link_libraries(velest_sim PRIVATE velest_numerics)
 # The CAN log goes through the drivers' codecs and candump writer (drivers/velest.dbc).
-if(TARGET velest_drivers AND EXISTS ${PROJECT_SOURCE_DIR}/drivers/include/velest/drivers/codec.hpp)
-  target_sources(velest_sim PRIVATE src/can_log.cpp)
-  target_link_libraries(velest_sim PUBLIC velest_drivers)
-  target_compile_definitions(velest_sim PRIVATE VELEST_SIM_HAVE_CAN=1)
-else()
-  target_compile_definitions(velest_sim PRIVATE VELEST_SIM_HAVE_CAN=0)
-endif()
+target_sources(velest_sim PRIVATE src/can_log.cpp)
+target_link_libraries(velest_sim PUBLIC velest_drivers)
 
 add_executable(velest-sim src/main.cpp)
 target_link_libraries(velest-sim PRIVATE velest_sim velest_warnings)
+
+velest_add_benchmark(bench_sim SOURCES bench/bench_sim.cpp LIBS velest_sim)

@@ -26,7 +26,7 @@ CalibrationFigures measure_calibration() {
     d.duration_s = 45.0;
     d.aggression = 1.0;
     c.peak_lateral_g = std::max(c.peak_lateral_g, run_drive(d).peak_ay_m_s2 / kGravity_m_s2);
-    d.aggression = 1.12;
+    d.aggression = kHighSlipAggression;
     c.peak_rear_sideslip_deg =
         std::max(c.peak_rear_sideslip_deg, run_drive(d).peak_beta_rear_rad * 180.0 / 3.141592653589793);
   }

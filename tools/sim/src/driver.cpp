@@ -26,16 +26,19 @@ Driver::Driver(const CarParams& car, const Track& track, const DriverParams& p) 
   build_speed_profile();
 }
 
+double Driver::entry_factor() const { return 1.0 + 0.5 * (p_.aggression - 1.0); }
+double Driver::over_rotation() const { return std::max(0.0, 2.0 * (p_.aggression - 1.0)); }
+
 double Driver::lat_capacity(double v) const {
   const double fz = (car_.mass_kg * kGravity_m_s2 + car_.downforce_N_s2_m2 * v * v) / 4.0;
   const double ls = 1.0 + car_.tyre.load_sensitivity * (fz - car_.tyre.nominal_load_N) / car_.tyre.nominal_load_N;
-  return p_.aggression * p_.grip_estimate * ls * 4.0 * fz / car_.mass_kg;
+  return entry_factor() * p_.grip_estimate * ls * 4.0 * fz / car_.mass_kg;
 }
 
 void Driver::build_speed_profile() {
   const std::size_t n = track_.size();
   const double ds = track_.ds_m();
-  const double mu = p_.grip_estimate * p_.aggression;
+  const double mu = p_.grip_estimate * entry_factor();
   const double m = car_.mass_kg;
   const double g = kGravity_m_s2;
   const double c_down = car_.downforce_N_s2_m2;
@@ -231,7 +234,7 @@ VehicleInput Driver::control(const VehicleState& s, const VehicleOutputs& o, dou
   std::array<double, kWheels> f_wheel{};
   std::array<double, kWheels> brake{};
   if (f_cmd >= 0.0) {
-    const double front_share = std::clamp(0.42 - 0.5 * (p_.aggression - 1.0), 0.15, 0.5);
+    const double front_share = std::clamp(0.42 - 1.5 * (p_.aggression - 1.0), 0.1, 0.5);
     f_wheel[kFL] = f_wheel[kFR] = 0.5 * front_share * f_cmd;
     f_wheel[kRL] = f_wheel[kRR] = 0.5 * (1.0 - front_share) * f_cmd;
   } else {
@@ -245,8 +248,10 @@ VehicleInput Driver::control(const VehicleState& s, const VehicleOutputs& o, dou
       brake[i] = (regen - want) * R;  // remaining, as a positive brake torque
     }
   }
-  const double tv_gain = 300.0 * std::clamp(2.0 - p_.aggression, 0.2, 1.0);
-  const double mz = tv_gain * (r_des - s.r_rad_s);
+  // torque vectoring; an aggressive driver asks it for more yaw than the path needs (oversteer)
+  const double tv_gain = 300.0;
+  const double r_tv = r_des * (1.0 + over_rotation());
+  const double mz = tv_gain * (r_tv - s.r_rad_s);
   const double df = mz / (2.0 * c.track_m());
   f_wheel[kFL] -= df;
   f_wheel[kRL] -= df;

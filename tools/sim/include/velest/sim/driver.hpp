@@ -14,6 +14,9 @@
 
 namespace velest::sim {
 
+/// The aggression of the dataset's high-slip drives and of the sideslip calibration.
+inline constexpr double kHighSlipAggression = 1.15;
+
 struct DriverParams {
   double aggression = 1.0;          ///< lateral-limit multiplier of the speed profile [-]
   double grip_estimate = 1.35;      ///< friction coefficient the driver plans with [-]
@@ -43,6 +46,8 @@ class Driver {
  private:
   void build_speed_profile();
   [[nodiscard]] double lat_capacity(double v_m_s) const;  ///< planned lateral acceleration limit
+  [[nodiscard]] double entry_factor() const;              ///< corner speeds above the planned limit
+  [[nodiscard]] double over_rotation() const;             ///< extra yaw asked of torque vectoring
   void project(const VehicleState& s);
 
   CarParams car_;
