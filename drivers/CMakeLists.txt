@@ -6,5 +6,9 @@ velest_module(drivers STATIC
   src/can_layout.cpp
   src/codec.cpp
   src/velest_db_layout.cpp
-  src/candump.cpp)
+  src/candump.cpp
+  src/socketcan.cpp
+  src/can_receiver.cpp)
+find_package(Threads REQUIRED)
+target_link_libraries(velest_drivers PUBLIC Threads::Threads)
 target_link_libraries(velest_drivers PUBLIC velest_platform)

@@ -21,3 +21,6 @@ endif()
 velest_add_test(test_drivers_spsc_ring LABELS "unit;threads"
   SOURCES spsc_ring_test.cpp
   LIBS velest_drivers velest_alloc_counter)
+velest_add_test(test_drivers_replay LABELS unit
+  SOURCES replay_test.cpp
+  LIBS velest_drivers)

@@ -361,6 +361,7 @@ def gen_header(dbc, structs, dbc_rel):
         w(f"  static constexpr std::uint8_t kInstances = {len(st.messages)};")
         w(f"  static constexpr std::uint32_t kCycleMs = {m0.attrs.get('GenMsgCycleTime', 0)};")
         w(f"  static constexpr std::size_t kSignals = {len(st.signals)};")
+        w(f"  static constexpr bool kSentByVelest = {'true' if m0.sender == 'VELEST' else 'false'};  ///< DBC sender VELEST")
         if st.grouped:
             w("  static constexpr std::array<std::uint32_t, kInstances> kIds{" +
               ", ".join(f"0x{m.id:03X}" for m in st.messages) + "};")
@@ -385,6 +386,14 @@ def gen_header(dbc, structs, dbc_rel):
     w("inline constexpr std::array<std::string_view, kMessageKindCount> kKindNames{" +
       ", ".join(f'"{st.name}"' for st in structs) + "};")
     w("")
+    w("inline constexpr std::array<bool, kMessageKindCount> kSentByVelest{" +
+      ", ".join("true" if st.messages[0].sender == "VELEST" else "false" for st in structs) + "};")
+    w("")
+    w("/// True for velest's own outputs (DBC sender VELEST), false for what velest receives.")
+    w("[[nodiscard]] constexpr bool sent_by_velest(MessageKind kind) noexcept {")
+    w("  const auto k = static_cast<std::size_t>(kind);")
+    w("  return k < kMessageKindCount && kSentByVelest[k];")
+    w("}")
     w("[[nodiscard]] constexpr std::array<std::string_view, kMaxSignals> signal_names(MessageKind kind) noexcept {")
     w("  const auto k = static_cast<std::size_t>(kind);")
     w("  return k < kMessageKindCount ? kSignalNames[k] : std::array<std::string_view, kMaxSignals>{};")

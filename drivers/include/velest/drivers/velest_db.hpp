@@ -68,6 +68,7 @@ struct Imu1 {
   static constexpr std::uint8_t kInstances = 1;
   static constexpr std::uint32_t kCycleMs = 5;
   static constexpr std::size_t kSignals = 3;
+  static constexpr bool kSentByVelest = false;  ///< DBC sender VELEST
   float ax_mps2{};  ///< Longitudinal acceleration (specific force) along x. [m/s^2] (-60..60, resolution 0.002)
   float ay_mps2{};  ///< Lateral acceleration (specific force) along y, positive left. [m/s^2] (-60..60, resolution 0.002)
   float yaw_rate_radps{};  ///< Yaw rate about z, positive counter-clockwise. [rad/s] (-6..6, resolution 0.0002)
@@ -82,6 +83,7 @@ struct Imu2 {
   static constexpr std::uint8_t kInstances = 1;
   static constexpr std::uint32_t kCycleMs = 8;
   static constexpr std::size_t kSignals = 3;
+  static constexpr bool kSentByVelest = false;  ///< DBC sender VELEST
   float ax_mps2{};  ///< Longitudinal acceleration (specific force) along x. [m/s^2] (-150..150, resolution 0.005)
   float ay_mps2{};  ///< Lateral acceleration (specific force) along y, positive left. [m/s^2] (-150..150, resolution 0.005)
   float yaw_rate_radps{};  ///< Yaw rate about z, positive counter-clockwise. [rad/s] (-15..15, resolution 0.0005)
@@ -95,6 +97,7 @@ struct Inverter {
   static constexpr std::uint8_t kInstances = 4;
   static constexpr std::uint32_t kCycleMs = 10;
   static constexpr std::size_t kSignals = 2;
+  static constexpr bool kSentByVelest = false;  ///< DBC sender VELEST
   static constexpr std::array<std::uint32_t, kInstances> kIds{0x110, 0x111, 0x112, 0x113};
   std::uint8_t instance{};  ///< which frame: 0 INVERTER_FL, 1 INVERTER_FR, 2 INVERTER_RL, 3 INVERTER_RR
   float motor_speed_rpm{};  ///< Motor shaft speed from the motor encoder, positive for forward travel. [rpm] (-20000..20000)
@@ -110,6 +113,7 @@ struct Steering {
   static constexpr std::uint8_t kInstances = 1;
   static constexpr std::uint32_t kCycleMs = 5;
   static constexpr std::size_t kSignals = 1;
+  static constexpr bool kSentByVelest = false;  ///< DBC sender VELEST
   float road_wheel_angle_rad{};  ///< Front road-wheel angle, positive left (counter-clockwise seen from above). [rad] (-0.6..0.6, resolution 0.0001)
   friend constexpr bool operator==(const Steering&, const Steering&) = default;
 };
@@ -122,6 +126,7 @@ struct OpticalVelocity {
   static constexpr std::uint8_t kInstances = 1;
   static constexpr std::uint32_t kCycleMs = 10;
   static constexpr std::size_t kSignals = 3;
+  static constexpr bool kSentByVelest = false;  ///< DBC sender VELEST
   float vx_mps{};  ///< Ground velocity along x at the sensor's mounting point. [m/s] (-60..60, resolution 0.002)
   float vy_mps{};  ///< Ground velocity along y at the sensor's mounting point. [m/s] (-30..30, resolution 0.002)
   float quality_pct{};  ///< Signal quality reported by the sensor. [%] (0..100)
@@ -136,6 +141,7 @@ struct GnssVelocity {
   static constexpr std::uint8_t kInstances = 1;
   static constexpr std::uint32_t kCycleMs = 50;
   static constexpr std::size_t kSignals = 5;
+  static constexpr bool kSentByVelest = false;  ///< DBC sender VELEST
   float vx_mps{};  ///< vx_mps [m/s] (-60..60, resolution 0.002)
   float vy_mps{};  ///< vy_mps [m/s] (-30..30, resolution 0.002)
   float speed_std_mps{};  ///< Receiver's 1-sigma speed accuracy estimate. [m/s] (0..2.55, resolution 0.01)
@@ -152,6 +158,7 @@ struct EstimateVelocity {
   static constexpr std::uint8_t kInstances = 1;
   static constexpr std::uint32_t kCycleMs = 5;
   static constexpr std::size_t kSignals = 6;
+  static constexpr bool kSentByVelest = true;  ///< DBC sender VELEST
   float vx_mps{};  ///< vx_mps [m/s] (-60..60, resolution 0.002)
   float vy_mps{};  ///< vy_mps [m/s] (-30..30, resolution 0.002)
   float yaw_rate_radps{};  ///< yaw_rate_radps [rad/s] (-6..6, resolution 0.0002)
@@ -169,6 +176,7 @@ struct EstimateAcceleration {
   static constexpr std::uint8_t kInstances = 1;
   static constexpr std::uint32_t kCycleMs = 5;
   static constexpr std::size_t kSignals = 5;
+  static constexpr bool kSentByVelest = true;  ///< DBC sender VELEST
   float ax_mps2{};  ///< ax_mps2 [m/s^2] (-60..60, resolution 0.002)
   float ay_mps2{};  ///< ay_mps2 [m/s^2] (-60..60, resolution 0.002)
   bool ax_valid{};  ///< ax_valid (0..1)
@@ -185,6 +193,7 @@ struct EstimateStd {
   static constexpr std::uint8_t kInstances = 1;
   static constexpr std::uint32_t kCycleMs = 5;
   static constexpr std::size_t kSignals = 6;
+  static constexpr bool kSentByVelest = true;  ///< DBC sender VELEST
   float vx_std_mps{};  ///< vx_std_mps [m/s] (0..2.55, resolution 0.01)
   float vy_std_mps{};  ///< vy_std_mps [m/s] (0..2.55, resolution 0.01)
   float yaw_rate_std_radps{};  ///< yaw_rate_std_radps [rad/s] (0..0.255, resolution 0.001)
@@ -202,6 +211,7 @@ struct DiagTiming {
   static constexpr std::uint8_t kInstances = 1;
   static constexpr std::uint32_t kCycleMs = 100;
   static constexpr std::size_t kSignals = 4;
+  static constexpr bool kSentByVelest = true;  ///< DBC sender VELEST
   std::uint16_t exec_time_max_us{};  ///< exec_time_max_us [us] (0..65535)
   std::uint16_t wakeup_latency_max_us{};  ///< wakeup_latency_max_us [us] (0..65535)
   std::uint8_t deadline_misses{};  ///< deadline_misses (0..255)
@@ -217,6 +227,7 @@ struct DiagStatus {
   static constexpr std::uint8_t kInstances = 1;
   static constexpr std::uint32_t kCycleMs = 100;
   static constexpr std::size_t kSignals = 10;
+  static constexpr bool kSentByVelest = true;  ///< DBC sender VELEST
   bool imu1_ok{};  ///< imu1_ok (0..1)
   bool imu2_ok{};  ///< imu2_ok (0..1)
   bool inverter_fl_ok{};  ///< inverter_fl_ok (0..1)
@@ -238,6 +249,7 @@ struct DiagIdent {
   static constexpr std::uint8_t kInstances = 1;
   static constexpr std::uint32_t kCycleMs = 100;
   static constexpr std::size_t kSignals = 3;
+  static constexpr bool kSentByVelest = true;  ///< DBC sender VELEST
   std::uint32_t model_id{};  ///< model_id (0..4.29497e+09)
   std::uint16_t config_id{};  ///< config_id (0..65535)
   EstimatorSource estimator{};  ///< estimator (0..3)
@@ -265,6 +277,13 @@ inline constexpr std::array<std::array<std::string_view, kMaxSignals>, kMessageK
 inline constexpr std::array<std::size_t, kMessageKindCount> kSignalCounts{3, 3, 2, 1, 3, 5, 6, 5, 6, 4, 10, 3};
 inline constexpr std::array<std::string_view, kMessageKindCount> kKindNames{"Imu1", "Imu2", "Inverter", "Steering", "OpticalVelocity", "GnssVelocity", "EstimateVelocity", "EstimateAcceleration", "EstimateStd", "DiagTiming", "DiagStatus", "DiagIdent"};
 
+inline constexpr std::array<bool, kMessageKindCount> kSentByVelest{false, false, false, false, false, false, true, true, true, true, true, true};
+
+/// True for velest's own outputs (DBC sender VELEST), false for what velest receives.
+[[nodiscard]] constexpr bool sent_by_velest(MessageKind kind) noexcept {
+  const auto k = static_cast<std::size_t>(kind);
+  return k < kMessageKindCount && kSentByVelest[k];
+}
 [[nodiscard]] constexpr std::array<std::string_view, kMaxSignals> signal_names(MessageKind kind) noexcept {
   const auto k = static_cast<std::size_t>(kind);
   return k < kMessageKindCount ? kSignalNames[k] : std::array<std::string_view, kMaxSignals>{};
