@@ -19,6 +19,8 @@ configure_file(systemd/velest.service.in ${CMAKE_CURRENT_BINARY_DIR}/velest@.ser
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/velest@.service DESTINATION ${CMAKE_INSTALL_LIBDIR}/systemd/system)
 install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 
-# `cmake --build --preset demo` (the README's first command) runs the main job.
-add_custom_target(demo COMMAND velest demo WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} USES_TERMINAL
-  COMMENT "velest demo")
+# `cmake --build --preset demo` (the README's first command) runs the main job:
+# tools/demo.sh simulates a drive, replays it through velest and evaluates it.
+add_custom_target(demo COMMAND ${PROJECT_SOURCE_DIR}/tools/demo.sh ${PROJECT_BINARY_DIR} ${PROJECT_BINARY_DIR}/demo
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} USES_TERMINAL COMMENT "velest demo")
+add_dependencies(demo velest velest-sim velest-eval-run)

@@ -3,7 +3,9 @@
 //   velest run    --can can0 [--config car.toml] [options]   on the car (SocketCAN)
 //   velest replay drive.log [--config car.toml] [--out estimates.csv] [--frames out.log] [--realtime]
 //   velest --version
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <optional>
 #include <string>
@@ -23,7 +25,7 @@ void usage(std::FILE* to) {
                "      the 200 Hz estimator on a SocketCAN interface: reads the sensor frames, sends\n"
                "      the estimate (200 Hz) and diagnostics (10 Hz) frames on the same interface\n"
                "  velest replay <drive.log> [--out <estimates.csv>] [--frames <out.log>] [--realtime]\n"
-               "      [--iface <name>] [common options]\n"
+               "      [--iface <name>] [--t0 <unix seconds of the first grid instant>] [common options]\n"
                "      the same pipeline fed from a candump -L log; deterministic unless --realtime\n"
                "  velest --version\n"
                "common options:\n"
@@ -78,6 +80,14 @@ int replay(int argc, char** argv) {
     }
     if ((a == "--out" || a == "--frames" || a == "--iface") && i + 1 < argc) {
       (a == "--out" ? o.out : a == "--frames" ? o.frames : o.iface) = argv[++i];
+    } else if (a == "--t0" && i + 1 < argc) {
+      char* end = nullptr;
+      const double t0 = std::strtod(argv[++i], &end);
+      if (end == nullptr || *end != '\0' || !(t0 >= 0.0)) {
+        std::fprintf(stderr, "velest replay: --t0 %s: expected seconds since the epoch\n", argv[i]);
+        bad = true;
+      }
+      o.t0_ns = static_cast<std::int64_t>(std::llround(t0 * 1e6)) * 1000;
     } else if (a == "--realtime") {
       o.realtime = true;
     } else if (!a.empty() && a[0] != '-' && o.log.empty()) {

@@ -140,7 +140,9 @@ int replay_command(const ReplayOptions& o) {
   }
   // Grid instants on multiples of the period in log time (the simulator's truth grid too).
   const TimeNs p = estimation::kGridPeriodNs;
-  const TimeNs grid0 = (first.timestamp_ns + p - 1) / p * p;
+  // The grid: from --t0 (e.g. the simulator's truth t0, so rows line up), else
+  // the first multiple of the period at or after the first frame.
+  const TimeNs grid0 = o.t0_ns ? *o.t0_ns : (first.timestamp_ns + p - 1) / p * p;
 
   auto pipe = std::make_unique<Pipeline>(s.config, model, s.model_id, s.config_id);
   CsvSink csv;

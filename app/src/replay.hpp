@@ -1,4 +1,6 @@
 #pragma once
+#include <cstdint>
+#include <optional>
 #include <string>
 
 #include "velest/app/startup.hpp"
@@ -11,6 +13,7 @@ struct ReplayOptions {
   std::string out;     ///< estimates CSV; empty: none
   std::string frames;  ///< velest's output frames as a candump log; empty: none
   std::string iface{"can0"};
+  std::optional<std::int64_t> t0_ns;  ///< first grid instant (log time); default: after the first frame
   bool realtime{false};
   bool quiet{false};
 };
