@@ -9,6 +9,9 @@
 //   velest-loop-latency [--prio 80] [--policy fifo|other] [--interval-us 5000]
 //                       [--seconds 10 | --loops N] [--cpu N] [--histogram-us 100000]
 //                       [--histfile PATH] [--work-us 0] [--no-mlock] [--no-dma-latency]
+//                       [--main-thread]
+// The loop runs in its own thread (as in velest run and cyclictest) unless
+// --main-thread.
 #include <cinttypes>
 #include <cstdint>
 #include <cstdio>
@@ -16,6 +19,7 @@
 #include <cstring>
 #include <string>
 #include <string_view>
+#include <thread>
 #include <vector>
 
 #include "velest/platform/clock.hpp"
@@ -40,6 +44,7 @@ struct Options {
   std::int64_t work_us = 0;
   bool mlock = true;
   bool dma_latency = true;
+  bool main_thread = false;
 };
 
 [[noreturn]] void usage(const char* why) {
@@ -48,7 +53,7 @@ struct Options {
                "usage: velest-loop-latency [--prio 80] [--policy fifo|other] [--interval-us 5000] [--seconds 10 | "
                "--loops N]\n"
                "                           [--cpu N] [--histogram-us 100000] [--histfile PATH] [--work-us 0] "
-               "[--no-mlock] [--no-dma-latency]\n",
+               "[--no-mlock] [--no-dma-latency] [--main-thread]\n",
                why);
   std::exit(2);
 }
@@ -100,6 +105,8 @@ Options parse(int argc, char** argv) {
       o.mlock = false;
     } else if (a == "--no-dma-latency") {
       o.dma_latency = false;
+    } else if (a == "--main-thread") {
+      o.main_thread = true;
     } else {
       usage(("unknown argument '" + std::string{a} + "'").c_str());
     }
@@ -135,28 +142,37 @@ int main(int argc, char** argv) {
   if (o.dma_latency) {
     rt.cpu_dma_latency_us = 0;
   }
-  const vp::RtReport report = vp::setup_realtime(rt);
-  std::fputs(report.to_string().c_str(), stderr);
-
   const std::int64_t work_ns = o.work_us * 1000;
-  timer.start();
-  const vp::LoopExit exit = vp::run_periodic(
-      timer, vp::process_stop_flag(), telemetry,
-      [&](const vp::Tick& t) noexcept {
-        if (!t.late) {
-          const std::int64_t us = t.latency_ns / 1000;
-          if (us >= 0 && us < static_cast<std::int64_t>(hist.size())) {
-            ++hist[static_cast<std::size_t>(us)];
-          } else {
-            ++overflows;
+  vp::LoopExit exit = vp::LoopExit::kCycleLimit;
+  // The loop thread: real-time set-up, then the loop, as velest run does it.
+  const auto loop = [&] {
+    const vp::RtReport report = vp::setup_realtime(rt);
+    std::fputs(report.to_string().c_str(), stderr);
+    timer.start();
+    exit = vp::run_periodic(
+        timer, vp::process_stop_flag(), telemetry,
+        [&](const vp::Tick& t) noexcept {
+          if (!t.late) {
+            const std::int64_t us = t.latency_ns / 1000;
+            if (us >= 0 && us < static_cast<std::int64_t>(hist.size())) {
+              ++hist[static_cast<std::size_t>(us)];
+            } else {
+              ++overflows;
+            }
           }
-        }
-        while (work_ns > 0 && clock.now_ns() - t.wake_ns < work_ns) {
-          // busy compute stand-in; bounded by work_ns
-        }
-        return true;
-      },
-      o.loops);
+          while (work_ns > 0 && clock.now_ns() - t.wake_ns < work_ns) {
+            // busy compute stand-in; bounded by work_ns
+          }
+          return true;
+        },
+        o.loops);
+  };
+  if (o.main_thread) {
+    loop();
+  } else {
+    std::thread t{loop};
+    t.join();
+  }
 
   vp::TimingSnapshot snap;
   if (!telemetry.snapshot(snap)) {
