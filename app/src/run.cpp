@@ -1,13 +1,162 @@
+// velest run: the 200 Hz estimator on a SocketCAN interface.
+//
+// Threads: the drivers' CanReceiver thread reads the bus (recvmmsg, kernel
+// stamps), decodes and pushes into the SPSC ring; this thread becomes the
+// real-time loop (SCHED_FIFO, locked memory, pinned as configured), drains the
+// ring each cycle, runs the pipeline and sends its frames without blocking.
 #include "run.hpp"
 
+#include <cinttypes>
 #include <cstdio>
+#include <ctime>
+#include <memory>
+
+#include "velest/app/pipeline.hpp"
+#include "velest/drivers/can_receiver.hpp"
+#include "velest/drivers/socketcan.hpp"
+#include "velest/drivers/spsc_ring.hpp"
+#include "velest/platform/clock.hpp"
+#include "velest/platform/loop.hpp"
+#include "velest/platform/periodic.hpp"
+#include "velest/platform/rt_setup.hpp"
+#include "velest/platform/sd_notify.hpp"
+#include "velest/platform/signals.hpp"
+#include "velest/platform/telemetry.hpp"
 
 namespace velest::app {
+namespace {
+
+using estimation::TimeNs;
+
+// Kernel receive stamps are CLOCK_REALTIME; the loop sleeps on
+// CLOCK_MONOTONIC. Grid instants are put on the stamps' time base with the
+// offset measured once at start (a later step of the wall clock does not move
+// the grid; the zero-order hold's ages stay consistent).
+TimeNs realtime_minus_monotonic() noexcept {
+  timespec rt{};
+  timespec mono{};
+  clock_gettime(CLOCK_MONOTONIC, &mono);
+  clock_gettime(CLOCK_REALTIME, &rt);
+  const auto ns = [](const timespec& t) { return static_cast<TimeNs>(t.tv_sec) * 1'000'000'000 + t.tv_nsec; };
+  return ns(rt) - ns(mono);
+}
+
+constexpr std::size_t kRingCapacity = 4096;  // 20 ms of a saturated 1 Mbit/s bus is ~160 frames
+
+}  // namespace
 
 int run_command(const RunOptions& o) {
-  (void)o;
-  std::fprintf(stderr, "velest run: the SocketCAN loop is not wired yet\n");
-  return 1;
+  static GruModel model;
+  Startup s;
+  const auto errors = start_up(o.startup, s, model);
+  if (!errors.empty()) {
+    for (const auto& e : errors) {
+      std::fprintf(stderr, "velest: %s\n", e.c_str());
+    }
+    return 1;
+  }
+  const std::string iface = o.can.empty() ? s.config.can.interface : o.can;
+  if (!s.config.can.dbc.empty()) {
+    std::fprintf(stderr, "velest: %s: [can].dbc: run-time CAN databases are not supported by `velest run` yet\n",
+                 s.config.path.c_str());
+    return 1;
+  }
+
+  static drivers::SpscRing<drivers::RxSample, kRingCapacity> ring;
+  drivers::CanReceiver rx{ring};
+  drivers::CanReceiver::Options ro;
+  ro.iface = iface;
+  ro.rt_priority = s.config.realtime.policy == platform::SchedPolicy::kOther ? 0 : s.config.realtime.priority;
+  if (rx.start(ro) != drivers::CanOpenError::kNone) {
+    std::fprintf(stderr, "velest: %s\n", rx.error_text());
+    return 1;
+  }
+  drivers::SocketCan tx;
+  drivers::SocketCan::Config tc;
+  tc.iface = iface;
+  tc.receive = false;
+  tc.error_frames = false;
+  if (tx.open(tc) != drivers::CanOpenError::kNone) {
+    std::fprintf(stderr, "velest: %s\n", tx.error_text());
+    return 1;
+  }
+  if (const auto err = platform::install_stop_handlers(); !err.empty()) {
+    std::fprintf(stderr, "velest: %s\n", err.c_str());
+    return 1;
+  }
+
+  auto pipe = std::make_unique<Pipeline>(s.config, model, s.model_id, s.config_id);
+  const platform::RtReport rt = platform::setup_realtime(s.config.realtime);
+  if (!o.quiet || rt.degraded()) {
+    std::fprintf(stderr, "%s", rt.to_string().c_str());
+  }
+  if (!rt.ok()) {
+    std::fprintf(stderr, "velest: [realtime].strict is set and the system denied real-time operation\n");
+    return 1;
+  }
+  if (!o.quiet) {
+    std::fprintf(stderr, "velest: %s; output: %s; on %s (%s receive stamps)\n", s.gru_status.c_str(),
+                 policy_name(s.config.estimator.policy), iface.c_str(), rx.timestamping() ? "kernel" : "user-space");
+  }
+
+  platform::MonotonicClock clock;
+  platform::PeriodicConfig pc;
+  pc.period = platform::Period::from_ns(estimation::kGridPeriodNs);
+  platform::PeriodicTimer<platform::MonotonicClock> timer{clock, pc};
+  platform::TimingTelemetry telemetry{estimation::kGridPeriodNs};
+  platform::SystemdNotifier notifier = platform::SystemdNotifier::from_environment();
+  const TimeNs offset = realtime_minus_monotonic();
+  const drivers::LoopState state = rt.degraded() ? drivers::LoopState::kDegraded : drivers::LoopState::kRunning;
+  std::array<drivers::CanFrame, kMaxCycleFrames> out{};
+  std::uint64_t tx_failed = 0;
+
+  auto body = [&](const platform::Tick& tick) noexcept -> bool {
+    drivers::RxSample sample;
+    while (ring.try_pop(sample)) {
+      if (sample.kind == drivers::RxKind::kMessage) {
+        pipe->on_message(sample.message, sample.timestamp_ns);
+      }
+    }
+    const drivers::RxCounters c = rx.counters();
+    DiagnosticsInput& d = pipe->diagnostics();
+    d.timing = telemetry.summary();
+    d.loop_state = c.state == drivers::BusState::kActive || c.state == drivers::BusState::kUnknown
+                       ? state
+                       : drivers::LoopState::kDegraded;
+    d.decode_errors = c.decode_errors;
+    d.bus_errors = c.error_frames;
+    d.ring_overflows = c.ring_overflows;
+    const std::size_t n = pipe->cycle(tick.deadline_ns + offset, out);
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto r = tx.send(out[i]);
+      tx_failed += (r == drivers::TxResult::kDropped || r == drivers::TxResult::kDown) ? 1U : 0U;
+    }
+    (void)notifier.ping_watchdog_if_due(tick.wake_ns);
+    return true;
+  };
+  if (!notifier.error().empty()) {
+    std::fprintf(stderr, "velest: systemd notification disabled: %s\n", notifier.error().c_str());
+  }
+  (void)notifier.ready();
+  timer.start();
+  const auto exit = platform::run_periodic(timer, platform::process_stop_flag(), telemetry, body, o.max_cycles);
+  (void)notifier.stopping();
+  rx.stop();
+
+  const auto c = rx.counters();
+  const auto& ec = pipe->estimator().counters();
+  std::fprintf(stderr,
+               "velest: stopped (%s) after %" PRIu64 " cycles: %" PRIu64 " frames received, %" PRIu64
+               " decode errors, %" PRIu64 " ring overflows, %" PRIu64 " kernel drops, %" PRIu64 " outages; %" PRIu64
+               " frames not sent; GRU steps %" PRIu64 ", fallbacks to MKF %" PRIu64 "\n",
+               exit == platform::LoopExit::kStopRequested ? "signal" : "cycle limit", pipe->cycles(), c.frames,
+               c.decode_errors, c.ring_overflows, c.kernel_drops, c.outages, tx_failed, ec.gru_steps,
+               ec.fallback_to_mkf);
+  platform::TimingSnapshot snap;
+  if (telemetry.snapshot(snap)) {
+    std::fprintf(stderr, "%s", platform::format_timing_report(snap).c_str());
+  }
+  return 0;
 }
 
 }  // namespace velest::app
