@@ -384,8 +384,7 @@ void MixedKalmanFilter::update_wheels(const ZohFrame& f) noexcept {
   const SlipMapConfig& sc = cfg_.slip;
 
   info_.wheel_used = best;
-  info_.wheel_velocity_cog =
-      move_to_cog(wheel_velocity(d0, omega0, radius, best_abs * (info_.slip_ratio[w] < 0.0 ? -1.0 : 1.0)), x_(kR), p);
+  info_.wheel_velocity_cog = move_to_cog(wheel_velocity(d0, omega0, radius, info_.slip_ratio[w]), x_(kR), p);
 
   // Non-additive noise of the wheel's sensors [omega, delta, T], propagated through the
   // measurement by the unscented transform; a rear wheel's angle is exactly 0.
@@ -402,7 +401,14 @@ void MixedKalmanFilter::update_wheels(const ZohFrame& f) noexcept {
   R(1, 1) = wn.lat_m_s * wn.lat_m_s + e_lat * e_lat;
   // Implicit measurement 0 = v - v_wheel,cog(sensors + n, r): the wheel's velocity moved to the CoG
   // with the yaw rate of each sigma point, compared with the state's CoG velocity.
+  // The noise block of the augmented covariance is independent of the state block, so 2 Nx + 1 of the
+  // sigma points carry zero sensor noise: they reuse the nominal wheel velocity (no trigonometry).
+  const double sr0 = slip_ratio_clamped(sc, torque0, radius, load);
+  const Vec<2> u0 = wheel_velocity(d0, omega0, radius, sr0);
   auto h = [&](const State& xs, const Vec<3>& n) noexcept -> Vec<2> {
+    if (n(0) == 0.0 && n(1) == 0.0 && n(2) == 0.0) {  // NOLINT: exact zeros from the sigma-point construction
+      return xs.head<2>() - move_to_cog(u0, xs(kR), p);
+    }
     const double sr = slip_ratio_clamped(sc, torque0 + n(2), radius, load);
     const Vec<2> u = wheel_velocity(d0 + n(1), omega0 + n(0), radius, sr);
     return xs.head<2>() - move_to_cog(u, xs(kR), p);

@@ -400,7 +400,7 @@ def cmd_plots(args, drives, extra):
         b = d["baseline"]
         t = d["truth"]
         moving = t["t_s"][t["vx_m_s"] > 0.5]
-        t1 = (moving[0] if len(moving) else 3.0) + 1.0
+        t1 = (moving[0] if len(moving) else 3.0) - 0.05  # the standstill only: the biases stay visible
         m = b["t_s"] <= t1
         fig, axs = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
         for ax, c, raw in ((axs[0], "ax_m_s2", "ax_raw"), (axs[1], "yaw_rate_rad_s", "r_raw")):

@@ -100,6 +100,7 @@ int main(int argc, char** argv) {
                static_cast<unsigned long long>(s.unknown_ids), static_cast<unsigned long long>(s.steps),
                static_cast<unsigned long long>(w.applied), static_cast<unsigned long long>(w.gated),
                static_cast<unsigned long long>(s.mkf.resets),
-               static_cast<unsigned long long>(s.zoh.rejected_nonfinite + s.zoh.rejected_out_of_order));
+               static_cast<unsigned long long>(s.zoh.rejected_nonfinite) +
+                   static_cast<unsigned long long>(s.zoh.rejected_out_of_order));
   return 0;
 }
