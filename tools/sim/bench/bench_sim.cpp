@@ -26,7 +26,7 @@ DriveSpec autocross(double duration_s) {
 void BM_SimulateDrive(benchmark::State& state) {
   const DriveSpec d = autocross(60.0);
   double simulated = 0.0;
-  for (auto _ : state) {
+  while (state.KeepRunning()) {
     DriveResult r = run_drive(d);
     benchmark::DoNotOptimize(r.events.data());
     simulated += r.duration_s;
@@ -42,7 +42,7 @@ void BM_SimulateAndWriteDrive(benchmark::State& state) {
   const std::string dir = (std::filesystem::temp_directory_path() / "velest_bench_sim").string();
   std::filesystem::create_directories(dir);
   double simulated = 0.0;
-  for (auto _ : state) {
+  while (state.KeepRunning()) {
     const DriveResult r = run_drive(d);
     benchmark::DoNotOptimize(write_drive_files(r, dir));
     simulated += r.duration_s;
@@ -56,7 +56,7 @@ BENCHMARK(BM_SimulateAndWriteDrive)->Unit(benchmark::kMillisecond);
 void BM_StandardDataset(benchmark::State& state) {
   const std::string dir = (std::filesystem::temp_directory_path() / "velest_bench_dataset").string();
   double simulated = 0.0;
-  for (auto _ : state) {
+  while (state.KeepRunning()) {
     const auto rows = generate_dataset(dir, 1, write_drive_files, false);
     for (const auto& r : rows) {
       simulated += r.duration_s;

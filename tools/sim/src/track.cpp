@@ -145,11 +145,12 @@ void Track::write_csv(const std::string& path) const {
 Track make_skidpad() {
   constexpr double kR = 9.125;
   constexpr double kW = 1.5;
-  std::vector<TrackPoint> p;
-  for (double x = -15.0; x < 0.0; x += 0.5) {
-    p.push_back({x, 0.0, kW, kW});
-  }
   constexpr int kSteps = 720;  // per two laps
+  std::vector<TrackPoint> p;
+  p.reserve(30 + 2 * kSteps + 51);
+  for (int i = 0; i < 30; ++i) {  // 15 m entry
+    p.push_back({-15.0 + 0.5 * i, 0.0, kW, kW});
+  }
   // right circle (clockwise), centre (0, -R), two laps from the crossing point
   for (int k = 0; k < kSteps; ++k) {
     const double th = kPi / 2.0 - 4.0 * kPi * k / kSteps;
@@ -160,16 +161,17 @@ Track make_skidpad() {
     const double th = -kPi / 2.0 + 4.0 * kPi * k / kSteps;
     p.push_back({kR * std::cos(th), kR + kR * std::sin(th), kW, kW});
   }
-  for (double x = 0.0; x <= 25.0; x += 0.5) {
-    p.push_back({x, 0.0, kW, kW});
+  for (int i = 0; i <= 50; ++i) {  // 25 m exit
+    p.push_back({0.5 * i, 0.0, kW, kW});
   }
   return Track("skidpad", p, false);
 }
 
 Track make_acceleration() {
   std::vector<TrackPoint> p;
-  for (double x = 0.0; x <= 200.0; x += 1.0) {
-    p.push_back({x, 0.0, 1.5, 1.5});
+  p.reserve(201);
+  for (int i = 0; i <= 200; ++i) {
+    p.push_back({1.0 * i, 0.0, 1.5, 1.5});
   }
   return Track("acceleration", p, false);
 }
@@ -344,7 +346,11 @@ Track load_track_csv(const std::string& path, int closed) {
       if (pts.empty() && line_no <= 50) {
         continue;  // header line
       }
-      throw std::runtime_error(path + ":" + std::to_string(line_no) + ": not a number in '" + line + "'");
+      std::string msg = path;
+      msg += ":" + std::to_string(line_no) + ": not a number in '";
+      msg += line;
+      msg += "'";
+      throw std::runtime_error(msg);
     }
     if (v.size() != 2 && v.size() != 4) {
       throw std::runtime_error(path + ":" + std::to_string(line_no) + ": expected 2 or 4 columns");
