@@ -92,7 +92,10 @@ struct EigenGru {
     y = wd * h + bd;
   }
 };
-EigenGru g_eigen;
+EigenGru& eigen_gru() {
+  static EigenGru g;
+  return g;
+}
 
 void BM_Rnn1EigenReference(benchmark::State& state) {
   Eigen::Matrix<float, 13, 1> x = Eigen::Matrix<float, 13, 1>::Zero();
@@ -103,7 +106,7 @@ void BM_Rnn1EigenReference(benchmark::State& state) {
     for (int i = 0; i < 13; ++i) {
       x[i] = t * static_cast<float>(i);
     }
-    g_eigen.forward(x, y);
+    eigen_gru().forward(x, y);
     benchmark::DoNotOptimize(y);
   }
 }
@@ -115,7 +118,7 @@ BENCHMARK(BM_Rnn1EigenReference);
   float acc = 0.0F;
   for (std::size_t t = 0; t < n; ++t) {
     x[static_cast<Eigen::Index>(t % 13)] = static_cast<float>(t % 100) * 0.01F;
-    g_eigen.forward(x, y);
+    eigen_gru().forward(x, y);
     acc += y[0];
   }
   return acc;
@@ -191,6 +194,7 @@ int main(int argc, char** argv) {
       return count_main(g_fixed2, Activation::tanh, n);
     }
     if (which == "eigen") {
+      (void)eigen_gru();  // initialise outside the counted function
       std::printf("%g\n", static_cast<double>(count_eigen(n)));
       return 0;
     }

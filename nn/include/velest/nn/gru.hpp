@@ -84,11 +84,11 @@ struct PackedMatrix {
   static constexpr std::size_t kBlocks = Rows / kB;
   std::array<v8f, Rows / kLanes * Cols> w{};
 
-  /// Element (row, col).
-  float& at(std::size_t row, std::size_t col) noexcept {
+  /// Sets element (row, col).
+  void set(std::size_t row, std::size_t col, float value) noexcept {
     const std::size_t blk = row / kB;
     const std::size_t r = row % kB;
-    return w[(blk * Cols + col) * kV + r / kLanes][r % kLanes];
+    w[(blk * Cols + col) * kV + r / kLanes][r % kLanes] = value;
   }
 };
 
@@ -149,17 +149,17 @@ class GruLayer {
         for (std::size_t c = 0; c < is; ++c) {
           const float v = l.w_ih[src * is + c];
           if (g < 2) {
-            rz_.at(g * H + j, c) = v;
+            rz_.set(g * H + j, c, v);
           } else {
-            nx_.at(j, c) = v;
+            nx_.set(j, c, v);
           }
         }
         for (std::size_t c = 0; c < hs; ++c) {
           const float v = l.w_hh[src * hs + c];
           if (g < 2) {
-            rz_.at(g * H + j, In + c) = v;
+            rz_.set(g * H + j, In + c, v);
           } else {
-            nh_.at(j, c) = v;
+            nh_.set(j, c, v);
           }
         }
         if (g < 2) {

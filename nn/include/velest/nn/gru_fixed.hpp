@@ -118,10 +118,10 @@ struct PackedMatrix {
   std::array<v16s, Rows / 8 * Cols / 2> w{};
   int frac = 0;  ///< weights are w * 2^frac
 
-  std::int16_t& at(std::size_t row, std::size_t col) noexcept {
+  void set(std::size_t row, std::size_t col, std::int16_t value) noexcept {
     const std::size_t blk = row / kB;
     const std::size_t r = row % kB;
-    return w[(blk * (Cols / 2) + col / 2) * kV + r / 8][(r % 8) * 2 + col % 2];
+    w[(blk * (Cols / 2) + col / 2) * kV + r / 8][(r % 8) * 2 + col % 2] = value;
   }
 };
 
@@ -243,17 +243,17 @@ class GruLayer {
         for (std::size_t c = 0; c < is; ++c) {
           const float v = l.w_ih[src * is + c];
           if (g < 2) {
-            rz_.at(g * H + j, c) = quantize(v, rz_.frac);
+            rz_.set(g * H + j, c, quantize(v, rz_.frac));
           } else {
-            nx_.at(j, c) = quantize(v, nx_.frac);
+            nx_.set(j, c, quantize(v, nx_.frac));
           }
         }
         for (std::size_t c = 0; c < hs; ++c) {
           const float v = l.w_hh[src * hs + c];
           if (g < 2) {
-            rz_.at(g * H + j, kIn + c) = quantize(v, rz_.frac);
+            rz_.set(g * H + j, kIn + c, quantize(v, rz_.frac));
           } else {
-            nh_.at(j, c) = quantize(v, nh_.frac);
+            nh_.set(j, c, quantize(v, nh_.frac));
           }
         }
         const auto q = [&](float v) { return static_cast<std::int32_t>(std::lround(v * kAct)); };

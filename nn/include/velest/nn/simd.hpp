@@ -37,15 +37,16 @@ VELEST_NN_INLINE void max(const v8f& a, const v8f& b, v8f& out) noexcept {
 #endif
 }
 
-/// A vector with every lane V (a constant, so no broadcast at run time).
-template <float V>
-inline constexpr v8f kSplat = {V, V, V, V, V, V, V, V};
+/// exp()'s clamp limits, as vector constants.
+inline constexpr v8f kExpHi = {88.3762626647949F, 88.3762626647949F, 88.3762626647949F, 88.3762626647949F,
+                               88.3762626647949F, 88.3762626647949F, 88.3762626647949F, 88.3762626647949F};
+inline constexpr v8f kExpLo = {-87.3F, -87.3F, -87.3F, -87.3F, -87.3F, -87.3F, -87.3F, -87.3F};
 
 /// out = exp(x), x clamped to [-87.3, 88.37] (no denormal or infinite results).
 VELEST_NN_INLINE void exp(const v8f& xin, v8f& out) noexcept {
   v8f x;
-  min(xin, kSplat<88.3762626647949F>, x);
-  max(x, kSplat<-87.3F>, x);
+  min(xin, kExpHi, x);
+  max(x, kExpLo, x);
   // n = round(x / ln 2) by the 1.5 * 2^23 trick (round to nearest, |t| < 2^22):
   // the low bits of tm's representation are n in two's complement.
   const v8f tm = x * 1.44269504088896341F + 12582912.0F;
