@@ -260,22 +260,46 @@ void SensorSuite::sample(const TruthSnapshot& a, const TruthSnapshot& b, std::ve
 }
 
 void SensorSuite::finish(std::vector<SensorEvent>& events) {
+  // events hold their ready time in t_rx_s; order by it
   std::stable_sort(events.begin(), events.end(), [](const SensorEvent& x, const SensorEvent& y) {
     if (x.t_rx_s != y.t_rx_s) {
       return x.t_rx_s < y.t_rx_s;
     }
     return static_cast<int>(x.stream) < static_cast<int>(y.stream);
   });
+  // One bus: when it becomes free, the pending frame with the lowest CAN ID wins the
+  // arbitration (Stream order is CAN ID order), ties by ready time.
+  auto lower_priority = [](const SensorEvent& x, const SensorEvent& y) {
+    if (x.stream != y.stream) {
+      return static_cast<int>(x.stream) > static_cast<int>(y.stream);
+    }
+    return x.t_rx_s > y.t_rx_s;
+  };
+  std::vector<SensorEvent> pending;  // heap
+  std::vector<SensorEvent> out;
+  out.reserve(events.size());
   double bus_free = -1.0;
   double last_rx = -1.0;
-  for (SensorEvent& e : events) {
-    const double start = std::max(e.t_rx_s, bus_free);
-    const double end = start + spec_.bus_frame_s;
+  std::size_t next = 0;
+  while (next < events.size() || !pending.empty()) {
+    if (pending.empty() && events[next].t_rx_s > bus_free) {
+      bus_free = events[next].t_rx_s;
+    }
+    while (next < events.size() && events[next].t_rx_s <= bus_free) {
+      pending.push_back(events[next++]);
+      std::push_heap(pending.begin(), pending.end(), lower_priority);
+    }
+    std::pop_heap(pending.begin(), pending.end(), lower_priority);
+    SensorEvent e = pending.back();
+    pending.pop_back();
+    const double end = bus_free + spec_.bus_frame_s;
     bus_free = end;
     const double rx = end + std::abs(fault_rng_.normal(0.0, spec_.rx_jitter_s));
     e.t_rx_s = std::max(rx, last_rx + 1e-6);
     last_rx = e.t_rx_s;
+    out.push_back(e);
   }
+  events.swap(out);
 }
 
 }  // namespace velest::sim

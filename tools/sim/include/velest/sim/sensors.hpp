@@ -204,7 +204,8 @@ class SensorSuite {
   /// linearly interpolated between the two snapshots.
   void sample(const TruthSnapshot& a, const TruthSnapshot& b, std::vector<SensorEvent>& out);
 
-  /// Sorts by readiness, serialises on the bus and stamps the receiver time (call once at the end).
+  /// Serialises the frames on one bus with CAN arbitration (lowest ID first among the frames
+  /// ready when the bus frees) and stamps the receiver time (call once at the end).
   void finish(std::vector<SensorEvent>& events);
 
   /// Sensor (electronics) temperature at time t [degC].
