@@ -16,7 +16,7 @@ mapfile -t units < <(git ls-files -- '*.cpp' | grep -E '^(app|drivers|estimation
 echo "lint: clang-tidy on ${#units[@]} translation units"
 if [ ${#units[@]} -gt 0 ]; then
   log=$(mktemp)
-  if ! printf '%s\n' "${units[@]}" | xargs -P 2 -n 4 clang-tidy -p "$build" --quiet >"$log" 2>&1; then
+  if ! printf '%s\n' "${units[@]}" | xargs -P 2 -n 4 clang-tidy -p "$build" --quiet --extra-arg=-Wno-unknown-warning-option >"$log" 2>&1; then
     grep -v -E '^[0-9]+ warnings? generated|^Suppressed|^Use -header-filter' "$log"
     echo "lint: clang-tidy failed" >&2
     exit 1

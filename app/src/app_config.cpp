@@ -68,6 +68,7 @@ AppConfig read(ConfigReader& r, std::vector<std::string>& errors) {
   c.can.interface = r.string_or("can", "interface", c.can.interface);
   c.can.dbc = r.string_or("can", "dbc", "");
   c.can.mapping = r.string_or("can", "mapping", "");
+  c.can.rcvbuf_bytes = static_cast<int>(r.integer_or("can", "rcvbuf_kib", 16, 65536, c.can.rcvbuf_bytes / 1024) * 1024);
   read_mkf(r, c.mkf);
 
   constexpr std::string_view e = "estimator";
@@ -78,6 +79,7 @@ AppConfig read(ConfigReader& r, std::vector<std::string>& errors) {
   c.diagnostics_every = static_cast<std::uint32_t>(r.integer_or(e, "diagnostics_every", 1, 10000, 20));
 
   c.gru.weights = r.string_or("gru", "weights", "");
+  c.gru.precision = static_cast<GruPrecision>(r.choice_or("gru", "precision", {"float", "fixed"}, 0));
   if (!c.gru.weights.empty() && std::filesystem::path{c.gru.weights}.is_relative()) {
     c.gru.weights = (std::filesystem::path{c.path}.parent_path() / c.gru.weights).lexically_normal().string();
   }

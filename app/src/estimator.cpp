@@ -11,7 +11,7 @@ using estimation::TimeNs;
 using nn::Output;
 using nn::Signal;
 
-std::optional<std::string> load_gru(const std::string& path, float rate_hz, GruModel& model) {
+std::optional<std::string> load_gru(const std::string& path, float rate_hz, GruModel& model, GruPrecision precision) {
   model = std::monostate{};
   nn::ModelSpec spec;
   if (const auto err = nn::load_weights_file(path, spec)) {
@@ -30,10 +30,10 @@ std::optional<std::string> load_gru(const std::string& path, float rate_hz, GruM
   std::optional<std::string> first_error;
   for (int shape = 0; shape < 2; ++shape) {
     std::optional<std::string> err;
-    if (shape == 0) {
-      err = try_load(model.emplace<nn::Rnn1>());
+    if (precision == GruPrecision::kFloat) {
+      err = shape == 0 ? try_load(model.emplace<nn::Rnn1>()) : try_load(model.emplace<nn::Rnn2>());
     } else {
-      err = try_load(model.emplace<nn::Rnn2>());
+      err = shape == 0 ? try_load(model.emplace<nn::FixedRnn1>()) : try_load(model.emplace<nn::FixedRnn2>());
     }
     if (!err) {
       return std::nullopt;

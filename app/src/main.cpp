@@ -32,6 +32,7 @@ void usage(std::FILE* to) {
                "  --config <car.toml>   configuration (default: the reference car, app/config/fs-car.toml)\n"
                "  --weights <file.vnn>  network weights (overrides [gru].weights; \"\" for none)\n"
                "  --output mkf|gru|gru_with_mkf_fallback   which estimate is sent (overrides [estimator].output)\n"
+               "  --precision float|fixed  the network's arithmetic (overrides [gru].precision)\n"
                "  --quiet               no start-up and summary lines\n");
 }
 
@@ -59,6 +60,15 @@ bool common_option(const std::string& a, int& i, int argc, char** argv, velest::
       s.policy = velest::app::parse_policy(*v);
       if (!s.policy) {
         std::fprintf(stderr, "velest: --output %s: expected mkf, gru or gru_with_mkf_fallback\n", v->c_str());
+        bad = true;
+      }
+    }
+  } else if (a == "--precision") {
+    if (auto v = value()) {
+      if (*v == "float" || *v == "fixed") {
+        s.precision = *v == "float" ? velest::app::GruPrecision::kFloat : velest::app::GruPrecision::kFixed;
+      } else {
+        std::fprintf(stderr, "velest: --precision %s: expected float or fixed\n", v->c_str());
         bad = true;
       }
     }

@@ -66,6 +66,7 @@ int run_command(const RunOptions& o) {
   drivers::CanReceiver rx{ring};
   drivers::CanReceiver::Options ro;
   ro.iface = iface;
+  ro.rcvbuf_bytes = s.config.can.rcvbuf_bytes;
   ro.rt_priority = s.config.realtime.policy == platform::SchedPolicy::kOther ? 0 : s.config.realtime.priority;
   if (rx.start(ro) != drivers::CanOpenError::kNone) {
     std::fprintf(stderr, "velest: %s\n", rx.error_text());

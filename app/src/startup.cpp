@@ -53,6 +53,9 @@ std::vector<std::string> start_up(const StartupOptions& opts, Startup& out, GruM
   if (opts.weights) {
     out.config.gru.weights = *opts.weights;
   }
+  if (opts.precision) {
+    out.config.gru.precision = *opts.precision;
+  }
   if (opts.policy) {
     out.config.estimator.policy = *opts.policy;
   }
@@ -65,7 +68,7 @@ std::vector<std::string> start_up(const StartupOptions& opts, Startup& out, GruM
     return errors;
   }
   constexpr float kRateHz = 1e9F / static_cast<float>(estimation::kGridPeriodNs);
-  if (auto err = load_gru(out.config.gru.weights, kRateHz, model)) {
+  if (auto err = load_gru(out.config.gru.weights, kRateHz, model, out.config.gru.precision)) {
     out.gru_status = "network refused: " + *err + "; the MKF runs alone";
     if (out.config.estimator.policy == OutputPolicy::kGru) {
       errors.push_back(*err);
@@ -73,7 +76,8 @@ std::vector<std::string> start_up(const StartupOptions& opts, Startup& out, GruM
     return errors;
   }
   out.model_id = file_crc(out.config.gru.weights).value_or(0);
-  out.gru_status = "network " + out.config.gru.weights + " loaded";
+  out.gru_status = "network " + out.config.gru.weights + " loaded (" +
+                   (out.config.gru.precision == GruPrecision::kFixed ? "fixed point" : "float") + ")";
   return errors;
 }
 

@@ -21,12 +21,16 @@ struct CanConfig {
   /// Optional run-time CAN database and signal mapping (empty: the built-in velest.dbc).
   std::string dbc;
   std::string mapping;
+  /// Receive socket buffer (SO_RCVBUF): room for bursts while the receive thread is preempted.
+  int rcvbuf_bytes{1 << 20};
 };
 
 struct GruConfig {
   /// Weights file; empty: no network (the MKF runs alone). Relative paths are
   /// relative to the configuration file's folder.
   std::string weights;
+  /// "float" or "fixed" (int16/int32 fixed point, for processors without a fast FPU).
+  GruPrecision precision{GruPrecision::kFloat};
 };
 
 struct AppConfig {

@@ -31,6 +31,7 @@
 #include "velest/estimation/mkf.hpp"
 #include "velest/estimation/zoh.hpp"
 #include "velest/nn/gru.hpp"
+#include "velest/nn/gru_fixed.hpp"
 #include "velest/platform/realtime.hpp"
 
 namespace velest::app {
@@ -66,13 +67,18 @@ struct EstimatorCounters {
   std::uint64_t fallback_to_mkf{0};    ///< kGruWithFallback cycles that sent the MKF
 };
 
-/// The networks this build can run (shapes are compile-time, see nn/gru.hpp).
-using GruModel = std::variant<std::monostate, nn::Rnn1, nn::Rnn2>;
+/// The networks this build can run (shapes are compile-time, see nn/gru.hpp
+/// and nn/gru_fixed.hpp): float or fixed point (int16 weights and
+/// activations, int32 accumulation), one layer of 64 or two of 32.
+using GruModel = std::variant<std::monostate, nn::Rnn1, nn::Rnn2, nn::FixedRnn1, nn::FixedRnn2>;
+
+enum class GruPrecision : std::uint8_t { kFloat, kFixed };
 
 /// Loads and checks a weights file for this app (start-up only). On success
 /// `model` holds the network; on failure it is left empty and the message
 /// names the file and the reason.
-[[nodiscard]] std::optional<std::string> load_gru(const std::string& path, float rate_hz, GruModel& model);
+[[nodiscard]] std::optional<std::string> load_gru(const std::string& path, float rate_hz, GruModel& model,
+                                                  GruPrecision precision = GruPrecision::kFloat);
 
 class Estimator {
  public:

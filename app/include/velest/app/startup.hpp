@@ -15,9 +15,10 @@
 namespace velest::app {
 
 struct StartupOptions {
-  std::string config_path;             ///< empty: the reference car (app/config/fs-car.toml)
-  std::optional<std::string> weights;  ///< overrides [gru].weights ("" : no network)
-  std::optional<OutputPolicy> policy;  ///< overrides [estimator].output
+  std::string config_path;                ///< empty: the reference car (app/config/fs-car.toml)
+  std::optional<std::string> weights;     ///< overrides [gru].weights ("" : no network)
+  std::optional<OutputPolicy> policy;     ///< overrides [estimator].output
+  std::optional<GruPrecision> precision;  ///< overrides [gru].precision
 };
 
 struct Startup {

@@ -1,0 +1,269 @@
+// The whole per-cycle pipeline (decode, frontend, ZOH, MKF, GRU, selection,
+// encoding) over the committed sample drive: accuracy against ground truth,
+// zero allocations in the cyclic path, and the fault cases (IMU freeze, wheel
+// dropout, silent inverters, frame loss, bad checksums, unrelated traffic).
+#include "velest/app/pipeline.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "grid_csv.hpp"
+#include "velest/app/startup.hpp"
+#include "velest/drivers/candump.hpp"
+#include "velest/platform/alloc_counter.hpp"
+
+namespace {
+
+namespace app = velest::app;
+namespace drv = velest::drivers;
+namespace est = velest::estimation;
+using est::TimeNs;
+
+std::string src(const std::string& rel) {
+  const char* s = std::getenv("VELEST_SOURCE_DIR");
+  return std::string{s != nullptr ? s : "."} + "/" + rel;
+}
+
+struct Drive {
+  std::vector<drv::CandumpRecord> frames;
+  velest::tools::GridCsv truth;
+  TimeNs t0{0};
+};
+
+const Drive& sample() {
+  static const Drive d = [] {
+    Drive out;
+    drv::CandumpReader r;
+    EXPECT_TRUE(r.open(src("test/data/sim/sample.log").c_str()));
+    drv::CandumpRecord rec{};
+    while (r.next(rec)) {
+      out.frames.push_back(rec);
+    }
+    out.truth = velest::tools::read_grid_csv(src("test/data/sim/sample.truth.csv"));
+    out.t0 = static_cast<TimeNs>(std::llround(*out.truth.comment_number("t0_unix_s") * 1e6)) * 1000;
+    return out;
+  }();
+  return d;
+}
+
+// A frame filter: returns false to drop the frame; may modify it.
+using Tamper = std::function<bool(drv::CandumpRecord&, double t_s)>;
+
+struct ReplayRun {
+  std::vector<app::Estimate> est;              // one per truth row
+  std::vector<std::array<bool, 7>> sensor_ok;  // DiagStatus flags per diagnostics cycle
+  std::vector<double> diag_t;
+  std::uint64_t allocations{0};
+  std::uint64_t decode_errors{0};
+  std::uint64_t unknown{0};
+  std::uint64_t offered{0};  // real frames offered to the tamper filter
+};
+
+app::AppConfig reference_config() {
+  std::vector<std::string> errors;
+  app::AppConfig c = app::load_app_config(app::default_car_file(), errors);
+  EXPECT_TRUE(errors.empty()) << errors.front();
+  return c;
+}
+
+ReplayRun replay(const Tamper& tamper, app::GruModel& model, app::OutputPolicy policy = app::OutputPolicy::kMkf,
+                 int junk_per_frame = 0) {
+  const Drive& d = sample();
+  app::AppConfig cfg = reference_config();
+  cfg.estimator.policy = policy;
+  auto pipe = std::make_unique<app::Pipeline>(cfg, model, 0, 0);
+  ReplayRun run;
+  run.est.reserve(d.truth.rows());
+  std::array<drv::CanFrame, app::kMaxCycleFrames> out{};
+  std::size_t next = 0;
+  velest::platform::AllocationCounter allocs;
+  std::uint64_t excluded = 0;
+  for (std::size_t k = 0; k < d.truth.rows(); ++k) {
+    const TimeNs t = d.t0 + static_cast<TimeNs>(k) * est::kGridPeriodNs;
+    while (next < d.frames.size() && d.frames[next].timestamp_ns <= t) {
+      drv::CandumpRecord rec = d.frames[next++];
+      ++run.offered;
+      const bool keep = tamper ? tamper(rec, static_cast<double>(rec.timestamp_ns - d.t0) * 1e-9) : true;
+      for (int j = 0; j < junk_per_frame; ++j) {
+        drv::CanFrame junk{};
+        junk.id = 0x500U + static_cast<std::uint32_t>(j);  // nobody's frame
+        junk.len = 8;
+        pipe->on_frame(junk, rec.timestamp_ns);
+      }
+      if (keep) {
+        pipe->on_frame(rec.frame, rec.timestamp_ns);
+      }
+    }
+    const std::size_t n = pipe->cycle(t, out);
+    // Test bookkeeping (allocates) is kept out of the count.
+    const std::uint64_t before = allocs.count();
+    run.est.push_back(pipe->estimator().estimate());
+    if (n == app::kMaxCycleFrames) {
+      drv::Decoder dec;
+      const auto r = dec.decode(out[4]);
+      if (const auto* st = r.get<drv::DiagStatus>()) {
+        run.sensor_ok.push_back({st->imu1_ok, st->imu2_ok, st->inverter_fl_ok, st->inverter_fr_ok, st->inverter_rl_ok,
+                                 st->inverter_rr_ok, st->steering_ok});
+        run.diag_t.push_back(static_cast<double>(k) * 0.005);
+      }
+    }
+    excluded += allocs.count() - before;
+  }
+  run.allocations = allocs.count() - excluded;
+  run.decode_errors = pipe->decoder().total_errors();
+  run.unknown = pipe->decoder().unknown_id();
+  return run;
+}
+
+double rmse(const ReplayRun& r, const char* truth_col, std::size_t out_index, double from_s = 1.0) {
+  const auto& t = sample().truth;
+  const auto& col = t.columns[*t.column(truth_col)];
+  double sum = 0.0;
+  std::size_t n = 0;
+  for (std::size_t k = static_cast<std::size_t>(from_s / 0.005); k < r.est.size(); ++k) {
+    const double e = r.est[k].value[out_index] - col[k];
+    sum += e * e;
+    ++n;
+  }
+  return std::sqrt(sum / static_cast<double>(n));
+}
+
+// The baseline MKF's accuracy on the clean sample (paper: vx 0.78, vy 0.90 m/s).
+constexpr double kVxBound = 0.4;
+constexpr double kVyBound = 1.2;
+
+void expect_accurate(const ReplayRun& r, double vx_bound = kVxBound, double vy_bound = kVyBound) {
+  EXPECT_LT(rmse(r, "vx_m_s", 0), vx_bound);
+  EXPECT_LT(rmse(r, "vy_m_s", 1), vy_bound);
+  EXPECT_LT(rmse(r, "yaw_rate_rad_s", 2), 0.05);
+  for (const auto& e : r.est) {
+    for (const double v : e.value) {
+      ASSERT_TRUE(std::isfinite(v));
+    }
+  }
+}
+
+}  // namespace
+
+TEST(Pipeline, SampleDriveAccuracyAndNoAllocation) {
+  app::GruModel none;
+  const ReplayRun r = replay({}, none);
+  ASSERT_EQ(r.est.size(), sample().truth.rows()) << "one estimate per 5 ms cycle";
+  expect_accurate(r);
+  EXPECT_EQ(r.decode_errors, 0u);
+  if (velest::platform::alloc_counter_linked()) {
+    EXPECT_EQ(r.allocations, 0u) << "the cyclic path allocated";
+  }
+  for (const auto& e : r.est) {
+    ASSERT_EQ(e.source, drv::EstimatorSource::kMkf);
+  }
+}
+
+TEST(Pipeline, GruFromTheBundledModelBeatsTheBaselineOnVy) {
+  app::GruModel model;
+  const auto err = app::load_gru(src("nn/models/rnn1.vnn"), 200.0F, model);
+  ASSERT_FALSE(err) << *err;
+  app::GruModel none;
+  const ReplayRun mkf = replay({}, none);
+  const ReplayRun gru = replay({}, model, app::OutputPolicy::kGru);
+  if (velest::platform::alloc_counter_linked()) {
+    EXPECT_EQ(gru.allocations, 0u) << "the cyclic path allocated";
+  }
+  EXPECT_LT(rmse(gru, "vy_m_s", 1), rmse(mkf, "vy_m_s", 1));
+  EXPECT_LT(rmse(gru, "vx_m_s", 0), 1.0);
+}
+
+TEST(Pipeline, FrozenImu2IsFlaggedAndTheEstimateHolds) {
+  // The sample's IMU2 freezes at 18 s (the paper's outlier case).
+  app::GruModel none;
+  const ReplayRun r = replay({}, none);
+  expect_accurate(r);
+  bool frozen_seen = false;
+  for (std::size_t i = 0; i < r.diag_t.size(); ++i) {
+    if (r.diag_t[i] > 19.0) {
+      EXPECT_FALSE(r.sensor_ok[i][1]) << "IMU2 at " << r.diag_t[i] << " s";
+      frozen_seen = true;
+    } else if (r.diag_t[i] > 2.0 && r.diag_t[i] < 17.0) {
+      EXPECT_TRUE(r.sensor_ok[i][1]);
+    }
+  }
+  EXPECT_TRUE(frozen_seen);
+}
+
+TEST(Pipeline, WheelDropoutAndSilentInvertersAreFlaggedAndRecover) {
+  app::GruModel none;
+  const auto inverter = [](const drv::CandumpRecord& r) {
+    const auto id = r.frame.arbitration_id();
+    return id >= drv::Inverter::kIds.front() && id <= drv::Inverter::kIds.back();
+  };
+  const ReplayRun fl =
+      replay([&](drv::CandumpRecord& r,
+                 double t) { return !(r.frame.arbitration_id() == drv::Inverter::kIds[0] && t > 8.0 && t < 10.0); },
+             none);
+  const ReplayRun all =
+      replay([&](drv::CandumpRecord& r, double t) { return !(inverter(r) && t > 8.0 && t < 9.0); }, none);
+  for (std::size_t i = 0; i < fl.diag_t.size(); ++i) {
+    const double t = fl.diag_t[i];
+    if (t > 8.3 && t < 9.9) {
+      EXPECT_FALSE(fl.sensor_ok[i][2]) << "FL during its dropout at " << t;
+      EXPECT_TRUE(fl.sensor_ok[i][3]) << "FR unaffected at " << t;
+    }
+    if (t > 10.5 && t < 17.0) {
+      EXPECT_TRUE(fl.sensor_ok[i][2]) << "FL recovered at " << t;
+    }
+  }
+  for (std::size_t i = 0; i < all.diag_t.size(); ++i) {
+    const double t = all.diag_t[i];
+    if (t > 8.3 && t < 8.9) {
+      for (int w = 2; w < 6; ++w) {
+        EXPECT_FALSE(all.sensor_ok[i][static_cast<std::size_t>(w)]) << "inverter " << w - 2 << " at " << t;
+      }
+    }
+    if (t > 9.5 && t < 17.0) {
+      for (int w = 2; w < 6; ++w) {
+        EXPECT_TRUE(all.sensor_ok[i][static_cast<std::size_t>(w)]) << "inverter " << w - 2 << " recovered at " << t;
+      }
+    }
+  }
+  expect_accurate(fl);
+  expect_accurate(all, 0.6, 1.3);
+}
+
+TEST(Pipeline, FrameLossBadChecksumsAndUnrelatedTrafficAreCountedNotFatal) {
+  app::GruModel none;
+  std::uint32_t lcg = 12345;
+  const auto rnd = [&lcg] {
+    lcg = lcg * 1664525U + 1013904223U;
+    return static_cast<double>(lcg >> 8) / static_cast<double>(1U << 24);
+  };
+  std::uint64_t corrupted = 0;
+  const ReplayRun r = replay(
+      [&](drv::CandumpRecord& rec, double) {
+        const double u = rnd();
+        if (u < 0.03) {
+          return false;  // lost
+        }
+        if (u < 0.06) {
+          rec.frame.data[7] ^= 0x5A;  // bad checksum
+          ++corrupted;
+        }
+        return true;
+      },
+      none);
+  EXPECT_GE(r.decode_errors, corrupted);
+  expect_accurate(r);
+
+  // Ten unrelated frames (unknown IDs) before every real one.
+  const ReplayRun flood = replay({}, none, app::OutputPolicy::kMkf, 10);
+  EXPECT_EQ(flood.unknown, 10u * flood.offered);
+  ASSERT_EQ(flood.est.size(), sample().truth.rows()) << "the flood must not cost a cycle";
+  if (velest::platform::alloc_counter_linked()) {
+    EXPECT_EQ(flood.allocations, 0u);
+  }
+  expect_accurate(flood);
+}
