@@ -6,7 +6,8 @@ namespace velest::drivers {
 namespace {
 
 constexpr std::int64_t kNsPerSec = 1'000'000'000;
-constexpr std::size_t kMaxSecondsDigits = 12;  // keeps seconds * 1e9 inside int64
+constexpr std::size_t kMaxSecondsDigits = 10;
+constexpr std::int64_t kMaxSeconds = 9'000'000'000;  // keeps seconds * 1e9 inside int64 (year 2255)
 
 int hex_value(char c) noexcept {
   if (c >= '0' && c <= '9') {
@@ -89,7 +90,7 @@ CandumpError parse_candump_line(std::string_view line, CandumpRecord& out) noexc
     sec = sec * 10 + (line[p] - '0');
     ++p;
   }
-  if (digits == 0 || p >= line.size() || line[p] != '.') {
+  if (digits == 0 || sec > kMaxSeconds || p >= line.size() || line[p] != '.') {
     return CandumpError::kBadTimestamp;
   }
   ++p;
@@ -242,6 +243,9 @@ std::size_t format_candump_line(std::int64_t timestamp_ns, std::string_view ifac
   put('#');
   if (frame.remote()) {
     put('R');
+    if (frame.len > 0 && frame.len <= CanFrame::kMaxLen) {  // as can-utils: the DLC of a remote frame, if any
+      put(static_cast<char>('0' + frame.len));
+    }
   } else {
     const std::size_t len = frame.len <= CanFrame::kMaxLen ? frame.len : CanFrame::kMaxLen;
     for (std::size_t i = 0; i < len; ++i) {

@@ -24,3 +24,6 @@ velest_add_test(test_drivers_spsc_ring LABELS "unit;threads"
 velest_add_test(test_drivers_replay LABELS unit
   SOURCES replay_test.cpp
   LIBS velest_drivers)
+velest_add_test(test_drivers_dbc_loader LABELS unit
+  SOURCES dbc_loader_test.cpp
+  LIBS velest_drivers)

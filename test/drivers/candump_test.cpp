@@ -102,6 +102,10 @@ TEST(CandumpFormat, MatchesCandumpAndParsesBack) {
   f.id = 0x10 | CanFrame::kRtrFlag;
   n = format_candump_line(0, "can0", f, buf.data(), buf.size());
   EXPECT_EQ(std::string(buf.data(), n), "(0000000000.000000) can0 010#R\n");
+  f.len = 4;  // a remote frame's DLC, as can-utils writes it
+  n = format_candump_line(0, "can0", f, buf.data(), buf.size());
+  EXPECT_EQ(std::string(buf.data(), n), "(0000000000.000000) can0 010#R4\n");
+  f.len = 0;
   EXPECT_EQ(format_candump_line(-1, "can0", f, buf.data(), buf.size()), 0U);
   EXPECT_EQ(format_candump_line(0, "can0", f, buf.data(), 10), 0U);
 

@@ -386,6 +386,9 @@ def gen_header(dbc, structs, dbc_rel):
     w("inline constexpr std::array<std::string_view, kMessageKindCount> kKindNames{" +
       ", ".join(f'"{st.name}"' for st in structs) + "};")
     w("")
+    w("/// Frames per kind (the `instance` range).")
+    w("inline constexpr std::array<std::uint8_t, kMessageKindCount> kInstanceCounts{" +
+      ", ".join(str(len(st.messages)) for st in structs) + "};")
     w("inline constexpr std::array<bool, kMessageKindCount> kSentByVelest{" +
       ", ".join("true" if st.messages[0].sender == "VELEST" else "false" for st in structs) + "};")
     w("")

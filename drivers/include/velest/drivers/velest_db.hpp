@@ -277,6 +277,8 @@ inline constexpr std::array<std::array<std::string_view, kMaxSignals>, kMessageK
 inline constexpr std::array<std::size_t, kMessageKindCount> kSignalCounts{3, 3, 2, 1, 3, 5, 6, 5, 6, 4, 10, 3};
 inline constexpr std::array<std::string_view, kMessageKindCount> kKindNames{"Imu1", "Imu2", "Inverter", "Steering", "OpticalVelocity", "GnssVelocity", "EstimateVelocity", "EstimateAcceleration", "EstimateStd", "DiagTiming", "DiagStatus", "DiagIdent"};
 
+/// Frames per kind (the `instance` range).
+inline constexpr std::array<std::uint8_t, kMessageKindCount> kInstanceCounts{1, 1, 4, 1, 1, 1, 1, 1, 1, 1, 1, 1};
 inline constexpr std::array<bool, kMessageKindCount> kSentByVelest{false, false, false, false, false, false, true, true, true, true, true, true};
 
 /// True for velest's own outputs (DBC sender VELEST), false for what velest receives.
