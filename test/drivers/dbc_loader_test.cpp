@@ -169,8 +169,8 @@ TEST(DbcLoader, ErrorsNameTheirLine) {
   CanLayout l;
   const CanLayout before = l;
   LayoutLoadError err;
-  auto fails_at = [&](const std::string& dbc, const std::string& map, LayoutLoadError::Where where,
-                      std::size_t line, const std::string& needle) {
+  auto fails_at = [&](const std::string& dbc, const std::string& map, LayoutLoadError::Where where, std::size_t line,
+                      const std::string& needle) {
     EXPECT_FALSE(load_can_layout(dbc, map, l, err)) << map;
     EXPECT_EQ(err.where, where) << err.text();
     EXPECT_EQ(err.line, line) << err.text();
@@ -182,10 +182,10 @@ TEST(DbcLoader, ErrorsNameTheirLine) {
   fails_at(dbc, "\n\nImu1.ax = CHASSIS_IMU.AccX\n", LayoutLoadError::Where::kMapping, 3, "not a signal of Imu1");
   fails_at(dbc, "Imu1.ax_mps2 = CHASSIS_IMU.Nope\n", LayoutLoadError::Where::kMapping, 1, "has no signal 'Nope'");
   fails_at(dbc, "Imu1.ax_mps2 = NOPE.AccX\n", LayoutLoadError::Where::kMapping, 1, "no message 'NOPE'");
-  fails_at(dbc, "Imu1.ax_mps2 = CHASSIS_IMU.AccX\nImu1.ax_mps2 = CHASSIS_IMU.AccY\n",
-           LayoutLoadError::Where::kMapping, 2, "mapped twice");
-  fails_at(dbc, "Imu2.ax_mps2 = CHASSIS_IMU.AccX\nImu1.ay_mps2 = CHASSIS_IMU.AccY\n",
-           LayoutLoadError::Where::kMapping, 2, "already mapped");
+  fails_at(dbc, "Imu1.ax_mps2 = CHASSIS_IMU.AccX\nImu1.ax_mps2 = CHASSIS_IMU.AccY\n", LayoutLoadError::Where::kMapping,
+           2, "mapped twice");
+  fails_at(dbc, "Imu2.ax_mps2 = CHASSIS_IMU.AccX\nImu1.ay_mps2 = CHASSIS_IMU.AccY\n", LayoutLoadError::Where::kMapping,
+           2, "already mapped");
   fails_at(dbc, "Inverter[4].motor_speed_rpm = INV_RL_STATUS.n_actual\n", LayoutLoadError::Where::kMapping, 1,
            "bad instance");
   fails_at(dbc, "Inverter[1].motor_speed_rpm = INV_RL_STATUS.mode\n", LayoutLoadError::Where::kMapping, 1,
