@@ -24,3 +24,8 @@ install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR
 add_custom_target(demo COMMAND ${PROJECT_SOURCE_DIR}/tools/demo.sh ${PROJECT_BINARY_DIR} ${PROJECT_BINARY_DIR}/demo
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} USES_TERMINAL COMMENT "velest demo")
 add_dependencies(demo velest velest-sim velest-eval-run)
+
+velest_add_benchmark(bench_cycle SOURCES bench/bench_cycle.cpp LIBS velest_app)
+if(TARGET bench_cycle)
+  target_compile_definitions(bench_cycle PRIVATE VELEST_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

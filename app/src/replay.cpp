@@ -116,11 +116,7 @@ platform::LoopExit replay_loop(Clock& clock, TimeNs grid0_log, TimeNs offset, dr
 int replay_command(const ReplayOptions& o) {
   static GruModel model;  // static storage: a network is tens of kB
   Startup s;
-  const auto errors = start_up(o.startup, s, model);
-  if (!errors.empty()) {
-    for (const auto& e : errors) {
-      std::fprintf(stderr, "velest: %s\n", e.c_str());
-    }
+  if (!start_up_or_report(o.startup, s, model)) {
     return 1;
   }
   if (!o.quiet) {

@@ -46,13 +46,9 @@ constexpr std::size_t kRingCapacity = 4096;  // 20 ms of a saturated 1 Mbit/s bu
 }  // namespace
 
 int run_command(const RunOptions& o) {
-  static GruModel model;
+  static GruModel model;  // static storage: a network is tens of kB
   Startup s;
-  const auto errors = start_up(o.startup, s, model);
-  if (!errors.empty()) {
-    for (const auto& e : errors) {
-      std::fprintf(stderr, "velest: %s\n", e.c_str());
-    }
+  if (!start_up_or_report(o.startup, s, model)) {
     return 1;
   }
   const std::string iface = o.can.empty() ? s.config.can.interface : o.can;

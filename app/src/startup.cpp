@@ -1,5 +1,6 @@
 #include "velest/app/startup.hpp"
 
+#include <cstdio>
 #include <fstream>
 #include <iterator>
 
@@ -79,6 +80,14 @@ std::vector<std::string> start_up(const StartupOptions& opts, Startup& out, GruM
   out.gru_status = "network " + out.config.gru.weights + " loaded (" +
                    (out.config.gru.precision == GruPrecision::kFixed ? "fixed point" : "float") + ")";
   return errors;
+}
+
+bool start_up_or_report(const StartupOptions& opts, Startup& out, GruModel& model) {
+  const auto errors = start_up(opts, out, model);
+  for (const auto& e : errors) {
+    std::fprintf(stderr, "velest: %s\n", e.c_str());
+  }
+  return errors.empty();
 }
 
 }  // namespace velest::app

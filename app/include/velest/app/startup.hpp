@@ -33,6 +33,9 @@ struct Startup {
 /// alone and gru_status says why.
 [[nodiscard]] std::vector<std::string> start_up(const StartupOptions& opts, Startup& out, GruModel& model);
 
+/// start_up(), printing each fatal error as one "velest: ..." line on stderr; false: do not start.
+[[nodiscard]] bool start_up_or_report(const StartupOptions& opts, Startup& out, GruModel& model);
+
 [[nodiscard]] const char* policy_name(OutputPolicy p) noexcept;
 [[nodiscard]] std::optional<OutputPolicy> parse_policy(const std::string& s) noexcept;
 
