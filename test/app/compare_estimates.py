@@ -45,6 +45,10 @@ def main():
     can_id, sigs = signal_layout("VELEST_EST_VEL")
     t_run, run = read(sys.argv[1], can_id, sigs)
     t_rep, rep = read(sys.argv[2], can_id, sigs)
+    # velest sends one estimate frame per cycle: its own 5 ms grid is the time
+    # base (capture stamps in a loaded VM do not keep time well).
+    t_run = np.arange(len(t_run)) * 0.005
+    t_rep = np.arange(len(t_rep)) * 0.005
     print("compare: %d estimate frames captured from velest run, %d from velest replay" % (len(t_run), len(t_rep)))
     if len(t_run) < 0.8 * len(t_rep):
         sys.exit("compare: FAIL: velest run sent too few estimate frames")
@@ -59,7 +63,7 @@ def main():
     best = min(range(-int(5 / step), int(5 / step) + 1),
                key=lambda k: np.mean((vx_run[max(k, 0):max(k, 0) + n] - vx_rep[max(-k, 0):max(-k, 0) + n]) ** 2))
     shift = (g_run[0] - g_rep[0]) + best * step
-    print("compare: velest run's stream is %.3f s after the log's time base (best vx match)" % shift)
+    print("compare: velest run's stream is %.3f s after replay's (best vx match)" % shift)
     t_run = t_run - shift
     lo, hi = max(t_run[0], t_rep[0]) + 0.5, min(t_run[-1], t_rep[-1]) - 0.5
     grid = np.arange(lo, hi, step)
