@@ -5,7 +5,6 @@ velest_add_test(test_sim_vehicle LABELS unit SOURCES vehicle_test.cpp LIBS veles
 velest_add_test(test_sim_track LABELS unit SOURCES track_test.cpp LIBS velest_sim)
 velest_add_test(test_sim_sensors LABELS unit SOURCES sensors_test.cpp LIBS velest_sim)
 velest_add_test(test_sim_truth LABELS unit SOURCES truth_test.cpp LIBS velest_sim)
-velest_add_test(test_sim_calibration LABELS unit SOURCES calibration_test.cpp LIBS velest_sim)
 if(TARGET tomlplusplus::tomlplusplus)
   velest_add_test(test_sim_car_config LABELS unit SOURCES car_config_test.cpp LIBS velest_sim tomlplusplus::tomlplusplus)
   target_compile_definitions(test_sim_car_config PRIVATE VELEST_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -13,4 +12,12 @@ endif()
 velest_add_test(test_sim_can_log LABELS integration SOURCES can_log_test.cpp LIBS velest_sim velest_drivers)
 # Generates the whole standard dataset twice (determinism, Table I composition).
 velest_add_test(test_sim_dataset LABELS slow SOURCES dataset_test.cpp LIBS velest_sim TIMEOUT 600)
-velest_add_test(test_sim_sample LABELS unit SOURCES sample_test.cpp LIBS velest_sim)
+# The calibration figures and the committed sample drive are the x86-64
+# reference: the limit driver is chaotic, so the last-bit differences of
+# another architecture's libm grow into a different drive (measured under
+# qemu-aarch64: rear sideslip 7.9 instead of 9.6 deg, the sample diverging by
+# 9 m/s). The simulator is an off-car tool; its figures are checked on the host.
+if(NOT CMAKE_CROSSCOMPILING)
+  velest_add_test(test_sim_calibration LABELS unit SOURCES calibration_test.cpp LIBS velest_sim)
+  velest_add_test(test_sim_sample LABELS unit SOURCES sample_test.cpp LIBS velest_sim)
+endif()
