@@ -7,8 +7,9 @@
 #   5. every test drive replayed through `velest replay` with each model, float and fixed point;
 #   6. Table III against ground truth and the reference target, and the paper's figures.
 #   tools/reproduce.sh [build-dir] [out-dir] [epochs]
-# With 40-80 epochs this takes 30-60 min on one core; the committed models came from
-#   tools/reproduce.sh build/release build/reproduce 80
+# With 25 epochs this takes about 30 min on one free core (leaky-ReLU RNN-1:
+# ~12 s CPU per epoch); nn/models/rnn1.vnn came from
+#   tools/reproduce.sh build/release build/reproduce 25
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build/release}
