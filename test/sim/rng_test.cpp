@@ -54,7 +54,7 @@ TEST(Rng, BelowIsInRangeAndCoversIt) {
   for (int i = 0; i < 5000; ++i) {
     const auto k = r.below(5);
     ASSERT_LT(k, 5U);
-    ++hist[k];
+    ++hist[static_cast<std::size_t>(k)];
   }
   for (int h : hist) {
     EXPECT_GT(h, 800);
