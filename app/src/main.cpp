@@ -16,8 +16,6 @@
 
 namespace {
 
-using velest::app::OutputPolicy;
-
 void usage(std::FILE* to) {
   std::fprintf(to,
                "usage:\n"

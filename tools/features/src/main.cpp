@@ -185,7 +185,7 @@ int run(const Options& o) {
   if (truth) {
     for (const auto& [k, v] : truth->comments) {
       if (k == "drive" || k == "seed" || k == "surface" || k == "ambient_C" || k == "track") {
-        table.meta += k + "=" + v + "\n";
+        table.meta.append(k).append("=").append(v).append("\n");
       }
     }
   }
