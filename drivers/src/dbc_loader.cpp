@@ -42,7 +42,8 @@ struct DbcMessage {
   err.line = line;
   va_list ap;
   va_start(ap, fmt);
-  std::vsnprintf(err.message.data(), err.message.size(), fmt, ap);
+  // va_start above initialises ap; clang-analyzer 14 misses it through std::vsnprintf.
+  std::vsnprintf(err.message.data(), err.message.size(), fmt, ap);  // NOLINT(clang-analyzer-valist.Uninitialized)
   va_end(ap);
   return false;
 }
