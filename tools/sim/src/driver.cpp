@@ -5,22 +5,6 @@
 #include <limits>
 
 namespace velest::sim {
-namespace {
-
-constexpr double kPi = 3.141592653589793;
-
-double wrap_angle(double a) {
-  while (a > kPi) {
-    a -= 2.0 * kPi;
-  }
-  while (a < -kPi) {
-    a += 2.0 * kPi;
-  }
-  return a;
-}
-
-}  // namespace
-
 Driver::Driver(const CarParams& car, const Track& track, const DriverParams& p) : car_(car), track_(track), p_(p) {
   tc_limit_.fill(car_.motor.peak_torque_Nm);
   build_speed_profile();

@@ -10,22 +10,6 @@
 #include "velest/sim/rng.hpp"
 
 namespace velest::sim {
-namespace {
-
-constexpr double kPi = 3.141592653589793;
-
-double wrap_angle(double a) {
-  while (a > kPi) {
-    a -= 2.0 * kPi;
-  }
-  while (a < -kPi) {
-    a += 2.0 * kPi;
-  }
-  return a;
-}
-
-}  // namespace
-
 Track::Track(std::string name, const std::vector<TrackPoint>& points, bool closed)
     : name_(std::move(name)), closed_(closed) {
   std::vector<TrackPoint> pts = points;

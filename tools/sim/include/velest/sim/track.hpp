@@ -10,6 +10,20 @@
 
 namespace velest::sim {
 
+inline constexpr double kPi = 3.141592653589793;
+
+/// An angle brought into [-pi, pi] (by whole turns: the same arithmetic
+/// everywhere, so drives stay byte-identical).
+[[nodiscard]] inline double wrap_angle(double a) noexcept {
+  while (a > kPi) {
+    a -= 2.0 * kPi;
+  }
+  while (a < -kPi) {
+    a += 2.0 * kPi;
+  }
+  return a;
+}
+
 struct TrackPoint {
   double x_m, y_m;
   double w_left_m, w_right_m;  ///< distance to the left/right track edge (cones)
