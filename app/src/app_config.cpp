@@ -80,8 +80,10 @@ AppConfig read(ConfigReader& r, std::vector<std::string>& errors) {
 
   c.gru.weights = r.string_or("gru", "weights", "");
   c.gru.precision = static_cast<GruPrecision>(r.choice_or("gru", "precision", {"float", "fixed"}, 0));
-  if (!c.gru.weights.empty() && std::filesystem::path{c.gru.weights}.is_relative()) {
-    c.gru.weights = (std::filesystem::path{c.path}.parent_path() / c.gru.weights).lexically_normal().string();
+  for (std::string* file : {&c.gru.weights, &c.can.dbc, &c.can.mapping}) {
+    if (!file->empty() && std::filesystem::path{*file}.is_relative()) {
+      *file = (std::filesystem::path{c.path}.parent_path() / *file).lexically_normal().string();
+    }
   }
 
   constexpr std::string_view t = "realtime";

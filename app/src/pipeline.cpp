@@ -2,8 +2,12 @@
 
 namespace velest::app {
 
-Pipeline::Pipeline(const AppConfig& config, GruModel& model, std::uint32_t model_id, std::uint16_t config_id) noexcept
-    : estimator_{config.car, config.mkf, config.estimator, model}, diagnostics_every_{config.diagnostics_every} {
+Pipeline::Pipeline(const AppConfig& config, GruModel& model, std::uint32_t model_id, std::uint16_t config_id,
+                   const CanLayouts& layouts) noexcept
+    : estimator_{config.car, config.mkf, config.estimator, model},
+      decoder_{layouts.input},
+      encoder_{layouts.output},
+      diagnostics_every_{config.diagnostics_every} {
   diag_.model_id = model_id;
   diag_.config_id = config_id;
 }

@@ -82,21 +82,17 @@ class CsvSink {
 // One replay over any clock: frames stamped up to each deadline (mapped to
 // log time by `offset`) go in, the cycle runs, its frames go out.
 template <class Clock>
-platform::LoopExit replay_loop(Clock& clock, TimeNs grid0_log, TimeNs offset, drivers::CandumpReader& log,
-                               drivers::CandumpRecord rec, Pipeline& pipe, CsvSink& csv, drivers::CandumpWriter* frames,
+platform::LoopExit replay_loop(Clock& clock, TimeNs grid0_log, TimeNs offset, drivers::CandumpCursor& log,
+                               Pipeline& pipe, CsvSink& csv, drivers::CandumpWriter* frames,
                                const std::string& out_iface, platform::TimingTelemetry& telemetry) {
   platform::PeriodicConfig pc;
   pc.period = platform::Period::from_ns(estimation::kGridPeriodNs);
   platform::PeriodicTimer<Clock> timer{clock, pc};
   timer.start_at(grid0_log + offset);
-  bool have = true;
   std::array<drivers::CanFrame, kMaxCycleFrames> out{};
   auto body = [&](const platform::Tick& tick) noexcept -> bool {
     const TimeNs t = tick.deadline_ns - offset;
-    while (have && rec.timestamp_ns <= t) {
-      pipe.on_frame(rec.frame, rec.timestamp_ns);
-      have = log.next(rec);
-    }
+    log.feed_until(t, [&pipe](const drivers::CandumpRecord& r) noexcept { pipe.on_frame(r.frame, r.timestamp_ns); });
     pipe.diagnostics().timing = telemetry.summary();
     pipe.diagnostics().loop_state = drivers::LoopState::kRunning;
     const std::size_t n = pipe.cycle(t, out);
@@ -106,7 +102,7 @@ platform::LoopExit replay_loop(Clock& clock, TimeNs grid0_log, TimeNs offset, dr
         frames->write(t, out_iface, out[i]);
       }
     }
-    return have;
+    return log.has_next();
   };
   return platform::run_periodic(timer, platform::process_stop_flag(), telemetry, body);
 }
@@ -120,7 +116,8 @@ int replay_command(const ReplayOptions& o) {
     return 1;
   }
   if (!o.quiet) {
-    std::fprintf(stderr, "velest: %s; output: %s\n", s.gru_status.c_str(), policy_name(s.config.estimator.policy));
+    std::fprintf(stderr, "velest: %s; output: %s; CAN database %s\n", s.gru_status.c_str(),
+                 policy_name(s.config.estimator.policy), s.layouts.source.c_str());
   }
 
   drivers::CandumpReader log;
@@ -129,8 +126,8 @@ int replay_command(const ReplayOptions& o) {
     return 1;
   }
   log.report_to(stderr, o.log.c_str());
-  drivers::CandumpRecord first{};
-  if (!log.next(first)) {
+  drivers::CandumpCursor cursor{log};
+  if (!cursor.has_next()) {
     std::fprintf(stderr, "velest: %s: no CAN frames in the log\n", o.log.c_str());
     return 1;
   }
@@ -138,9 +135,9 @@ int replay_command(const ReplayOptions& o) {
   const TimeNs p = estimation::kGridPeriodNs;
   // The grid: from --t0 (e.g. the simulator's truth t0, so rows line up), else
   // the first multiple of the period at or after the first frame.
-  const TimeNs grid0 = o.t0_ns ? *o.t0_ns : (first.timestamp_ns + p - 1) / p * p;
+  const TimeNs grid0 = o.t0_ns ? *o.t0_ns : (cursor.next_timestamp_ns() + p - 1) / p * p;
 
-  auto pipe = std::make_unique<Pipeline>(s.config, model, s.model_id, s.config_id);
+  auto pipe = std::make_unique<Pipeline>(s.config, model, s.model_id, s.config_id, s.layouts);
   CsvSink csv;
   if (!csv.open(o.out, grid0)) {
     std::fprintf(stderr, "velest: %s: cannot write\n", o.out.c_str());
@@ -157,10 +154,10 @@ int replay_command(const ReplayOptions& o) {
   platform::MonotonicClock mono;
   if (o.realtime) {
     const TimeNs offset = mono.now_ns() + p - grid0;
-    replay_loop(mono, grid0, offset, log, first, *pipe, csv, o.frames.empty() ? nullptr : &frames, o.iface, telemetry);
+    replay_loop(mono, grid0, offset, cursor, *pipe, csv, o.frames.empty() ? nullptr : &frames, o.iface, telemetry);
   } else {
     platform::SimulatedClock sim{grid0 - p};
-    replay_loop(sim, grid0, 0, log, first, *pipe, csv, o.frames.empty() ? nullptr : &frames, o.iface, telemetry);
+    replay_loop(sim, grid0, 0, cursor, *pipe, csv, o.frames.empty() ? nullptr : &frames, o.iface, telemetry);
   }
   const bool csv_ok = csv.close();
   const bool frames_ok = o.frames.empty() || frames.close();

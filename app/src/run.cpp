@@ -52,14 +52,8 @@ int run_command(const RunOptions& o) {
     return 1;
   }
   const std::string iface = o.can.empty() ? s.config.can.interface : o.can;
-  if (!s.config.can.dbc.empty()) {
-    std::fprintf(stderr, "velest: %s: [can].dbc: run-time CAN databases are not supported by `velest run` yet\n",
-                 s.config.path.c_str());
-    return 1;
-  }
-
   static drivers::SpscRing<drivers::RxSample, kRingCapacity> ring;
-  drivers::CanReceiver rx{ring};
+  drivers::CanReceiver rx{ring, s.layouts.input};
   drivers::CanReceiver::Options ro;
   ro.iface = iface;
   ro.rcvbuf_bytes = s.config.can.rcvbuf_bytes;
@@ -82,7 +76,7 @@ int run_command(const RunOptions& o) {
     return 1;
   }
 
-  auto pipe = std::make_unique<Pipeline>(s.config, model, s.model_id, s.config_id);
+  auto pipe = std::make_unique<Pipeline>(s.config, model, s.model_id, s.config_id, s.layouts);
   const platform::RtReport rt = platform::setup_realtime(s.config.realtime);
   if (!o.quiet || rt.degraded()) {
     std::fprintf(stderr, "%s", rt.to_string().c_str());
@@ -92,8 +86,9 @@ int run_command(const RunOptions& o) {
     return 1;
   }
   if (!o.quiet) {
-    std::fprintf(stderr, "velest: %s; output: %s; on %s (%s receive stamps)\n", s.gru_status.c_str(),
-                 policy_name(s.config.estimator.policy), iface.c_str(), rx.timestamping() ? "kernel" : "user-space");
+    std::fprintf(stderr, "velest: %s; output: %s; on %s (%s receive stamps); CAN database %s\n", s.gru_status.c_str(),
+                 policy_name(s.config.estimator.policy), iface.c_str(), rx.timestamping() ? "kernel" : "user-space",
+                 s.layouts.source.c_str());
   }
 
   platform::MonotonicClock clock;

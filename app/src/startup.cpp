@@ -48,6 +48,10 @@ std::vector<std::string> start_up(const StartupOptions& opts, Startup& out, GruM
   if (!errors.empty()) {
     return errors;
   }
+  errors = load_can_layouts(out.config.can, out.config.path, out.layouts);
+  if (!errors.empty()) {
+    return errors;
+  }
   if (const auto crc = file_crc(path)) {
     out.config_id = static_cast<std::uint16_t>(*crc & 0xFFFFU);
   }

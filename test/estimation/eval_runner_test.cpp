@@ -132,14 +132,16 @@ std::vector<std::vector<double>> read_csv(const std::string& path, std::string* 
 }  // namespace
 
 TEST(EvalRunner, ReadsTheCarConfiguration) {
-  velest::eval::CarParams car;
+  velest::eval::RunOptions opt;
+  opt.mkf.mode = velest::estimation::MkfMode::kReference;
   const char* src = std::getenv("VELEST_SOURCE_DIR");
   ASSERT_NE(src, nullptr);
-  EXPECT_EQ(velest::eval::read_car_params(std::string(src) + "/app/config/fs-car.toml", car), "");
-  EXPECT_DOUBLE_EQ(car.gear_ratio, 14.0);
-  EXPECT_DOUBLE_EQ(car.geometry.wheel_m[3].y, -0.6);
-  EXPECT_DOUBLE_EQ(car.geometry.imu_m[1].x, -0.35);
-  EXPECT_NE(velest::eval::read_car_params("/nonexistent.toml", car), "");
+  EXPECT_EQ(velest::eval::read_config(std::string(src) + "/app/config/fs-car.toml", opt), "");
+  EXPECT_DOUBLE_EQ(opt.car.gear_ratio, 14.0);
+  EXPECT_DOUBLE_EQ(opt.car.geometry.wheel_m[3].y, -0.6);
+  EXPECT_DOUBLE_EQ(opt.car.geometry.imu_m[1].x, -0.35);
+  EXPECT_EQ(opt.mkf.mode, velest::estimation::MkfMode::kReference);
+  EXPECT_NE(velest::eval::read_config("/nonexistent.toml", opt), "");
 }
 
 TEST(EvalRunner, CandumpLogThroughTheCanLayerMatchesDirectFiltering) {

@@ -5,7 +5,7 @@
 #include <fstream>
 #include <string_view>
 
-#include "velest/app/config_reader.hpp"
+#include "velest/app/app_config.hpp"
 #include "velest/app/frontend.hpp"
 #include "velest/drivers/candump.hpp"
 #include "velest/drivers/codec.hpp"
@@ -15,12 +15,20 @@ namespace velest::eval {
 namespace es = velest::estimation;
 namespace dr = velest::drivers;
 
-std::string read_car_params(const std::string& path, CarParams& out) {
-  app::ConfigReader r = app::ConfigReader::from_file(path);
-  if (r.ok()) {
-    out = app::read_car(r);
+std::string read_config(const std::string& path, RunOptions& opt) {
+  std::vector<std::string> errors;
+  const app::AppConfig c = app::load_app_config(path, errors);
+  if (errors.empty()) {
+    errors = app::load_can_layouts(c.can, c.path, opt.layouts);
   }
-  return r.ok() ? "" : r.errors().front();
+  if (!errors.empty()) {
+    return errors.front();
+  }
+  const es::MkfMode mode = opt.mkf.mode;
+  opt.car = c.car;
+  opt.mkf = c.mkf;
+  opt.mkf.mode = mode;
+  return "";
 }
 
 std::optional<double> read_truth_t0(const std::string& truth_csv) {
@@ -97,44 +105,38 @@ std::string run_drive(const RunOptions& opt, std::FILE* out, RunSummary& summary
     return opt.log_path + ": cannot open";
   }
   reader.report_to(nullptr, opt.log_path.c_str());
-  dr::Decoder decoder;
-  // The app's conversion of bus units into estimator samples (the same code the ECU runs).
-  app::SensorFrontend frontend(opt.car);
+  // The app's decode and conversion of bus units into estimator samples (the same code the ECU runs).
+  app::FrameInput input{opt.layouts.input, opt.car};
   es::ZeroOrderHold zoh;
   es::MixedKalmanFilter mkf(opt.mkf, opt.car.geometry);
 
-  dr::CandumpRecord rec;
-  bool have = reader.next(rec);
-  if (!have) {
+  dr::CandumpCursor cursor{reader};
+  if (!cursor.has_next()) {
     return opt.log_path + ": no CAN records";
   }
-  const es::TimeNs t0 =
-      opt.t0_unix_s ? static_cast<es::TimeNs>(std::llround(*opt.t0_unix_s * 1e6)) * kUsToNs : rec.timestamp_ns;
+  const es::TimeNs t0 = opt.t0_unix_s ? static_cast<es::TimeNs>(std::llround(*opt.t0_unix_s * 1e6)) * kUsToNs
+                                      : cursor.next_timestamp_ns();
   std::fprintf(out, "# velest-eval-run: %s mode=%s t0_unix_s=%.6f\n", opt.log_path.c_str(),
                opt.mkf.mode == es::MkfMode::kReference ? "reference" : "baseline", static_cast<double>(t0) * 1e-9);
   std::fprintf(out, "%s\n", csv_header());
   // Records before t0 feed the first grid instant.
   for (es::TimeNs k = 0;; ++k) {
     const es::TimeNs t = t0 + k * es::kGridPeriodNs;
-    while (have && rec.timestamp_ns <= t) {
+    cursor.feed_until(t, [&](const dr::CandumpRecord& r) noexcept {
       ++summary.records;
-      const dr::DecodeResult r = decoder.decode(rec.frame);
-      if (r.ok()) {
-        summary.inputs += frontend.push(r.message, rec.timestamp_ns, zoh) != app::InputKind::kNotAnInput ? 1U : 0U;
-      }
-      have = reader.next(rec);
-    }
+      summary.inputs += input.push(r.frame, r.timestamp_ns, zoh) != app::InputKind::kNotAnInput ? 1U : 0U;
+    });
     const es::ZohFrame& f = zoh.tick(t);
     mkf.step(f);
     write_row(out, t - t0, mkf, f);
     ++summary.steps;
-    if (!have) {
+    if (!cursor.has_next()) {
       break;
     }
   }
   summary.malformed_lines = reader.malformed();
-  summary.decode_errors = decoder.total_errors();
-  summary.unknown_ids = decoder.unknown_id();
+  summary.decode_errors = input.decoder().total_errors();
+  summary.unknown_ids = input.decoder().unknown_id();
   summary.mkf = mkf.stats();
   summary.zoh = zoh.stats();
   return "";

@@ -10,6 +10,7 @@
 #include <optional>
 #include <string>
 
+#include "velest/app/can_layouts.hpp"
 #include "velest/app/car.hpp"
 #include "velest/drivers/velest_db.hpp"
 #include "velest/estimation/mkf.hpp"
@@ -21,10 +22,6 @@ namespace velest::eval {
 /// The car ([vehicle] of the configuration file), as the app reads it.
 using CarParams = app::CarConfig;
 
-/// Reads [vehicle] of a car configuration file (app/config/fs-car.toml) with the app's reader
-/// (app::read_car). Returns the first error message, or "" on success.
-std::string read_car_params(const std::string& path, CarParams& out);
-
 /// Reads "# ... t0 ... <number>" comment lines of a ground-truth CSV: the drive's t0 in unix seconds.
 std::optional<double> read_truth_t0(const std::string& truth_csv);
 
@@ -33,7 +30,14 @@ struct RunOptions {
   std::optional<double> t0_unix_s;  ///< grid origin; default: the first record's time
   estimation::MkfConfig mkf{};
   CarParams car{};
+  /// The CAN database the log is decoded with (velest.dbc, or the car's [can].dbc + mapping).
+  app::CanLayouts layouts{app::builtin_can_layouts()};
 };
+
+/// Reads a car configuration file (app/config/fs-car.toml) as velest does:
+/// [vehicle], the [mkf] tuning and the CAN database ([can].dbc, [can].mapping)
+/// into `opt` (its MKF mode is kept). Returns the first error message, or "".
+std::string read_config(const std::string& path, RunOptions& opt);
 
 struct RunSummary {
   std::uint64_t records{0};

@@ -63,7 +63,7 @@ int main(int argc, char** argv) {
   ve::RunOptions opt;
   opt.log_path = log;
   opt.mkf.mode = mode == "reference" ? velest::estimation::MkfMode::kReference : velest::estimation::MkfMode::kBaseline;
-  if (const std::string err = ve::read_car_params(config, opt.car); !err.empty()) {
+  if (const std::string err = ve::read_config(config, opt); !err.empty()) {
     std::fprintf(stderr, "velest-eval-run: %s\n", err.c_str());
     return 1;
   }

@@ -6,7 +6,10 @@
 // sees what `velest` will see on the car.
 //
 //   velest-features --log drive.log --out drive.vfeat [--truth drive.truth.csv]
-//                   [--target drive.target.csv] [--car car.toml] [--rate-hz 200]
+//                   [--target drive.target.csv] [--config car.toml] [--rate-hz 200]
+//
+// --config (alias --car) is velest's configuration file: the [vehicle] table
+// and the CAN database ([can].dbc, [can].mapping) are read exactly as velest reads them.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -17,7 +20,8 @@
 #include <vector>
 
 #include "grid_csv.hpp"
-#include "velest/app/car.hpp"
+#include "velest/app/app_config.hpp"
+#include "velest/app/can_layouts.hpp"
 #include "velest/app/frontend.hpp"
 #include "velest/drivers/candump.hpp"
 #include "velest/drivers/codec.hpp"
@@ -37,7 +41,7 @@ struct Options {
   std::fprintf(stderr,
                "velest-features: %s\n"
                "usage: velest-features --log <drive.log> --out <drive.vfeat> [--truth <drive.truth.csv>]\n"
-               "                       [--target <targets.csv>] [--car <car.toml>] [--rate-hz <Hz>]\n",
+               "                       [--target <targets.csv>] [--config <car.toml>] [--rate-hz <Hz>]\n",
                why);
   std::exit(2);
 }
@@ -61,7 +65,7 @@ Options parse(int argc, char** argv) {
       o.truth = value();
     } else if (a == "--target") {
       o.target = value();
-    } else if (a == "--car") {
+    } else if (a == "--config" || a == "--car") {
       o.car = value();
     } else if (a == "--rate-hz") {
       o.rate_hz = std::atof(value().c_str());
@@ -130,14 +134,20 @@ GridColumns select(const velest::tools::GridCsv& csv) {
 }
 
 int run(const Options& o) {
-  auto reader = velest::app::ConfigReader::from_file(o.car);
-  const velest::app::CarConfig car = velest::app::read_car(reader);
-  if (!reader.ok()) {
-    for (const auto& e : reader.errors()) {
-      std::fprintf(stderr, "velest-features: %s\n", e.c_str());
-    }
+  // The car and its CAN database ([can].dbc, [can].mapping) exactly as `velest` reads them.
+  std::vector<std::string> errors;
+  const velest::app::AppConfig config = velest::app::load_app_config(o.car, errors);
+  velest::app::CanLayouts layouts;
+  if (errors.empty()) {
+    errors = velest::app::load_can_layouts(config.can, config.path, layouts);
+  }
+  for (const auto& e : errors) {
+    std::fprintf(stderr, "velest-features: %s\n", e.c_str());
+  }
+  if (!errors.empty()) {
     return 1;
   }
+  const velest::app::CarConfig& car = config.car;
 
   std::optional<velest::tools::GridCsv> truth, target;
   std::optional<GridColumns> truth_cols, target_cols;
@@ -156,19 +166,17 @@ int run(const Options& o) {
     return 1;
   }
   log.report_to(stderr, o.log.c_str());
-  velest::drivers::Decoder decoder;
-  velest::app::SensorFrontend frontend{car};
+  velest::app::FrameInput input{layouts.input, car};
   velest::estimation::ZeroOrderHold zoh;
 
-  velest::drivers::CandumpRecord rec{};
-  bool have = log.next(rec);
-  if (!have) {
+  velest::drivers::CandumpCursor cursor{log};
+  if (!cursor.has_next()) {
     std::fprintf(stderr, "velest-features: %s: no CAN frames\n", o.log.c_str());
     return 1;
   }
   // Grid: the truth file's t0 (the simulator's timestamp base), else the first frame.
   const auto period_ns = static_cast<TimeNs>(std::llround(1e9 / o.rate_hz));
-  TimeNs t0 = rec.timestamp_ns;
+  TimeNs t0 = cursor.next_timestamp_ns();
   if (truth) {
     if (const auto t0s = truth->comment_number("t0_unix_s")) {
       t0 = static_cast<TimeNs>(std::llround(*t0s * 1e6)) * 1000;
@@ -196,17 +204,15 @@ int run(const Options& o) {
   if (truth) {
     rows_wanted = truth->rows();
   }
+  TimeNs last_ns = t0;
   for (std::size_t k = 0; k < rows_wanted; ++k) {
     const TimeNs t = t0 + static_cast<TimeNs>(k) * period_ns;
-    while (have && rec.timestamp_ns <= t) {
-      const auto r = decoder.decode(rec.frame);
-      if (r.ok()) {
-        (void)frontend.push(r.message, rec.timestamp_ns, zoh);
-      }
-      have = log.next(rec);
-    }
-    if (!have && !truth && rec.timestamp_ns < t) {
-      break;
+    cursor.feed_until(t, [&](const velest::drivers::CandumpRecord& r) noexcept {
+      (void)input.push(r.frame, r.timestamp_ns, zoh);
+      last_ns = r.timestamp_ns;
+    });
+    if (!truth && !cursor.has_next() && last_ns < t) {
+      break;  // without a truth file: the grid ends at the last frame
     }
     velest::app::fill_signals(zoh.tick(t), signals);
     row.clear();
@@ -230,7 +236,7 @@ int run(const Options& o) {
                "velest-features: %s: %zu rows x %zu columns at %.0f Hz; %zu frames decoded, %llu decode errors,"
                " %zu malformed lines\n",
                o.out.c_str(), table.rows(), table.columns.size(), o.rate_hz, log.records(),
-               static_cast<unsigned long long>(decoder.total_errors()), log.malformed());
+               static_cast<unsigned long long>(input.decoder().total_errors()), log.malformed());
   return 0;
 }
 

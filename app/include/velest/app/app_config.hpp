@@ -18,7 +18,8 @@ namespace velest::app {
 
 struct CanConfig {
   std::string interface { "can0" };
-  /// Optional run-time CAN database and signal mapping (empty: the built-in velest.dbc).
+  /// Optional run-time CAN database and signal mapping (empty: the built-in
+  /// velest.dbc); relative paths are relative to the configuration file's folder.
   std::string dbc;
   std::string mapping;
   /// Receive socket buffer (SO_RCVBUF): room for bursts while the receive thread is preempted.

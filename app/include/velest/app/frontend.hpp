@@ -7,6 +7,7 @@
 /// all go through it, so training and deployment cannot disagree.
 
 #include "velest/app/car.hpp"
+#include "velest/drivers/codec.hpp"
 #include "velest/drivers/velest_db.hpp"
 #include "velest/estimation/zoh.hpp"
 #include "velest/nn/features.hpp"
@@ -30,6 +31,26 @@ class SensorFrontend {
  private:
   double rpm_to_wheel_rad_s_;
   double motor_to_wheel_torque_;
+};
+
+/// A raw frame through the app's whole input path: decoded with the car's
+/// layout (decode errors counted per frame), then SensorFrontend::push(). For
+/// the tools that must read a log exactly as the Estimator does.
+class FrameInput {
+ public:
+  /// `layout` must outlive the input.
+  FrameInput(const drivers::CanLayout& layout, const CarConfig& car) noexcept : decoder_{layout}, frontend_{car} {}
+
+  VELEST_RT InputKind push(const drivers::CanFrame& frame, estimation::TimeNs t_ns,
+                           estimation::ZeroOrderHold& zoh) noexcept {
+    const drivers::DecodeResult r = decoder_.decode(frame);
+    return r.ok() ? frontend_.push(r.message, t_ns, zoh) : InputKind::kNotAnInput;
+  }
+  [[nodiscard]] const drivers::Decoder& decoder() const noexcept { return decoder_; }
+
+ private:
+  drivers::Decoder decoder_;
+  SensorFrontend frontend_;
 };
 
 /// Every network signal from a held frame; NaN where the sensor never reported.

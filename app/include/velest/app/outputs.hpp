@@ -32,6 +32,9 @@ inline constexpr std::size_t kDiagnosticsFrames = 3;
 
 class OutputEncoder {
  public:
+  /// `layout` (velest.dbc's, or the car's DBC when it maps velest's frames) must outlive the encoder.
+  explicit OutputEncoder(const drivers::CanLayout& layout = drivers::default_layout()) noexcept : enc_{layout} {}
+
   VELEST_RT void estimate(const Estimate& e, std::array<drivers::CanFrame, kEstimateFrames>& out) noexcept;
   VELEST_RT void diagnostics(const Estimator& est, const DiagnosticsInput& in,
                              std::array<drivers::CanFrame, kDiagnosticsFrames>& out) noexcept;

@@ -9,6 +9,7 @@
 #include <span>
 
 #include "velest/app/app_config.hpp"
+#include "velest/app/can_layouts.hpp"
 #include "velest/app/estimator.hpp"
 #include "velest/app/outputs.hpp"
 #include "velest/drivers/codec.hpp"
@@ -20,8 +21,9 @@ inline constexpr std::size_t kMaxCycleFrames = kEstimateFrames + kDiagnosticsFra
 
 class Pipeline {
  public:
-  /// `model` may be empty; it must outlive the pipeline.
-  Pipeline(const AppConfig& config, GruModel& model, std::uint32_t model_id, std::uint16_t config_id) noexcept;
+  /// `model` may be empty; it and `layouts` must outlive the pipeline.
+  Pipeline(const AppConfig& config, GruModel& model, std::uint32_t model_id, std::uint16_t config_id,
+           const CanLayouts& layouts = builtin_can_layouts()) noexcept;
 
   /// A raw frame received at `t_ns`: decoded (errors counted per frame), then pushed.
   VELEST_RT void on_frame(const drivers::CanFrame& frame, estimation::TimeNs t_ns) noexcept;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "velest/app/app_config.hpp"
+#include "velest/app/can_layouts.hpp"
 #include "velest/app/estimator.hpp"
 
 namespace velest::app {
@@ -23,6 +24,7 @@ struct StartupOptions {
 
 struct Startup {
   AppConfig config;
+  CanLayouts layouts;  ///< the frames read and sent ([can].dbc, [can].mapping)
   std::uint32_t model_id{0};
   std::uint16_t config_id{0};
   std::string gru_status;  ///< one line: what happened to the network

@@ -103,6 +103,33 @@ class CandumpReader {
   std::array<char, kCandumpMaxLine + 2> buf_{};
 };
 
+/// A log consumed in time order by a loop whose clock advances in steps (a
+/// replay, the feature extraction, the evaluation runner): each feed_until(t)
+/// hands every record stamped at or before t to `sink`, once.
+class CandumpCursor {
+ public:
+  /// Reads the first record; `reader` must outlive the cursor.
+  explicit CandumpCursor(CandumpReader& reader) noexcept : reader_{&reader} { have_ = reader.next(rec_); }
+
+  /// False once every record was fed (or the log had none).
+  [[nodiscard]] bool has_next() const noexcept { return have_; }
+  /// Time stamp of the next record (only while has_next()).
+  [[nodiscard]] std::int64_t next_timestamp_ns() const noexcept { return rec_.timestamp_ns; }
+
+  template <class Sink>
+  void feed_until(std::int64_t t_ns, Sink&& sink) noexcept {
+    while (have_ && rec_.timestamp_ns <= t_ns) {
+      sink(static_cast<const CandumpRecord&>(rec_));
+      have_ = reader_->next(rec_);
+    }
+  }
+
+ private:
+  CandumpReader* reader_;
+  CandumpRecord rec_{};
+  bool have_{};
+};
+
 /// Writes a candump -L file that canplayer and candump's tools read.
 class CandumpWriter {
  public:
