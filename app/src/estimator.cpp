@@ -1,5 +1,6 @@
 #include "velest/app/estimator.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -11,13 +12,32 @@ using estimation::TimeNs;
 using nn::Output;
 using nn::Signal;
 
+std::uint32_t gru_decimation(float model_rate_hz, float loop_rate_hz) noexcept {
+  if (!(model_rate_hz > 0.0F) || !(loop_rate_hz > 0.0F)) {
+    return 0;
+  }
+  const float ratio = loop_rate_hz / model_rate_hz;
+  const float n = std::round(ratio);
+  if (n < 1.0F || std::fabs(ratio - n) > 1e-3F * n) {
+    return 0;
+  }
+  return static_cast<std::uint32_t>(n);
+}
+
 std::optional<std::string> load_gru(const std::string& path, float rate_hz, GruModel& model, GruPrecision precision) {
   model = std::monostate{};
   nn::ModelSpec spec;
   if (const auto err = nn::load_weights_file(path, spec)) {
     return err->message;
   }
-  if (const auto err = nn::check_runnable(spec, nn::SignalSet::all(), rate_hz, path)) {
+  // A model trained at a rate that divides the loop's (100 Hz in a 200 Hz loop)
+  // steps every n-th cycle; its inputs are then the zero-order hold at exactly
+  // the instants velest-features sampled at that rate.
+  float model_rate_hz = rate_hz;
+  if (const std::uint32_t n = gru_decimation(spec.sample_rate_hz, rate_hz); n > 1) {
+    model_rate_hz = spec.sample_rate_hz;
+  }
+  if (const auto err = nn::check_runnable(spec, nn::SignalSet::all(), model_rate_hz, path)) {
     return err->message;
   }
   const auto try_load = [&](auto& net) -> std::optional<std::string> {
@@ -50,6 +70,18 @@ Estimator::Estimator(const CarConfig& car, const estimation::MkfConfig& mkf, con
                      GruModel& model) noexcept
     : config_{config}, frontend_{car}, mkf_{mkf, car.geometry}, model_{model} {
   out_.std_dev.fill(std::numeric_limits<double>::quiet_NaN());
+  out_.gru.fill(std::numeric_limits<double>::quiet_NaN());
+  constexpr float kLoopRateHz = 1e9F / static_cast<float>(estimation::kGridPeriodNs);
+  const float model_rate = std::visit(
+      [](const auto& net) -> float {
+        if constexpr (std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
+          return 0.0F;
+        } else {
+          return net.sample_rate_hz();
+        }
+      },
+      model_);
+  gru_decimation_ = std::max<std::uint32_t>(1, gru_decimation(model_rate, kLoopRateHz));
 }
 
 bool Estimator::gru_inputs_fresh(const estimation::ZohFrame& f) const noexcept {
@@ -111,11 +143,17 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
   out_.t_ns = t_ns;
   out_.mkf = {m.vx_m_s, m.vy_m_s, m.yaw_rate_rad_s, m.ax_m_s2, m.ay_m_s2};
 
-  // The network.
-  out_.gru_ran = false;
+  // The network, every gru_decimation_-th cycle (its own rate); in between
+  // its last outputs and usability hold.
+  const bool gru_cycle = cycle_ % gru_decimation_ == 0;
+  ++cycle_;
   bool fresh = false;
-  std::array<bool, nn::kOutputCount> gru_has{};
-  if (has_gru()) {
+  std::array<bool, nn::kOutputCount>& gru_has = gru_has_;
+  if (gru_cycle) {
+    out_.gru_ran = false;
+    gru_has.fill(false);
+  }
+  if (has_gru() && gru_cycle) {
     fill_signals(f, signals_);
     out_.gru_ran = std::visit(
         [this, &gru_has](auto& net) -> bool {
@@ -140,10 +178,12 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
       ++counters_.gru_stale_input;
     }
   }
-  for (std::size_t i = 0; i < nn::kOutputCount; ++i) {
-    out_.gru[i] = gru_has[i] ? static_cast<double>(gru_out_[i]) : std::numeric_limits<double>::quiet_NaN();
+  if (gru_cycle) {
+    for (std::size_t i = 0; i < nn::kOutputCount; ++i) {
+      out_.gru[i] = gru_has[i] ? static_cast<double>(gru_out_[i]) : std::numeric_limits<double>::quiet_NaN();
+    }
+    out_.gru_usable = out_.gru_ran && fresh && gru_valid_steps_ > config_.gru_warmup_steps;
   }
-  out_.gru_usable = out_.gru_ran && fresh && gru_valid_steps_ > config_.gru_warmup_steps;
 
   // Selection.
   const bool mkf_valid = m.initialised;
@@ -156,7 +196,13 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
     }
   };
   const auto send_gru = [&] {
-    out_.source = drivers::EstimatorSource::kGru;
+    // A network that estimates only some states: the others are the MKF's,
+    // and the source says so (kFused), never a plain kGru.
+    bool all = true;
+    for (const bool h : gru_has) {
+      all = all && h;
+    }
+    out_.source = all ? drivers::EstimatorSource::kGru : drivers::EstimatorSource::kFused;
     for (std::size_t i = 0; i < nn::kOutputCount; ++i) {
       out_.value[i] = gru_has[i] ? out_.gru[i] : out_.mkf[i];
       out_.valid[i] = gru_has[i] ? out_.gru_usable : mkf_valid;

@@ -15,6 +15,11 @@
 ///   than `gru_max_input_age_ns`, so a dead inverter or a frozen feed cannot
 ///   drive the network); otherwise the MKF. The estimate frame's `source`
 ///   field says which one was sent.
+/// A network with only some outputs (e.g. vx and vy): the other states are
+/// the MKF's, and `source` is kFused instead of kGru. A network trained at a
+/// rate that divides the loop's (100 Hz in the 200 Hz loop) steps every n-th
+/// cycle, on the zero-order hold at the instants velest-features sampled;
+/// its outputs hold in between and gru_warmup_steps counts its own steps.
 /// The GRU keeps running on held values while it is not selected, so its
 /// hidden state stays current and it can take over again as soon as its
 /// inputs are fresh.
@@ -74,6 +79,11 @@ using GruModel = std::variant<std::monostate, nn::Rnn1, nn::Rnn2, nn::FixedRnn1,
 
 enum class GruPrecision : std::uint8_t { kFloat, kFixed };
 
+/// Cycles of a `loop_rate_hz` loop per step of a network trained at
+/// `model_rate_hz` (1 when equal, 2 for 100 Hz in 200 Hz), or 0 when the
+/// loop rate is not a whole multiple of the model's (to 0.1%).
+[[nodiscard]] std::uint32_t gru_decimation(float model_rate_hz, float loop_rate_hz) noexcept;
+
 /// Loads and checks a weights file for this app (start-up only). On success
 /// `model` holds the network; on failure it is left empty and the message
 /// names the file and the reason.
@@ -112,6 +122,9 @@ class Estimator {
   nn::SignalFrame signals_{};
   std::array<float, nn::kOutputCount> gru_out_{};
   std::uint32_t gru_valid_steps_{0};
+  std::uint32_t gru_decimation_{1};               ///< loop cycles per network step
+  std::array<bool, nn::kOutputCount> gru_has_{};  ///< the states the network estimates
+  std::uint64_t cycle_{0};
   EstimatorCounters counters_{};
   Estimate out_{};
 };
