@@ -8,7 +8,11 @@ Subcommands (all read the simulator's drives: <name>.log + <name>.truth.csv):
            reference target, Markdown + CSV, plus NEES/NIS consistency of the MKF against ground truth
   plots    the paper's figures: vy over a lap, vy error along the track, launch, high sideslip, IMU freeze,
            standstill bias calibration
-  all      run + targets + table + plots
+  baselines  simple non-learned estimators from the drive's own signals (velest-features at 200 Hz):
+           <out>/<name>.kinematic.csv (vx = mean wheel speed x rolling radius, vy = kinematic single-track
+           vy = vx lr tan(delta) / (lf + lr), yaw rate = IMU1 yaw rate; lf, lr, radii from the car file) and
+           <out>/<name>.zero.csv (vy = 0 only); the table shows them beside the networks
+  all      run + targets + baselines + table + plots
 
 % error = 100 * RMSE / max|comparison signal| over the evaluated rows (the paper's normalised error;
 its Table III matches RMSE / ~15 m/s for vx and ay and RMSE / ~1.5 for vy and yaw rate).
@@ -100,7 +104,10 @@ def drives_of(args):
 def cmd_run(args, drives):
     os.makedirs(args.out, exist_ok=True)
     for name, log, truth in drives:
+        sensors = drive_meta(log).get("reference_sensors")
         for mode in MODES:
+            if mode == "reference" and sensors is not None and not sensors:
+                continue  # an imported drive without optical/GNSS: the reference MKF would be the baseline
             dst = os.path.join(args.out, "%s.%s.csv" % (name, mode))
             cmd = [args.runner, "--mode", mode, "--truth", truth, "--out", dst, log]
             if args.config:
@@ -122,8 +129,24 @@ def gaussian_smooth(x, sigma_samples):
         return np.where(den > 1e-9, num / den, np.nan)
 
 
+def drive_meta(log):
+    """<name>.meta.toml as a dict ({} when absent or unreadable)."""
+    path = log[:-4] + ".meta.toml" if log.endswith(".log") else log + ".meta.toml"
+    try:
+        import tomllib
+        with open(path, "rb") as f:
+            return tomllib.load(f)
+    except (OSError, ValueError, ImportError):
+        return {}
+
+
 def cmd_targets(args, drives):
-    for name, _, _ in drives:
+    for name, log, _ in drives:
+        sensors = drive_meta(log).get("reference_sensors")
+        if sensors is not None and not sensors:
+            # An imported drive without optical/GNSS columns: the reference MKF would be the baseline MKF.
+            print("velest_eval: %s: no reference velocity sensors (meta reference_sensors = []): no target" % name)
+            continue
         ref, _ = read_table(os.path.join(args.out, name + ".reference.csv"))
         cols = {"t_s": ref["t_s"]}
         for c in STATE_COLS:
@@ -133,6 +156,67 @@ def cmd_targets(args, drives):
                     ["velest reference target of %s: reference-mode MKF (optical + GNSS) smoothed by a non-causal "
                      "Gaussian moving average, sigma %.3f s; 200 Hz grid from the truth file's t0" % (name, args.sigma_s)])
         print("velest_eval: wrote " + dst)
+
+
+# ----------------------------------------------------------------------------------------------- baselines
+BASELINES = {
+    "kinematic": "vx = mean wheel speed x rolling radius; vy = vx lr tan(delta) / (lf + lr) (kinematic single "
+                 "track, no tyre slip); yaw rate = IMU1 yaw rate; ax, ay: not estimated",
+    "zero": "vy = 0 (the other states: not estimated)",
+}
+
+
+def read_car(path):
+    """lf, lr (m) and the four rolling radii from a velest car file's [vehicle] table."""
+    import tomllib
+    with open(path, "rb") as f:
+        v = tomllib.load(f)["vehicle"]
+    lf = 0.5 * (v["wheel_fl_m"][0] + v["wheel_fr_m"][0])
+    lr = -0.5 * (v["wheel_rl_m"][0] + v["wheel_rr_m"][0])
+    return lf, lr, np.array(v["wheel_radius_m"], dtype=float)
+
+
+def baseline_states(sig, lf, lr, radius):
+    """{estimator: {state column: array}} from the held signals {name: array} (NaN where a signal is missing)."""
+    n = len(next(iter(sig.values())))
+    nan = np.full(n, np.nan)
+    get = lambda k: sig.get(k, nan).astype(float)  # noqa: E731
+    ws = np.stack([get("wheel_speed_" + w) * r for w, r in zip(("fl", "fr", "rl", "rr"), radius)])
+    vx = np.mean(ws, axis=0)
+    vy = vx * lr * np.tan(get("steering_angle")) / (lf + lr)
+    return {"kinematic": {"vx_m_s": vx, "vy_m_s": vy, "yaw_rate_rad_s": get("imu1_yaw_rate"), "ax_m_s2": nan,
+                          "ay_m_s2": nan},
+            "zero": {"vx_m_s": nan, "vy_m_s": np.zeros(n), "yaw_rate_rad_s": nan, "ax_m_s2": nan, "ay_m_s2": nan}}
+
+
+def cmd_baselines(args, drives):
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "train"))
+    import velest_formats as vf
+    car = args.config or os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "app", "config",
+                                      "fs-car.toml")
+    lf, lr, radius = read_car(car)
+    os.makedirs(args.out, exist_ok=True)
+    for name, log, truth in drives:
+        feat = os.path.join(args.out, name + ".signals.vfeat")
+        cmd = [args.features_tool, "--log", log, "--truth", truth, "--out", feat, "--rate-hz", "200"]
+        if args.config:
+            cmd += ["--car", args.config]
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        if r.returncode != 0:
+            sys.exit("velest_eval: %s failed: %s" % (" ".join(cmd), r.stderr.strip()))
+        t = vf.read_feature_file(feat)
+        _, comments = read_table(truth)
+        t0 = next((float(c.split(":", 1)[1]) for c in comments if c.startswith("t0_unix_s:")), t.t0_s)
+        sig = {c: t.column(c) for c in t.columns if c in vf.SIGNALS}
+        have = drive_meta(log).get("signals")
+        if have is not None:  # an imported drive: signals it does not have are not zeros
+            sig = {k: v for k, v in sig.items() if k in have}
+        t_s = (t.t0_s - t0) + np.arange(len(t.data)) / t.sample_rate_hz
+        for est, cols in baseline_states(sig, lf, lr, radius).items():
+            dst = os.path.join(args.out, "%s.%s.csv" % (name, est))
+            cols = dict(cols, t_s=t_s)
+            write_table(dst, cols, ["t_s"] + STATE_COLS, ["velest baseline %s of %s: %s" % (est, name, BASELINES[est])])
+            print("velest_eval: wrote " + dst)
 
 
 # ----------------------------------------------------------------------------------------------- metrics
@@ -167,6 +251,8 @@ def metric_table(drives_data, estimators, against, warmup_s):
                 if est not in d or against not in d:
                     continue
                 a, b = d[against], d[est]
+                if col not in a or col not in b:
+                    continue  # e.g. an imported drive whose reference has only some states
                 xa, xb = aligned(a, b)
                 keep = a["t_s"][xa] >= warmup_s
                 e = b[col][xb][keep] - a[col][xa][keep]
@@ -191,6 +277,8 @@ def consistency(drives_data, mode, warmup_s):
         if mode not in d:
             continue
         t, e_ = d["truth"], d[mode]
+        if any(c not in t for c in STATE_COLS):
+            continue  # an imported drive's reference covers only some states
         xa, xb = aligned(t, e_)
         keep = t["t_s"][xa] >= warmup_s
         xa, xb = xa[keep], xb[keep]
@@ -220,7 +308,16 @@ def consistency(drives_data, mode, warmup_s):
                     for (_, c, dof), v in zip(NIS, [nis[c] for _, c, _ in NIS])}}
 
 
+def with_baselines(args, drives, extra):
+    """extra + the baselines whose files exist for some drive."""
+    names = [e for e, _ in extra]
+    found = [b for b in BASELINES if b not in names and
+             any(os.path.exists(os.path.join(args.out, "%s.%s.csv" % (n, b))) for n, _, _ in drives)]
+    return list(extra) + [(b, b) for b in found], found
+
+
 def cmd_table(args, drives, extra):
+    extra, baselines = with_baselines(args, drives, extra)
     data = [load_drive(args, n, t, extra) for n, _, t in drives]
     estimators = MODES + [e for e, _ in extra]
     lines = ["# velest evaluation: Table III layout", "",
@@ -243,6 +340,10 @@ def cmd_table(args, drives, extra):
                 if v:
                     csv_rows.append([against, e, label, unit, "%.5f" % v[0], "%.3f" % v[1]])
             lines.append("| %s (%s) | " % (label, unit) + " | ".join(cells) + " |")
+        lines.append("")
+    if baselines:
+        lines += ["Non-learned baselines (an empty cell: the baseline does not estimate that state):", ""]
+        lines += ["- `%s`: %s" % (b, BASELINES[b]) for b in baselines]
         lines.append("")
     lines += ["## MKF consistency against ground truth", "",
               "NEES = e' P^-1 e over the 5 states (consistent: mean 5, 95% of steps in [0.83, 12.8]); "
@@ -283,6 +384,14 @@ def has_event(t, word):
 
 
 def cmd_plots(args, drives, extra):
+    """The figures; one whose columns a drive lacks (an imported drive's reference) is skipped with a message."""
+    try:
+        plots(args, drives, with_baselines(args, drives, extra)[0])
+    except KeyError as e:
+        print("velest_eval: plots: stopped at a figure that needs column %s, which these drives lack" % e)
+
+
+def plots(args, drives, extra):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -421,13 +530,15 @@ def cmd_plots(args, drives, extra):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("command", choices=["run", "targets", "table", "plots", "all"])
+    ap.add_argument("command", choices=["run", "targets", "baselines", "table", "plots", "all"])
     ap.add_argument("logs", nargs="*", help="drive logs <name>.log (next to <name>.truth.csv)")
     ap.add_argument("--dataset", help="dataset folder (manifest.csv from velest-sim, or <split>/ subfolders)")
     ap.add_argument("--split", default="test", help="train/test/validation/all (default test)")
     ap.add_argument("--out", default="build/eval", help="output folder (default build/eval)")
     ap.add_argument("--runner", default="build/release/tools/eval/velest-eval-run")
     ap.add_argument("--config", help="car configuration (default: the runner's, app/config/fs-car.toml)")
+    ap.add_argument("--features-tool", default="build/release/tools/features/velest-features",
+                    help="velest-features (for the baselines' signals)")
     ap.add_argument("--sigma-s", type=float, default=0.025, help="Gaussian sigma of the target smoothing (s)")
     ap.add_argument("--warmup-s", type=float, default=1.0)
     ap.add_argument("--estimator", action="append", default=[], metavar="NAME=SUFFIX",
@@ -439,6 +550,8 @@ def main():
         cmd_run(args, drives)
     if args.command in ("targets", "all"):
         cmd_targets(args, drives)
+    if args.command == "baselines" or (args.command == "all" and os.path.exists(args.features_tool)):
+        cmd_baselines(args, drives)
     if args.command in ("table", "all"):
         cmd_table(args, drives, extra)
     if args.command in ("plots", "all"):
