@@ -4,7 +4,7 @@
 #   socketcan    real kernel CAN: 'vcan' tests need a kernel with vcan, 'uml' runs them in user-mode-linux
 #   slow         more than ~30 s; excluded from the cross (qemu) runs
 #   threads      concurrent code; the tsan preset runs exactly these under ThreadSanitizer
-foreach(dir platform drivers estimation nn sim tools app socketcan)
+foreach(dir platform drivers estimation nn sim tools app socketcan import)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

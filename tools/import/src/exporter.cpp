@@ -15,8 +15,6 @@
 namespace velest::import {
 namespace {
 
-using nn::Output;
-
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr std::array<const char*, nn::kOutputCount> kSuffixed{"vx_m_s", "vy_m_s", "yaw_rate_rad_s", "ax_m_s2",
                                                               "ay_m_s2"};
@@ -199,7 +197,9 @@ void export_csv(const Mapping& m, const app::CarConfig& car, const ExportOptions
     app::fill_signals(f, signals);
     std::optional<std::size_t> truth_row;
     if (truth) {
-      const double rel = static_cast<double>(t_ns) * 1e-9 - truth_t0.value_or(0.0);
+      // From integer nanoseconds: a unix time in double seconds is only good to ~0.2 us.
+      const auto truth_t0_ns = static_cast<std::int64_t>(std::llround(truth_t0.value_or(0.0) * 1e6)) * 1000;
+      const double rel = static_cast<double>(t_ns - truth_t0_ns) * 1e-9;
       truth_row = hold.row_at(rel);
     }
     for (std::size_t i = 0; i < m.columns.size(); ++i) {

@@ -1,0 +1,229 @@
+// velest-import's CSV path: a team's files in their own units become frames of
+// velest's DBC that the app's decode + SensorFrontend turn back into the same
+// values; every malformed input is an error naming file and line.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+#include "import_test_util.hpp"
+#include "velest/app/frontend.hpp"
+#include "velest/drivers/codec.hpp"
+#include "velest/estimation/zoh.hpp"
+
+namespace {
+
+namespace vi = velest::import;
+using testing::HasSubstr;
+using vi::testing::error_of;
+using vi::testing::Scratch;
+
+constexpr const char* kMapping = R"(
+[csv]
+time_column = "t_ms"
+time_unit = "ms"
+t0_unix_s = 1780000000.0
+max_gap_s = 0.1
+
+[signals]
+imu1_ax        = { column = "AccX",  unit = "g" }
+imu1_ay        = { column = "AccY",  unit = "g", scale = -1 }   # the logger's y points right
+imu1_yaw_rate  = { column = "GyroZ", unit = "deg/s" }
+wheel_speed_fl = { column = "WheelFL", unit = "km/h" }
+wheel_speed_rl = { column = "n_RL", unit = "rpm", at = "motor" }
+steering_angle = { column = "Steer", unit = "deg" }
+
+[reference]
+vy = { column = "Vy", unit = "km/h" }
+)";
+
+// IMU at 200 Hz in one file, wheels + steering + reference at 100 Hz in another.
+struct TwoFiles {
+  Scratch dir{"two_files"};
+  std::string mapping = dir.write("team.toml", kMapping);
+  std::string imu, wheels;
+  TwoFiles() {
+    std::ostringstream a;
+    a << "# logger v3\nt_ms,AccX,AccY,GyroZ\n";
+    for (int k = 0; k < 40; ++k) {
+      a << 5 * k << ",0.5,0.25,-10\n";
+    }
+    imu = dir.write("imu.csv", a.str());
+    std::ostringstream c;
+    c << "Steer,t_ms,WheelFL,n_RL,Vy,comment\n";
+    for (int k = 0; k < 20; ++k) {
+      c << "-3," << 10 * k + 1 << ",36,3000," << 0.1 * k << ",x\n";
+    }
+    wheels = dir.write("wheels.csv", c.str());
+  }
+};
+
+TEST(ImportCsv, TwoFilesDecodeBackToTheSameValuesThroughTheAppsFrontend) {
+  TwoFiles f;
+  const auto car = vi::testing::reference_car();
+  const auto m = vi::read_mapping(f.mapping);
+  const vi::ImportedDrive d = vi::import_csv(m, car, {f.imu, f.wheels}, 200.0);
+  // 40 IMU1 rows + 20 rows x (FL inverter, RL inverter, steering).
+  EXPECT_EQ(d.frames.size(), 40U + 3U * 20U);
+  EXPECT_EQ(d.t0_ns, 1780000000'000'000'000LL);
+  for (std::size_t i = 1; i < d.frames.size(); ++i) {
+    EXPECT_LE(d.frames[i - 1].t_ns, d.frames[i].t_ns);
+  }
+  velest::drivers::Decoder dec;
+  velest::app::SensorFrontend fe{car};
+  velest::estimation::ZeroOrderHold zoh;
+  for (const auto& fr : d.frames) {
+    const auto r = dec.decode(fr.frame);
+    ASSERT_TRUE(r.ok()) << velest::drivers::to_string(r.status);
+    (void)fe.push(r.message, fr.t_ns, zoh);
+  }
+  velest::nn::SignalFrame s{};
+  velest::app::fill_signals(zoh.tick(d.end_ns), s);
+  using velest::nn::index;
+  using velest::nn::Signal;
+  EXPECT_NEAR(s[index(Signal::imu1_ax)], 0.5 * 9.80665, 0.001);
+  EXPECT_NEAR(s[index(Signal::imu1_ay)], -0.25 * 9.80665, 0.001);
+  EXPECT_NEAR(s[index(Signal::imu1_yaw_rate)], -10.0 * std::numbers::pi / 180.0, 0.0001);
+  // km/h at the rolling radius -> rad/s; one motor rpm is 2 pi / 60 / 14 = 0.0075 rad/s at the wheel.
+  EXPECT_NEAR(s[index(Signal::wheel_speed_fl)], 10.0 / car.geometry.wheel_radius_m[0], 0.004);
+  EXPECT_NEAR(s[index(Signal::wheel_speed_rl)], 3000.0 * std::numbers::pi / 30.0 / car.gear_ratio, 0.004);
+  EXPECT_NEAR(s[index(Signal::steering_angle)], -3.0 * std::numbers::pi / 180.0, 0.0001);
+  EXPECT_TRUE(std::isnan(s[index(Signal::imu2_ax)]));  // never mapped: never reported
+  // Unmapped signals of a mapped frame (the torques) are not claimed.
+  EXPECT_EQ(d.signals.size(), 6U);
+  // The reference: zero-order hold onto the 200 Hz grid from t0 (= the first IMU row).
+  ASSERT_EQ(d.reference.size(), 1U);
+  const auto& vy = d.reference_grid[0];
+  EXPECT_TRUE(std::isnan(vy[0]));        // t = 0 ms: the first Vy row is at 1 ms
+  EXPECT_NEAR(vy[1], 0.0, 1e-12);        // 5 ms
+  EXPECT_NEAR(vy[3], 0.1 / 3.6, 1e-12);  // 15 ms holds the 11 ms row
+  EXPECT_NEAR(vy.back(), 1.9 / 3.6, 1e-12);
+}
+
+TEST(ImportCsv, WheelConversionsInvertTheFrontend) {
+  const auto car = vi::testing::reference_car();
+  for (const double omega : {-5.0, 0.0, 12.345, 80.0}) {
+    const velest::drivers::Inverter inv{2, static_cast<float>(vi::wheel_rad_s_to_motor_rpm(car, omega)),
+                                        static_cast<float>(vi::wheel_nm_to_motor_nm(car, 140.0))};
+    velest::app::SensorFrontend fe{car};
+    velest::estimation::ZeroOrderHold zoh;
+    (void)fe.push(inv, 1000, zoh);
+    const auto& w = zoh.tick(1000).wheel[2];
+    EXPECT_NEAR(w.value.omega_rad_s, omega, 1e-5);
+    EXPECT_NEAR(w.value.torque_nm, 140.0, 1e-4);
+  }
+}
+
+TEST(ImportCsv, FixedRateRows) {
+  Scratch dir{"fixed_rate"};
+  const auto m = vi::parse_mapping(
+      "[csv]\nrate_hz = 100\n[signals]\nsteering_angle = { column = \"S\", unit = \"rad\" }\n", "m.toml");
+  const auto d = vi::import_csv(m, vi::testing::reference_car(), {dir.write("a.csv", "S\n0.1\n0.2\n0.3\n")}, 100.0);
+  ASSERT_EQ(d.frames.size(), 3U);
+  EXPECT_EQ(d.frames[2].t_ns - d.frames[0].t_ns, 20'000'000);
+}
+
+// ---------------------------------------------------------------------------------------------- errors
+struct OneFile {
+  Scratch dir{"errors"};
+  const velest::app::CarConfig car = vi::testing::reference_car();
+  std::string import(const std::string& csv, const std::string& csv_head = "[csv]\ntime_column = \"t\"\n") {
+    const auto m = vi::parse_mapping(csv_head +
+                                         "[signals]\nimu1_ax = { column = \"ax\", unit = \"g\" }\n"
+                                         "imu1_ay = { column = \"ay\", unit = \"g\" }\n"
+                                         "steering_angle = { column = \"d\", unit = \"deg\" }\n",
+                                     "m.toml");
+    const std::string path = dir.write("log.csv", csv);
+    return error_of([&] { (void)vi::import_csv(m, car, {path}, 200.0); });
+  }
+  std::string file() const { return dir.path("log.csv"); }
+};
+
+TEST(ImportCsvErrors, MissingColumnNamesTheMappingLineAndTheFile) {
+  OneFile f;
+  const auto e = f.import("t,ax,d\n0,0,0\n");
+  EXPECT_THAT(e, HasSubstr("m.toml:5: column \"ay\" (imu1_ay) is missing from the header of " + f.file()));
+}
+
+TEST(ImportCsvErrors, MissingTimeColumn) {
+  OneFile f;
+  EXPECT_THAT(f.import("time,ax,ay,d\n0,0,0,0\n"), HasSubstr(f.file() + ":1: no time column \"t\""));
+}
+
+TEST(ImportCsvErrors, NonNumericCell) {
+  OneFile f;
+  EXPECT_THAT(f.import("t,ax,ay,d\n0,0,0,0\n0.005,0,abc,0\n"),
+              HasSubstr(f.file() + ":3: column \"ay\" (imu1_ay): \"abc\" is not a finite number"));
+}
+
+TEST(ImportCsvErrors, EmptyCellIsAMissingValueNotAZero) {
+  OneFile f;
+  EXPECT_THAT(f.import("t,ax,ay,d\n0,0,0,0\n0.005,0,,0\n"),
+              HasSubstr(f.file() + ":3: column \"ay\" (imu1_ay): missing value"));
+  EXPECT_THAT(f.import("t,ax,ay,d\n0,0,0,0\n0.005,0,NaN,0\n"), HasSubstr(":3: column \"ay\" (imu1_ay): missing value"));
+}
+
+TEST(ImportCsvErrors, GapBetweenRows) {
+  OneFile f;
+  EXPECT_THAT(f.import("t,ax,ay,d\n0,0,0,0\n0.005,0,0,0\n# paused\n0.405,0,0,0\n"),
+              HasSubstr(f.file() + ":5: gap of 0.400 s after line 3"));
+}
+
+TEST(ImportCsvErrors, NonMonotonicTime) {
+  OneFile f;
+  EXPECT_THAT(f.import("t,ax,ay,d\n0,0,0,0\n0.010,0,0,0\n0.005,0,0,0\n"),
+              HasSubstr(f.file() + ":4: time 0.005000 s is not after the previous row's 0.010000 s (line 3)"));
+  EXPECT_THAT(f.import("t,ax,ay,d\n0,0,0,0\n0,0,0,0\n"), HasSubstr(":3: time 0.000000 s is not after"));
+}
+
+TEST(ImportCsvErrors, RaggedRow) {
+  OneFile f;
+  EXPECT_THAT(f.import("t,ax,ay,d\n0,0,0,0\n0.005,0,0\n"),
+              HasSubstr(f.file() + ":3: 3 fields, the header (line 1) has 4"));
+}
+
+TEST(ImportCsvErrors, ValueOutsideTheDbcRangeIsNotClamped) {
+  OneFile f;
+  EXPECT_THAT(f.import("t,ax,ay,d\n0,7,0,0\n"), HasSubstr(f.file() + ":2: column \"ax\" (imu1_ax)"));
+  EXPECT_THAT(f.import("t,ax,ay,d\n0,7,0,0\n"), HasSubstr("outside the range of IMU1"));
+}
+
+TEST(ImportCsvErrors, NoSampleModeStillRefusesHalfASampleAndSensorGaps) {
+  OneFile f;
+  const std::string head = "[csv]\ntime_column = \"t\"\nempty_cells = \"no_sample\"\n";
+  // Steering every row, IMU1 only sometimes: fine while it keeps reporting.
+  EXPECT_EQ(f.import("t,ax,ay,d\n0,0,0,0\n0.005,,,0\n0.010,0,0,0\n", head), "");
+  EXPECT_THAT(f.import("t,ax,ay,d\n0,0,0,0\n0.005,0,,0\n", head),
+              HasSubstr(":3: IMU1: column \"ay\" (imu1_ay) is empty while the sensor's other columns"));
+  std::string csv = "t,ax,ay,d\n0,0,0,0\n";
+  for (int k = 1; k <= 30; ++k) {
+    csv += std::to_string(0.005 * k) + ",,,0\n";
+  }
+  csv += "0.155,0,0,0\n";
+  EXPECT_THAT(f.import(csv, head), HasSubstr(":33: IMU1 (\"ax\", \"ay\"): no sample for 0.155 s since line 2"));
+}
+
+TEST(ImportCsvErrors, OneSensorsColumnsMustBeInOneFile) {
+  TwoFiles f;
+  const auto car = vi::testing::reference_car();
+  const auto m = vi::parse_mapping(
+      "[csv]\ntime_column = \"t_ms\"\ntime_unit = \"ms\"\n[signals]\n"
+      "imu1_ax = { column = \"AccX\", unit = \"g\" }\nimu1_ay = { column = \"WheelFL\", unit = \"g\" }\n",
+      "m.toml");
+  EXPECT_THAT(error_of([&] {
+                (void)vi::import_csv(m, car, {f.imu, f.wheels}, 200.0);
+              }),
+              HasSubstr("m.toml:6: column \"WheelFL\" (imu1_ay) is in " + f.wheels +
+                        " but the other columns of IMU1 are in " + f.imu));
+  const auto m2 = vi::parse_mapping(
+      "[csv]\ntime_column = \"t_ms\"\ntime_unit = \"ms\"\n[signals]\nimu1_ax = { column = \"AccX\", unit = \"g\" }\n",
+      "m2.toml");
+  EXPECT_THAT(error_of([&] {
+                (void)vi::import_csv(m2, car, {f.imu, f.imu}, 200.0);
+              }),
+              HasSubstr("m2.toml:5: column \"AccX\" (imu1_ax) is in both"));
+}
+
+}  // namespace
