@@ -2,8 +2,9 @@
 //
 // Threads: the drivers' CanReceiver thread reads the bus (recvmmsg, kernel
 // stamps), decodes and pushes into the SPSC ring; this thread becomes the
-// real-time loop (SCHED_FIFO, locked memory, pinned as configured), drains the
-// ring each cycle, runs the pipeline and sends its frames without blocking.
+// real-time loop (SCHED_FIFO, locked memory, pinned as configured), moves the
+// messages stamped up to each grid instant from the ring into the pipeline
+// (RingFeed), runs the cycle and sends its frames without blocking.
 #include "run.hpp"
 
 #include <cinttypes>
@@ -12,6 +13,7 @@
 #include <memory>
 
 #include "velest/app/pipeline.hpp"
+#include "velest/app/ring_feed.hpp"
 #include "velest/drivers/can_receiver.hpp"
 #include "velest/drivers/socketcan.hpp"
 #include "velest/drivers/spsc_ring.hpp"
@@ -102,13 +104,10 @@ int run_command(const RunOptions& o) {
   std::array<drivers::CanFrame, kMaxCycleFrames> out{};
   std::uint64_t tx_failed = 0;
 
+  RingFeed feed{ring};
   auto body = [&](const platform::Tick& tick) noexcept -> bool {
-    drivers::RxSample sample;
-    while (ring.try_pop(sample)) {
-      if (sample.kind == drivers::RxKind::kMessage) {
-        pipe->on_message(sample.message, sample.timestamp_ns);
-      }
-    }
+    const TimeNs t = tick.deadline_ns + offset;
+    (void)feed.feed_until(t, *pipe);
     const drivers::RxCounters c = rx.counters();
     DiagnosticsInput& d = pipe->diagnostics();
     d.timing = telemetry.summary();
@@ -118,7 +117,7 @@ int run_command(const RunOptions& o) {
     d.decode_errors = c.decode_errors;
     d.bus_errors = c.error_frames;
     d.ring_overflows = c.ring_overflows;
-    const std::size_t n = pipe->cycle(tick.deadline_ns + offset, out);
+    const std::size_t n = pipe->cycle(t, out);
     for (std::size_t i = 0; i < n; ++i) {
       const auto r = tx.send(out[i]);
       tx_failed += (r == drivers::TxResult::kDropped || r == drivers::TxResult::kDown) ? 1U : 0U;
@@ -130,7 +129,16 @@ int run_command(const RunOptions& o) {
     std::fprintf(stderr, "velest: systemd notification disabled: %s\n", notifier.error().c_str());
   }
   (void)notifier.ready();
-  timer.start();
+  // Grid instants on multiples of the period in the receive stamps' time base
+  // (CLOCK_REALTIME), as `velest replay` puts them in log time: a capture of
+  // the bus replays on the very same grid.
+  const TimeNs p = estimation::kGridPeriodNs;
+  const TimeNs first = ((clock.now_ns() + offset) / p + 2) * p;
+  timer.start_at(first - offset);
+  if (!o.quiet) {
+    std::fprintf(stderr, "velest: 5 ms grid from %lld.%09lld s (receive-stamp time)\n",
+                 static_cast<long long>(first / 1'000'000'000), static_cast<long long>(first % 1'000'000'000));
+  }
   const auto exit = platform::run_periodic(timer, platform::process_stop_flag(), telemetry, body, o.max_cycles);
   (void)notifier.stopping();
   rx.stop();
@@ -140,10 +148,12 @@ int run_command(const RunOptions& o) {
   std::fprintf(stderr,
                "velest: stopped (%s) after %" PRIu64 " cycles: %" PRIu64 " frames received, %" PRIu64
                " decode errors, %" PRIu64 " ring overflows, %" PRIu64 " kernel drops, %" PRIu64 " outages; %" PRIu64
-               " frames not sent; GRU steps %" PRIu64 ", fallbacks to MKF %" PRIu64 "\n",
+               " frames not sent; %" PRIu64 " frames held for the next cycle, %" PRIu64
+               " late into the ring;"
+               " GRU steps %" PRIu64 ", fallbacks to MKF %" PRIu64 "\n",
                exit == platform::LoopExit::kStopRequested ? "signal" : "cycle limit", pipe->cycles(), c.frames,
-               c.decode_errors, c.ring_overflows, c.kernel_drops, c.outages, tx_failed, ec.gru_steps,
-               ec.fallback_to_mkf);
+               c.decode_errors, c.ring_overflows, c.kernel_drops, c.outages, tx_failed, feed.held_back(),
+               feed.late_into_ring(), ec.gru_steps, ec.fallback_to_mkf);
   platform::TimingSnapshot snap;
   if (telemetry.snapshot(snap)) {
     std::fprintf(stderr, "%s", platform::format_timing_report(snap).c_str());

@@ -3,3 +3,14 @@ velest_add_test(test_frontend LABELS unit SOURCES frontend_test.cpp LIBS velest_
 velest_add_test(test_pipeline LABELS integration SOURCES pipeline_test.cpp LIBS velest_app velest_grid_csv velest_alloc_counter)
 
 velest_add_test(test_can_layouts LABELS unit SOURCES can_layouts_test.cpp LIBS velest_app)
+
+# The README's bench test on the kernel's CAN stack (label vcan: run inside
+# user-mode-linux by test/socketcan's socketcan_uml, or as root where vcan0 exists).
+if(NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME app_vcan_bench
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vcan_bench.sh $<TARGET_FILE:velest> ${PROJECT_SOURCE_DIR}/test/data/sim/sample.log
+            ${CMAKE_CURRENT_BINARY_DIR}/vcan_bench)
+  set_tests_properties(app_vcan_bench PROPERTIES LABELS "socketcan;vcan;integration" TIMEOUT 240 RUN_SERIAL TRUE)
+endif()
+velest_add_test(test_ring_feed LABELS unit SOURCES ring_feed_test.cpp LIBS velest_app velest_alloc_counter)
+velest_add_test(test_rx_loop_threads LABELS "integration;threads" SOURCES rx_loop_threads_test.cpp LIBS velest_app)

@@ -1,8 +1,29 @@
 #!/usr/bin/env python3
-"""Compares the estimate frames of two candump logs (velest run on vcan vs
-velest replay): decodes VELEST_EST_VEL with the scalings read from
-drivers/velest.dbc, aligns the two series at the car's first move, and checks
-that they agree within what timing can explain."""
+"""The vcan bench test's comparison (test/app/vcan_bench.sh).
+
+  compare_estimates.py split <bus.log> <drive.log> <sensors.log>
+      bus.log is everything candump captured on vcan0 while canplayer played
+      the drive and `velest run` answered. Writes the sensor frames, with the
+      kernel receive stamps velest saw, to sensors.log, and prints the grid
+      instant (unix seconds) of velest run's 5 ms loop at or before the first
+      sensor frame (velest run's grid is on multiples of 5 ms of the stamps'
+      clock, as replay's): the --t0 of `velest replay` of sensors.log; then
+      the --t0 that puts the drive's own log on the same grid.
+
+  compare_estimates.py compare <bus.log> <drive.log> <replay-arrivals.log> <replay-log.log>
+      Compares velest run's estimate frames (in bus.log) with
+        - replay-arrivals.log: `velest replay sensors.log --t0 <grid>`, i.e. the
+          same frames at the instants they really arrived, on the same grid.
+          Timing is then the same, so the estimates agree except where the
+          receive thread was late and a frame reached the ring after its
+          cycle (velest run prints how many: "late into the ring");
+        - replay-log.log: `velest replay` of the original log, whose frames
+          carry the logger's time stamps instead. That difference is the
+          effect of timing; velest run must not differ from it by more than
+          replay of the real arrivals does, plus the same small allowance.
+
+Estimate frames are decoded with the scalings read from drivers/velest.dbc.
+"""
 import pathlib
 import re
 import sys
@@ -10,25 +31,40 @@ import sys
 import numpy as np
 
 DBC = pathlib.Path(__file__).resolve().parents[2] / "drivers" / "velest.dbc"
+PERIOD = 0.005
+LINE = re.compile(r"\((\d+)\.(\d+)\) (\S+) ([0-9A-Fa-f]+)#([0-9A-Fa-f]*)")
 
 
-def signal_layout(message):
+def message(name):
     text = DBC.read_text()
-    m = re.search(r"^BO_ (\d+) %s: .*?(?=^BO_ |\Z)" % message, text, re.M | re.S)
+    m = re.search(r"^BO_ (\d+) %s: .*?(?=^BO_ |\Z)" % name, text, re.M | re.S)
     sigs = {}
     for s in re.finditer(r"SG_ (\w+) : (\d+)\|(\d+)@1([+-]) \(([^,]+),([^)]+)\)", m.group(0)):
-        name, start, size, sign, scale, offset = s.groups()
-        sigs[name] = (int(start), int(size), sign == "-", float(scale), float(offset))
+        sig, start, size, sign, scale, offset = s.groups()
+        sigs[sig] = (int(start), int(size), sign == "-", float(scale), float(offset))
     return int(m.group(1)), sigs
 
 
-def read(path, can_id, sigs):
-    t, rows = [], []
+def velest_ids():
+    """Identifiers of every frame velest sends (DBC transmitter VELEST)."""
+    return {int(m.group(1)) for m in re.finditer(r"^BO_ (\d+) \w+: \d+ VELEST\b", DBC.read_text(), re.M)}
+
+
+def records(path):
     for line in open(path):
-        m = re.match(r"\((\d+\.\d+)\) \S+ ([0-9A-Fa-f]+)#([0-9A-Fa-f]*)", line)
-        if not m or int(m.group(2), 16) != can_id:
+        m = LINE.match(line)
+        if m:
+            sec, frac, _, can_id, data = m.groups()
+            yield int(sec) * 10**6 + int(frac.ljust(6, "0")[:6]), int(can_id, 16), data, line
+
+
+def estimates(path, can_id, sigs):
+    """Time stamps (us) and (vx, vy) of every estimate frame."""
+    t, rows = [], []
+    for us, cid, data, _ in records(path):
+        if cid != can_id:
             continue
-        raw = int.from_bytes(bytes.fromhex(m.group(3)), "little")
+        raw = int.from_bytes(bytes.fromhex(data), "little")
         vals = []
         for name in ("vx_mps", "vy_mps"):
             start, size, signed, scale, offset = sigs[name]
@@ -36,48 +72,111 @@ def read(path, can_id, sigs):
             if signed and v >= 1 << (size - 1):
                 v -= 1 << size
             vals.append(v * scale + offset)
-        t.append(float(m.group(1)))
+        t.append(us)
         rows.append(vals)
-    return np.array(t), np.array(rows)
+    return np.array(t, dtype=np.int64), np.array(rows)
 
 
-def main():
-    can_id, sigs = signal_layout("VELEST_EST_VEL")
-    t_run, run = read(sys.argv[1], can_id, sigs)
-    t_rep, rep = read(sys.argv[2], can_id, sigs)
-    # velest sends one estimate frame per cycle: its own 5 ms grid is the time
-    # base (capture stamps in a loaded VM do not keep time well).
-    t_run = np.arange(len(t_run)) * 0.005
-    t_rep = np.arange(len(t_rep)) * 0.005
-    print("compare: %d estimate frames captured from velest run, %d from velest replay" % (len(t_run), len(t_rep)))
-    if len(t_run) < 0.8 * len(t_rep):
-        sys.exit("compare: FAIL: velest run sent too few estimate frames")
-    # Align: the lag (within 5 s) that best matches vx; canplayer starts the
-    # drive at an arbitrary wall-clock time.
-    step = 0.005
-    g_run = np.arange(t_run[0], t_run[-1], step)
-    g_rep = np.arange(t_rep[0], t_rep[-1], step)
-    vx_run = np.interp(g_run, t_run, run[:, 0])
-    vx_rep = np.interp(g_rep, t_rep, rep[:, 0])
-    n = min(len(vx_run), len(vx_rep)) - int(5 / step)
-    best = min(range(-int(5 / step), int(5 / step) + 1),
-               key=lambda k: np.mean((vx_run[max(k, 0):max(k, 0) + n] - vx_rep[max(-k, 0):max(-k, 0) + n]) ** 2))
-    shift = (g_run[0] - g_rep[0]) + best * step
-    print("compare: velest run's stream is %.3f s after replay's (best vx match)" % shift)
-    t_run = t_run - shift
-    lo, hi = max(t_run[0], t_rep[0]) + 0.5, min(t_run[-1], t_rep[-1]) - 0.5
-    grid = np.arange(lo, hi, step)
+def send_delay_us(bus):
+    """velest run's grid instants are multiples of the period in receive-stamp
+    time, and it sends each estimate right after its instant: the smallest
+    send time modulo the period is its fastest wake-up plus compute."""
+    est_id, sigs = message("VELEST_EST_VEL")
+    t, _ = estimates(bus, est_id, sigs)
+    if len(t) == 0:
+        sys.exit("compare: FAIL: no estimate frame from velest run on the bus")
+    return int((t % int(PERIOD * 1e6)).min())
+
+
+def sensor_records(bus):
+    own = velest_ids()
+    return [r for r in records(bus) if r[1] not in own]
+
+
+def log_offset_us(bus, drive):
+    """Bus time minus the drive log's time of the same frames: where canplayer
+    put the log (the median over all frames; canplayer keeps the log's gaps)."""
+    b = [r[0] for r in sensor_records(bus)]
+    d = [r[0] for r in records(drive)]
+    if len(b) != len(d):
+        print("compare: %d frames on the bus, %d in the log" % (len(b), len(d)), file=sys.stderr)
+        return b[0] - d[0]
+    return int(np.median(np.array(b, dtype=np.int64) - np.array(d, dtype=np.int64)))
+
+
+def grid_t0(first_us):
+    """The first grid instant at or after `first_us` (as velest replay picks it)."""
+    period_us = int(PERIOD * 1e6)
+    return -(-first_us // period_us) * period_us
+
+
+def seconds(us):
+    return "%d.%06d" % (us // 10**6, us % 10**6)
+
+
+def split(bus, drive, out):
+    sensors = sensor_records(bus)
+    if not sensors:
+        sys.exit("compare: FAIL: no sensor frame on the bus")
+    with open(out, "w") as f:
+        f.writelines(r[3] for r in sensors)
+    t0 = grid_t0(sensors[0][0])
+    offset = log_offset_us(bus, drive)
+    print(seconds(t0), seconds(t0 - offset))
+    print("compare: %d sensor frames on the bus; velest run sent its estimates at least %.3f ms after their grid"
+          " instant; the log starts %.3f s into the capture" % (len(sensors), send_delay_us(bus) / 1000,
+                                                                  (sensors[0][0] - next(records(bus))[0]) / 1e6),
+          file=sys.stderr)
+
+
+def by_grid(t_us, rows):
+    """Estimates keyed by the grid instant each belongs to (the last one at or before its time stamp)."""
+    period_us = int(PERIOD * 1e6)
+    return {int(t // period_us): r for t, r in zip(t_us, rows)}
+
+
+def compare(bus, drive, replay_arrivals, replay_log):
+    est_id, sigs = message("VELEST_EST_VEL")
+    offset = log_offset_us(bus, drive)
+    t_run, run = estimates(bus, est_id, sigs)
+    t_arr, arr = estimates(replay_arrivals, est_id, sigs)
+    t_log, log = estimates(replay_log, est_id, sigs)
+    # replay writes each frame at its grid instant: on the bus grid directly
+    # (arrivals), or in log time, which the offset puts on the bus grid.
+    run_k = by_grid(t_run, run)
+    arr_k = by_grid(t_arr, arr)
+    log_k = by_grid(t_log + offset + int(PERIOD * 5e5), log)  # + half a period: rounding of the offset
+    common = sorted(set(run_k) & set(arr_k) & set(log_k))
+    print("compare: velest run sent %d estimates; replay of the arrivals %d, of the log %d; %d grid instants in common"
+          % (len(run_k), len(arr_k), len(log_k), len(common)))
+    if len(common) < 0.9 * len(arr_k):
+        sys.exit("compare: FAIL: velest run skipped more than 10% of the cycles")
+    a = np.array([run_k[k] for k in common])
+    b = np.array([arr_k[k] for k in common])
+    c = np.array([log_k[k] for k in common])
     ok = True
-    for i, (name, tol) in enumerate((("vx", 0.25), ("vy", 0.15))):
-        a = np.interp(grid, t_run, run[:, i])
-        b = np.interp(grid, t_rep, rep[:, i])
-        rms = float(np.sqrt(np.mean((a - b) ** 2)))
-        print("compare: %s: RMS difference %.4f m/s over %.1f s (limit %.2f)" % (name, rms, hi - lo, tol))
-        ok &= rms < tol
+    limit_same = 0.05  # measured 0.018 (vx), 0.0012 (vy) with 217 frames late into the ring (UML, loaded host)
+    for i, name in enumerate(("vx", "vy")):
+        lsb = sigs[name + "_mps"][3]
+        same = float(np.sqrt(np.mean((a[:, i] - b[:, i]) ** 2)))
+        worst = float(np.max(np.abs(a[:, i] - b[:, i])))
+        identical = float(np.mean(np.abs(a[:, i] - b[:, i]) < lsb / 2))
+        timing = float(np.sqrt(np.mean((b[:, i] - c[:, i]) ** 2)))
+        run_vs_log = float(np.sqrt(np.mean((a[:, i] - c[:, i]) ** 2)))
+        print("compare: %s: run vs replay of the arrivals: RMS %.4f m/s, worst %.4f (%d LSB), %.1f%% identical;"
+              " limit RMS %.2f" % (name, same, worst, round(worst / lsb), 100 * identical, limit_same))
+        print("compare: %s: run vs replay of the log: RMS %.4f m/s; effect of timing (arrivals vs log stamps)"
+              " %.4f; limit %.4f" % (name, run_vs_log, timing, timing + limit_same))
+        ok &= same < limit_same and run_vs_log < timing + limit_same
     if not ok:
         sys.exit("compare: FAIL")
     print("compare: ok")
 
 
 if __name__ == "__main__":
-    main()
+    if len(sys.argv) == 5 and sys.argv[1] == "split":
+        split(sys.argv[2], sys.argv[3], sys.argv[4])
+    elif len(sys.argv) == 6 and sys.argv[1] == "compare":
+        compare(*sys.argv[2:6])
+    else:
+        sys.exit(__doc__)

@@ -1,0 +1,81 @@
+// RingFeed, the loop's side of the receive ring in `velest run`: messages go
+// into the cycle of their grid instant, later ones wait for the next cycle,
+// late arrivals and clock steps are counted, and nothing allocates.
+#include "velest/app/ring_feed.hpp"
+
+#include <gtest/gtest.h>
+
+#include <memory>
+
+#include "velest/app/startup.hpp"
+#include "velest/platform/alloc_counter.hpp"
+
+namespace {
+
+namespace app = velest::app;
+namespace drv = velest::drivers;
+namespace est = velest::estimation;
+using est::TimeNs;
+
+constexpr TimeNs kMs = 1'000'000;
+
+struct Fixture {
+  app::AppConfig cfg = [] {
+    std::vector<std::string> e;
+    return app::load_app_config(app::default_car_file(), e);
+  }();
+  app::GruModel none;
+  std::unique_ptr<app::Pipeline> pipe = std::make_unique<app::Pipeline>(cfg, none, 0, 0);
+  drv::SpscRing<drv::RxSample, 64> ring;
+  app::RingFeed feed{ring};
+
+  void rx(TimeNs t) {
+    drv::RxSample s;
+    s.timestamp_ns = t;
+    s.message = drv::Steering{.road_wheel_angle_rad = 0.01F};
+    ASSERT_TRUE(ring.try_push(s));
+  }
+};
+
+TEST(RingFeed, TakesWhatIsStampedUpToTheInstantAndHoldsTheRest) {
+  Fixture f;
+  f.rx(1 * kMs);
+  f.rx(5 * kMs);
+  f.rx(6 * kMs);  // arrived after the 5 ms deadline, before the loop woke
+  f.rx(7 * kMs);
+  velest::platform::AllocationCounter allocs;
+  EXPECT_EQ(f.feed.feed_until(5 * kMs, *f.pipe), 2U);
+  EXPECT_EQ(f.feed.held_back(), 1U);
+  EXPECT_EQ(f.feed.feed_until(10 * kMs, *f.pipe), 2U);
+  EXPECT_EQ(f.feed.feed_until(15 * kMs, *f.pipe), 0U);
+  EXPECT_EQ(f.feed.late_into_ring(), 0U);
+  EXPECT_EQ(allocs.count(), 0U);
+}
+
+TEST(RingFeed, CountsMessagesThatReachedTheRingAfterTheirCycle) {
+  Fixture f;
+  EXPECT_EQ(f.feed.feed_until(5 * kMs, *f.pipe), 0U);
+  f.rx(4 * kMs);  // stamped before the 5 ms instant, but the receive thread was late
+  f.rx(9 * kMs);
+  EXPECT_EQ(f.feed.feed_until(10 * kMs, *f.pipe), 2U);
+  EXPECT_EQ(f.feed.late_into_ring(), 1U);
+}
+
+TEST(RingFeed, AStampFarAheadIsAClockStepAndGoesInNow) {
+  Fixture f;
+  f.rx(5 * kMs + app::RingFeed::kMaxHoldNs + 1);
+  f.rx(6 * kMs);
+  EXPECT_EQ(f.feed.feed_until(5 * kMs, *f.pipe), 1U);  // the far one; the next waits
+  EXPECT_EQ(f.feed.held_back(), 1U);
+  EXPECT_EQ(f.feed.feed_until(10 * kMs, *f.pipe), 1U);
+}
+
+TEST(RingFeed, AFullRingIsDrainedInOneCycle) {
+  Fixture f;
+  for (int i = 0; i < 64; ++i) {
+    f.rx(1 * kMs);
+  }
+  EXPECT_EQ(f.feed.feed_until(5 * kMs, *f.pipe), 64U);
+}
+
+}  // namespace
