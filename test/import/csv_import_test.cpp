@@ -186,7 +186,8 @@ TEST(ImportCsvErrors, RaggedRow) {
 
 TEST(ImportCsvErrors, ValueOutsideTheDbcRangeIsNotClamped) {
   OneFile f;
-  EXPECT_THAT(f.import("t,ax,ay,d\n0,7,0,0\n"), HasSubstr(f.file() + ":2: column \"ax\" (imu1_ax)"));
+  EXPECT_THAT(f.import("t,ax,ay,d\n0,7,0,0\n"),
+              HasSubstr(f.file() + ":2: column \"ax\" (imu1_ax) = 68.6465 in velest units"));
   EXPECT_THAT(f.import("t,ax,ay,d\n0,7,0,0\n"), HasSubstr("outside the range of IMU1"));
 }
 

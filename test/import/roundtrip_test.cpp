@@ -10,12 +10,23 @@
 //     conversions round-trip far inside half a DBC step, so the re-encoded raw
 //     values are the original ones); the reference columns within 1e-6
 //     relative (float32 of a km/h value printed with 12 digits).
+//  3. The sample drive in a team's own DBC (test/data/can/team.dbc + team.map,
+//     Motorola IMU in g, extended-ID inverters, steering in deg), imported
+//     with `velest-import candump`: its features equal what velest-features
+//     builds from the team's log through the team's DBC within half a step
+//     of velest's DBC (the re-quantisation) for every signal.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
+#include <numbers>
+#include <sstream>
 
 #include "import_test_util.hpp"
+#include "velest/drivers/candump.hpp"
+#include "velest/drivers/codec.hpp"
+#include "velest/drivers/dbc_loader.hpp"
 #include "velest/nn/feature_file.hpp"
 
 namespace {
@@ -54,9 +65,11 @@ gnss_vx = { column = "gnss_vx", unit = "m/s" }
 gnss_vy = { column = "gnss_vy", unit = "m/s" }
 )";
 
-void features(const std::string& log, const std::string& truth, const std::string& out, int rate_hz) {
+void features(const std::string& log, const std::string& truth, const std::string& out, int rate_hz,
+              const std::string& config = "") {
   const std::string cmd = bin("tools/features/velest-features") + " --log " + log + " --truth " + truth + " --out " +
-                          out + " --rate-hz " + std::to_string(rate_hz) + " 2>/dev/null";
+                          out + " --rate-hz " + std::to_string(rate_hz) +
+                          (config.empty() ? std::string{} : " --config " + config) + " 2>/dev/null";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
 }
 
@@ -136,6 +149,87 @@ TEST(ImportRoundTrip, TeamLoggerLayoutAtHundredHertz) {
     }
   }
   EXPECT_GT(compared, 8U * 2000U);
+}
+
+TEST(ImportCandump, TeamDbcLogReencodedInVelestsDbc) {
+  Scratch dir{"candump"};
+  const auto car = vi::testing::reference_car();
+  const std::string sample = src("test/data/sim/sample");
+  // The team's log: the sample drive transcoded into the team's database.
+  velest::drivers::CanLayout team{};
+  velest::drivers::LayoutLoadError lerr{};
+  ASSERT_TRUE(velest::drivers::load_can_layout_files(src("test/data/can/team.dbc").c_str(),
+                                                     src("test/data/can/team.map").c_str(), team, lerr))
+      << lerr.text();
+  {
+    velest::drivers::CandumpReader in;
+    ASSERT_TRUE(in.open((sample + ".log").c_str()));
+    velest::drivers::CandumpWriter out;
+    ASSERT_TRUE(out.open(dir.path("team.log").c_str()));
+    velest::drivers::Decoder dec;
+    velest::drivers::Encoder enc{team};
+    velest::drivers::CandumpRecord rec{};
+    while (in.next(rec)) {
+      if (const auto r = dec.decode(rec.frame); r.ok()) {
+        if (const auto f = enc.encode(r.message); f.len != 0) {
+          out.write(rec.timestamp_ns, "can0", f);
+        }
+      }
+    }
+  }
+  // The team's velest configuration: the reference car with [can].dbc and [can].mapping set.
+  std::ifstream in{src("app/config/fs-car.toml")};
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string toml = ss.str();
+  const auto replace = [&toml](const std::string& from, const std::string& to) {
+    const auto p = toml.find(from);
+    ASSERT_NE(p, std::string::npos) << from;
+    toml.replace(p, from.size(), to);
+  };
+  replace("dbc = \"\"", "dbc = \"" + src("test/data/can/team.dbc") + "\"");
+  replace("mapping = \"\"", "mapping = \"" + src("test/data/can/team.map") + "\"");
+  replace("weights = \"../../nn/models/rnn1.vnn\"", "weights = \"\"");
+  const std::string config = dir.write("team-car.toml", toml);
+
+  const vi::CandumpImport c = vi::import_candump(dir.path("team.log"), config, 200.0, nullptr);
+  EXPECT_EQ(c.decode_errors, 0U);
+  EXPECT_EQ(c.drive.signals.size(), nn::kSignalCount);
+  EXPECT_EQ(c.drive.ref_sensors.size(), 2U);  // the team's optical sensor, no GNSS
+  vi::write_drive(c.drive, dir.path("imported"), "train", "", car);
+  features(dir.path("team.log"), sample + ".truth.csv", dir.path("team.vfeat"), 200, config);
+  features(dir.path("imported.log"), sample + ".truth.csv", dir.path("imp.vfeat"), 200);
+  const auto a = read(dir.path("team.vfeat"));
+  const auto b = read(dir.path("imp.vfeat"));
+  ASSERT_EQ(a.rows(), b.rows());
+  // Half a step of velest.dbc, in the features' units (wheel side: motor rpm and N m through the gear ratio).
+  const double rpm = std::numbers::pi / 30.0 / car.gear_ratio;
+  const std::vector<std::pair<const char*, double>> half{{"imu1_ax", 0.001},
+                                                         {"imu1_ay", 0.001},
+                                                         {"imu1_yaw_rate", 0.0001},
+                                                         {"imu2_ax", 0.0025},
+                                                         {"imu2_ay", 0.0025},
+                                                         {"imu2_yaw_rate", 0.00025},
+                                                         {"torque_fl", 0.005 * 14.0},
+                                                         {"torque_rr", 0.005 * 14.0},
+                                                         {"wheel_speed_fl", 0.5 * rpm},
+                                                         {"wheel_speed_rr", 0.5 * rpm},
+                                                         {"steering_angle", 0.00005}};
+  for (const auto& [col, tol] : half) {
+    const auto ca = a.column(col);
+    const auto cb = b.column(col);
+    ASSERT_TRUE(ca && cb) << col;
+    double worst = 0.0;
+    for (std::size_t r = 0; r < a.rows(); ++r) {
+      const float x = a.at(r, *ca);
+      const float y = b.at(r, *cb);
+      ASSERT_EQ(std::isnan(x), std::isnan(y)) << col << " row " << r;
+      if (!std::isnan(x)) {
+        worst = std::max(worst, std::fabs(static_cast<double>(x) - static_cast<double>(y)));
+      }
+    }
+    EXPECT_LE(worst, tol * (1.0 + 1e-4) + 1e-6) << col;
+  }
 }
 
 }  // namespace

@@ -8,11 +8,14 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <initializer_list>
 #include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
 
+#include "velest/app/app_config.hpp"
+#include "velest/app/can_layouts.hpp"
 #include "velest/drivers/can_layout.hpp"
 #include "velest/drivers/candump.hpp"
 #include "velest/drivers/codec.hpp"
@@ -46,6 +49,14 @@ std::string fixed(double v, int digits) {
   std::array<char, 64> b{};
   std::snprintf(b.data(), b.size(), "%.*f", digits, v);
   return b.data();
+}
+// Joins pieces (error messages; one allocation).
+std::string cat(std::initializer_list<std::string_view> parts) {
+  std::string out;
+  for (const std::string_view p : parts) {
+    out.append(p);
+  }
+  return out;
 }
 std::string num(double v) {
   std::array<char, 64> b{};
@@ -149,6 +160,63 @@ drivers::Message make_message(Group g, const std::array<double, kMaxFields>& v, 
   return std::monostate{};
 }
 
+struct Frame {
+  drivers::MessageKind kind;
+  std::uint8_t instance;
+};
+constexpr std::array<Frame, kGroupCount> kGroupFrames{{{drivers::MessageKind::kImu1, 0},
+                                                       {drivers::MessageKind::kImu2, 0},
+                                                       {drivers::MessageKind::kInverter, 0},
+                                                       {drivers::MessageKind::kInverter, 1},
+                                                       {drivers::MessageKind::kInverter, 2},
+                                                       {drivers::MessageKind::kInverter, 3},
+                                                       {drivers::MessageKind::kSteering, 0},
+                                                       {drivers::MessageKind::kOpticalVelocity, 0},
+                                                       {drivers::MessageKind::kGnssVelocity, 0}}};
+
+// Does `layout` carry the signal in `slot`?
+bool carries(const drivers::CanLayout& layout, Slot slot) {
+  const Frame fr = kGroupFrames[static_cast<std::size_t>(slot.group)];
+  const int row = layout.index_of(fr.kind, fr.instance);
+  return row >= 0 && layout.messages[static_cast<std::size_t>(row)].signals[slot.field].present;
+}
+
+// The first field of `msg` (of those `fields` marks) that velest's DBC cannot carry, and why.
+struct RangeProblem {
+  std::size_t field;
+  std::string why;
+};
+std::optional<RangeProblem> dbc_range_problem(const drivers::Message& msg,
+                                              const std::array<bool, drivers::kMaxSignals>& fields) {
+  drivers::SignalValues bus{};
+  drivers::MessageKind kind{};
+  std::uint8_t instance = 0;
+  drivers::values_of(msg, bus, kind, instance);
+  const drivers::CanLayout& layout = drivers::default_layout();
+  const int row = layout.index_of(kind, instance);
+  if (row < 0) {
+    return std::nullopt;
+  }
+  const drivers::MessageLayout& ml = layout.messages[static_cast<std::size_t>(row)];
+  for (std::size_t k = 0; k < drivers::kMaxSignals; ++k) {
+    if (!fields[k] || !ml.signals[k].present) {
+      continue;
+    }
+    const drivers::SignalLayout& sl = ml.signals[k];
+    const double lo = sl.physical(sl.raw_min) - 0.5 * std::fabs(sl.factor);
+    const double hi = sl.physical(sl.raw_max) + 0.5 * std::fabs(sl.factor);
+    if (!(bus[k] >= lo && bus[k] <= hi)) {
+      std::array<char, 160> b{};
+      std::snprintf(b.data(), b.size(),
+                    "%g (bus units) is outside the range of %s signal %zu in drivers/velest.dbc [%g, %g]", bus[k],
+                    std::string{drivers::name_view(ml.name)}.c_str(), k, sl.physical(sl.raw_min),
+                    sl.physical(sl.raw_max));
+      return RangeProblem{k, b.data()};
+    }
+  }
+  return std::nullopt;
+}
+
 // ------------------------------------------------------------------------------------------ mapping
 [[noreturn]] void fail_at(const std::string& origin, std::size_t line, const std::string& what) {
   throw ImportError(origin + ":" + std::to_string(line) + ": " + what);
@@ -193,7 +261,7 @@ ColumnMap parse_column(const std::string& table, const std::string& key, const t
       const std::string u = need_string(v, origin, where + ".unit");
       const auto unit = find_unit(u);
       if (!unit) {
-        fail_at(origin, line_of(v), where + ": unknown unit \"" + u + "\" (known: " + unit_names() + ")");
+        fail_at(origin, line_of(v), cat({where, ": unknown unit \"", u, "\" (known: ", unit_names(), ")"}));
       }
       c.unit = *unit;
       have_unit = true;
@@ -205,11 +273,11 @@ ColumnMap parse_column(const std::string& table, const std::string& key, const t
     } else if (kk == "at") {
       const std::string at = need_string(v, origin, where + ".at");
       if (at != "wheel" && at != "motor") {
-        fail_at(origin, line_of(v), where + ".at must be \"wheel\" or \"motor\", not \"" + at + "\"");
+        fail_at(origin, line_of(v), cat({where, ".at must be \"wheel\" or \"motor\", not \"", at, "\""}));
       }
       c.at_motor = at == "motor";
     } else {
-      fail_at(origin, line_of(v), where + ": unknown key \"" + kk + "\" (column, unit, scale, at)");
+      fail_at(origin, line_of(v), cat({where, ": unknown key \"", kk, "\" (column, unit, scale, at)"}));
     }
   }
   if (!have_column) {
@@ -273,7 +341,7 @@ Mapping parse_mapping(std::string_view text, const std::string& origin) {
           const std::string u = need_string(vv, origin, where);
           const auto unit = find_unit(u);
           if (!unit || unit->dimension != Dimension::kTime) {
-            fail_at(origin, line_of(vv), where + ": \"" + u + "\" is not a time unit (s, ms, us, ns, min)");
+            fail_at(origin, line_of(vv), cat({where, ": \"", u, "\" is not a time unit (s, ms, us, ns, min)"}));
           }
           m.time_unit = *unit;
         } else if (key == "rate_hz") {
@@ -292,7 +360,7 @@ Mapping parse_mapping(std::string_view text, const std::string& origin) {
         } else if (key == "empty_cells") {
           const std::string e = need_string(vv, origin, where);
           if (e != "error" && e != "no_sample") {
-            fail_at(origin, line_of(vv), where + " must be \"error\" or \"no_sample\", not \"" + e + "\"");
+            fail_at(origin, line_of(vv), cat({where, " must be \"error\" or \"no_sample\", not \"", e, "\""}));
           }
           m.empty_is_no_sample = e == "no_sample";
         } else {
@@ -336,8 +404,8 @@ Mapping parse_mapping(std::string_view text, const std::string& origin) {
       }
       if (c.at_motor && c.unit.dimension == Dimension::kSpeed) {
         fail_at(origin, c.line,
-                "[" + table + "]." + key + ": a speed (" + std::string{c.unit.name} +
-                    ") cannot be at the motor; give the motor speed as an angular rate (rpm)");
+                cat({"[", table, "].", key, ": a speed (", c.unit.name,
+                     ") cannot be at the motor; give the motor speed as an angular rate (rpm)"}));
       }
       for (const ColumnMap& other : m.columns) {
         if (other.column == c.column) {
@@ -654,8 +722,8 @@ ImportedDrive import_csv(const Mapping& m, const app::CarConfig& car, const std:
         const std::string& cell = cells[static_cast<std::size_t>(col)];
         const Cell k = parse_cell(cell, v);
         if (k == Cell::kBad) {
-          throw ImportError(where + "column \"" + c.column + "\" (" + c.key + "): \"" + cell +
-                            "\" is not a finite number");
+          throw ImportError(
+              cat({where, "column \"", c.column, "\" (", c.key, "): \"", cell, "\" is not a finite number"}));
         }
         if (k == Cell::kEmpty && !m.empty_is_no_sample) {
           throw ImportError(where + "column \"" + c.column + "\" (" + c.key +
@@ -701,25 +769,14 @@ ImportedDrive import_csv(const Mapping& m, const app::CarConfig& car, const std:
         g.last_line = line;
         // Encode with velest's DBC; a value the DBC cannot carry is an error, not a clamp.
         const drivers::Message msg = make_message(static_cast<Group>(gi), v, car);
-        drivers::SignalValues bus{};
-        drivers::MessageKind kind{};
-        std::uint8_t instance = 0;
-        drivers::values_of(msg, bus, kind, instance);
-        const drivers::CanLayout& layout = drivers::default_layout();
-        const int row_index = layout.index_of(kind, instance);
+        std::array<bool, drivers::kMaxSignals> fields{};
         for (std::size_t k = 0; k < kMaxFields; ++k) {
-          if (g.col[k] < 0 || row_index < 0) {
-            continue;
-          }
-          const drivers::SignalLayout& sl = layout.messages[static_cast<std::size_t>(row_index)].signals[k];
-          const double lo = sl.physical(sl.raw_min) - 0.5 * std::fabs(sl.factor);
-          const double hi = sl.physical(sl.raw_max) + 0.5 * std::fabs(sl.factor);
-          if (!(bus[k] >= lo && bus[k] <= hi)) {
-            throw ImportError(where + "column \"" + g.map[k]->column + "\" (" + g.map[k]->key + "): " + num(v[k]) +
-                              " in velest units (" + num(bus[k]) + " on the bus) is outside the range of " +
-                              std::string{kGroupNames[gi]} + " in drivers/velest.dbc [" + num(sl.physical(sl.raw_min)) +
-                              ", " + num(sl.physical(sl.raw_max)) + "]");
-          }
+          fields[k] = g.col[k] >= 0;
+        }
+        if (const auto bad = dbc_range_problem(msg, fields)) {
+          const ColumnMap& c = *g.map[bad->field];
+          throw ImportError(cat({where, "column \"", c.column, "\" (", c.key, ") = ", num(v[bad->field]),
+                                 " in velest units: ", bad->why}));
         }
         d.frames.push_back(TimedFrame{t_ns, encoder.encode(msg)});
         any_sample = true;
@@ -743,24 +800,119 @@ ImportedDrive import_csv(const Mapping& m, const app::CarConfig& car, const std:
   }
   std::stable_sort(d.frames.begin(), d.frames.end(),
                    [](const TimedFrame& a, const TimedFrame& b) { return a.t_ns < b.t_ns; });
+  for (RefSeries& r : refs) {
+    d.reference_t_ns.push_back(std::move(r.t_ns));
+    d.reference_v.push_back(std::move(r.v));
+  }
+  grid_reference(d);
+  return d;
+}
+
+void grid_reference(ImportedDrive& d) {
   // The reference on the grid t0 + k / rate (zero-order hold, NaN before the first sample).
-  const auto period_ns = static_cast<std::int64_t>(std::llround(1e9 / rate_hz));
+  const auto period_ns = static_cast<std::int64_t>(std::llround(1e9 / d.rate_hz));
   const auto rows = static_cast<std::size_t>((d.end_ns - d.t0_ns) / period_ns) + 1;
-  for (const RefSeries& r : refs) {
+  d.reference_grid.clear();
+  for (std::size_t i = 0; i < d.reference.size(); ++i) {
+    const auto& ts = d.reference_t_ns[i];
+    const auto& vs = d.reference_v[i];
     std::vector<double> col(rows, kNaN);
     std::size_t next = 0;
     for (std::size_t k = 0; k < rows; ++k) {
       const std::int64_t t = d.t0_ns + static_cast<std::int64_t>(k) * period_ns;
-      while (next < r.t_ns.size() && r.t_ns[next] <= t) {
+      while (next < ts.size() && ts[next] <= t) {
         ++next;
       }
       if (next > 0) {
-        col[k] = r.v[next - 1];
+        col[k] = vs[next - 1];
       }
     }
     d.reference_grid.push_back(std::move(col));
   }
-  return d;
+}
+
+// ------------------------------------------------------------------------------------------ candump, the car's DBC
+CandumpImport import_candump(const std::string& log, const std::string& config_path, double rate_hz,
+                             const ImportedDrive* reference) {
+  std::vector<std::string> errors;
+  const app::AppConfig config = app::load_app_config(config_path, errors);
+  app::CanLayouts layouts;
+  if (errors.empty()) {
+    errors = app::load_can_layouts(config.can, config.path, layouts);
+  }
+  if (!errors.empty()) {
+    std::string all;
+    for (const auto& e : errors) {
+      all.append(all.empty() ? "" : "\n").append(e);
+    }
+    throw ImportError(all);
+  }
+  CandumpImport out;
+  ImportedDrive& d = out.drive;
+  d.files = {log};
+  d.rate_hz = rate_hz;
+  for (const auto& info : nn::kSignals) {
+    if (carries(layouts.input, slot_of(info.signal))) {
+      d.signals.push_back(info.signal);
+    }
+  }
+  for (const RefSensor r : kRefSensors) {
+    if (carries(layouts.input, slot_of(r))) {
+      d.ref_sensors.push_back(r);
+    }
+  }
+  drivers::CandumpReader reader;
+  if (!reader.open(log.c_str())) {
+    throw ImportError(log + ": cannot open");
+  }
+  reader.report_to(stderr, log.c_str());
+  drivers::Decoder decoder{layouts.input};
+  drivers::Encoder encoder;
+  d.t0_ns = std::numeric_limits<std::int64_t>::max();
+  d.end_ns = std::numeric_limits<std::int64_t>::min();
+  drivers::CandumpRecord rec{};
+  while (reader.next(rec)) {
+    const drivers::DecodeResult r = decoder.decode(rec.frame);
+    if (!r.ok()) {
+      continue;  // counted by the decoder, dropped as velest drops it
+    }
+    const drivers::Message& msg = r.message;
+    const bool input =
+        std::holds_alternative<drivers::Imu1>(msg) || std::holds_alternative<drivers::Imu2>(msg) ||
+        std::holds_alternative<drivers::Inverter>(msg) || std::holds_alternative<drivers::Steering>(msg) ||
+        std::holds_alternative<drivers::OpticalVelocity>(msg) || std::holds_alternative<drivers::GnssVelocity>(msg);
+    if (!input) {
+      ++out.not_inputs;
+      continue;
+    }
+    std::array<bool, drivers::kMaxSignals> fields{};
+    const drivers::MessageLayout& ml =
+        layouts.input.messages[static_cast<std::size_t>(static_cast<unsigned char>(r.message_index))];
+    for (std::size_t k = 0; k < drivers::kMaxSignals; ++k) {
+      fields[k] = ml.signals[k].present;
+    }
+    if (const auto bad = dbc_range_problem(msg, fields)) {
+      throw ImportError(cat({log, ":", std::to_string(reader.line_number()), ": ",
+                             std::string{drivers::name_view(ml.name)}, ": ", bad->why}));
+    }
+    d.frames.push_back(TimedFrame{rec.timestamp_ns, encoder.encode(msg)});
+    d.t0_ns = std::min(d.t0_ns, rec.timestamp_ns / 1000 * 1000);
+    d.end_ns = std::max(d.end_ns, rec.timestamp_ns);
+  }
+  out.decode_errors = decoder.total_errors();
+  if (d.frames.empty()) {
+    throw ImportError(log + ": no sensor frame decodes with " + layouts.source);
+  }
+  std::stable_sort(d.frames.begin(), d.frames.end(),
+                   [](const TimedFrame& a, const TimedFrame& b) { return a.t_ns < b.t_ns; });
+  if (reference != nullptr) {
+    d.reference = reference->reference;
+    d.reference_t_ns = reference->reference_t_ns;
+    d.reference_v = reference->reference_v;
+    d.files.insert(d.files.end(), reference->files.begin(), reference->files.end());
+  }
+  grid_reference(d);
+  return out;
 }
 
 // ------------------------------------------------------------------------------------------ writing
@@ -779,7 +931,7 @@ void write_drive(const ImportedDrive& d, const std::string& out_base, const std:
   if (!log.close()) {
     throw ImportError(log_path + ": write error");
   }
-  const double t0_s = static_cast<double>(d.t0_ns / 1000) * 1e-6;
+  const double t0_s = static_cast<double>(d.t0_ns) * 1e-9;
   const std::string truth_path = out_base + ".truth.csv";
   std::FILE* t = std::fopen(truth_path.c_str(), "w");
   if (t == nullptr) {

@@ -76,14 +76,16 @@ struct TimedFrame {
 
 struct ImportedDrive {
   std::vector<std::string> files;
-  std::vector<TimedFrame> frames;                   ///< sorted by time, every frame in velest's DBC
-  std::int64_t t0_ns{0};                            ///< the first sample (microseconds, like candump)
-  std::int64_t end_ns{0};                           ///< the last sample
-  std::vector<nn::Signal> signals;                  ///< network signals the drive has
-  std::vector<RefSensor> ref_sensors;               ///< reference sensors it has
-  std::vector<nn::Output> reference;                ///< states with a reference column
-  double rate_hz{200.0};                            ///< grid of the reference file
-  std::vector<std::vector<double>> reference_grid;  ///< [reference.size()][rows], NaN before the first sample
+  std::vector<TimedFrame> frames;                         ///< sorted by time, every frame in velest's DBC
+  std::int64_t t0_ns{0};                                  ///< the first sample (microseconds, like candump)
+  std::int64_t end_ns{0};                                 ///< the last sample
+  std::vector<nn::Signal> signals;                        ///< network signals the drive has
+  std::vector<RefSensor> ref_sensors;                     ///< reference sensors it has
+  std::vector<nn::Output> reference;                      ///< states with a reference column
+  double rate_hz{200.0};                                  ///< grid of the reference file
+  std::vector<std::vector<std::int64_t>> reference_t_ns;  ///< [reference.size()]: the samples' times
+  std::vector<std::vector<double>> reference_v;           ///< [reference.size()]: their SI values
+  std::vector<std::vector<double>> reference_grid;        ///< [reference.size()][rows], NaN before the first sample
   std::size_t csv_rows{0};
 };
 
@@ -93,6 +95,22 @@ struct ImportedDrive {
 /// The reference columns are resampled onto t0 + k / rate_hz by zero-order hold.
 [[nodiscard]] ImportedDrive import_csv(const Mapping& m, const app::CarConfig& car,
                                        const std::vector<std::string>& files, double rate_hz);
+
+/// (Re)computes reference_grid from the samples on t0_ns + k / rate_hz up to end_ns.
+void grid_reference(ImportedDrive& d);
+
+/// A candump log in the car's own DBC ([can].dbc + [can].mapping of the
+/// velest configuration `config_path`, exactly as `velest` decodes it) ->
+/// the same frames in velest's DBC (frames that fail to decode are dropped, as
+/// velest drops them, and counted). `reference` (optional, a CSV import whose
+/// mapping has only [reference] columns) supplies the reference states.
+struct CandumpImport {
+  ImportedDrive drive;
+  std::uint64_t decode_errors{0};
+  std::uint64_t not_inputs{0};  ///< frames the layout does not map to a sensor
+};
+[[nodiscard]] CandumpImport import_candump(const std::string& log, const std::string& config_path, double rate_hz,
+                                           const ImportedDrive* reference);
 
 /// Writes <out_base>.log, <out_base>.truth.csv (the reference columns) and <out_base>.meta.toml.
 void write_drive(const ImportedDrive& d, const std::string& out_base, const std::string& split,

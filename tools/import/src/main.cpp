@@ -2,16 +2,21 @@
 //
 //   velest-import csv --mapping team.toml --out DIR/NAME [--car car.toml] [--rate-hz 200] [--split train]
 //                     drive.csv [more.csv ...]
+//   velest-import candump --config team-car.toml --out DIR/NAME [--rate-hz 200] [--split train]
+//                     [--reference-mapping ref.toml --reference ref.csv ...] drive.log
 //   velest-import export --mapping team.toml --log drive.log [--truth drive.truth.csv] --out drive.csv
 //                     [--car car.toml] [--rate-hz 100 | --per-frame]
 //
 // `csv` writes DIR/NAME.log (candump, velest's DBC), DIR/NAME.truth.csv (the
 // reference columns on the grid) and DIR/NAME.meta.toml; velest-features,
 // velest_eval.py and `velest replay` then read the drive like a simulated one.
+// `candump` re-encodes a log in the car's own DBC ([can].dbc + [can].mapping
+// of the configuration, decoded exactly as velest decodes it) into velest's.
 // `export` is the inverse (the worked example's stand-in for a team logger).
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -26,6 +31,8 @@ namespace {
                "velest-import: %s\n"
                "usage: velest-import csv --mapping <team.toml> --out <dir/name> [--car <car.toml>] [--rate-hz <Hz>]\n"
                "                         [--split <train|validation|test>] <drive.csv> [<more.csv> ...]\n"
+               "       velest-import candump --config <team-car.toml> --out <dir/name> [--rate-hz <Hz>] [--split <s>]\n"
+               "                         [--reference-mapping <ref.toml> --reference <ref.csv> ...] <drive.log>\n"
                "       velest-import export --mapping <team.toml> --log <drive.log> [--truth <drive.truth.csv>]\n"
                "                         --out <drive.csv> [--car <car.toml>] [--rate-hz <Hz> | --per-frame]\n",
                why.c_str());
@@ -50,11 +57,13 @@ int run(int argc, char** argv) {
     usage("a command is required (csv or export)");
   }
   const std::string cmd = argv[1];
-  if (cmd != "csv" && cmd != "export") {
+  if (cmd != "csv" && cmd != "export" && cmd != "candump") {
     usage("unknown command " + cmd);
   }
   std::string mapping, out, car_path = velest::app::default_car_file(), split, log, truth;
-  double rate_hz = cmd == "csv" ? 200.0 : 100.0;
+  double rate_hz = cmd == "export" ? 100.0 : 200.0;
+  std::string ref_mapping;
+  std::vector<std::string> ref_files;
   bool per_frame = false;
   std::vector<std::string> files;
   for (int i = 2; i < argc; ++i) {
@@ -73,7 +82,11 @@ int run(int argc, char** argv) {
       car_path = value();
     } else if (a == "--rate-hz") {
       rate_hz = std::atof(value().c_str());
-    } else if (a == "--split" && cmd == "csv") {
+    } else if (a == "--reference-mapping" && cmd == "candump") {
+      ref_mapping = value();
+    } else if (a == "--reference" && cmd == "candump") {
+      ref_files.push_back(value());
+    } else if (a == "--split" && cmd != "export") {
       split = value();
     } else if (a == "--log" && cmd == "export") {
       log = value();
@@ -83,19 +96,41 @@ int run(int argc, char** argv) {
       per_frame = true;
     } else if (!a.empty() && a[0] == '-') {
       usage("unknown argument " + a);
-    } else if (cmd == "csv") {
+    } else if (cmd != "export") {
       files.push_back(a);
     } else {
       usage("unexpected argument " + a);
     }
   }
-  if (mapping.empty() || out.empty()) {
+  if (out.empty() || (mapping.empty() && cmd != "candump")) {
     usage("--mapping and --out are required");
   }
   if (!(rate_hz >= 1.0 && rate_hz <= 10000.0)) {
     usage("--rate-hz must be in [1, 10000]");
   }
   const velest::app::CarConfig car = load_car(car_path);
+  if (cmd == "candump") {
+    if (files.size() != 1) {
+      usage("candump imports one log");
+    }
+    if (ref_mapping.empty() != ref_files.empty()) {
+      usage("--reference-mapping and --reference go together");
+    }
+    std::optional<velest::import::ImportedDrive> ref;
+    if (!ref_files.empty()) {
+      ref = velest::import::import_csv(velest::import::read_mapping(ref_mapping), car, ref_files, rate_hz);
+    }
+    const auto c = velest::import::import_candump(files.front(), car_path, rate_hz, ref ? &*ref : nullptr);
+    velest::import::write_drive(c.drive, out, split, ref_mapping, car);
+    std::fprintf(stderr,
+                 "velest-import: %s.log: %zu frames re-encoded in velest's DBC (%llu decode errors, %llu frames not "
+                 "velest inputs), %.3f s; %zu signals, %zu reference sensors, %zu reference columns\n",
+                 out.c_str(), c.drive.frames.size(), static_cast<unsigned long long>(c.decode_errors),
+                 static_cast<unsigned long long>(c.not_inputs),
+                 static_cast<double>(c.drive.end_ns - c.drive.t0_ns) * 1e-9, c.drive.signals.size(),
+                 c.drive.ref_sensors.size(), c.drive.reference.size());
+    return 0;
+  }
   const velest::import::Mapping m = velest::import::read_mapping(mapping);
   if (cmd == "export") {
     if (log.empty()) {
