@@ -19,3 +19,13 @@ if command -v valgrind >/dev/null; then
       --benchmark_min_time=0.01 2>&1 | grep -E 'Collected|refs' || true
   done
 fi
+# Whole-cycle instructions of velest run's loop thread (app/bench/bench_cycle.cpp).
+cycle="$build/app/bench_cycle"
+if command -v valgrind >/dev/null && [ -x "$cycle" ]; then
+  n=5000
+  for which in mkf float fixed; do
+    ir=$(valgrind --tool=callgrind --callgrind-out-file=/dev/null --toggle-collect='*count_cycles*' \
+      "$cycle" --count-cycles=$which $n 2>&1 | sed -n 's/.*Collected : //p')
+    echo "cycle ($which): $((ir / n)) instructions per 5 ms cycle (callgrind, $n cycles of the sample drive)"
+  done
+fi
