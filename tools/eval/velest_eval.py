@@ -64,6 +64,17 @@ def read_table(path):
     return cols, comments
 
 
+def comments_of(path):
+    """The leading '#' comment lines of a CSV (without reading the rest)."""
+    out = []
+    with open(path) as f:
+        for line in f:
+            if not line.startswith("#"):
+                break
+            out.append(line[1:].strip())
+    return out
+
+
 def write_table(path, cols, order, comments=()):
     with open(path, "w") as f:
         for c in comments:
@@ -324,7 +335,10 @@ def cmd_table(args, drives, extra):
              "Drives (%d, split `%s`): %s" % (len(drives), args.split, ", ".join(n for n, _, _ in drives)), "",
              "RMSE and %% error (100 RMSE / max|comparison|), first %.1f s of each drive excluded." % args.warmup_s, ""]
     csv_rows = [["against", "estimator", "state", "unit", "rmse", "pct_error"]]
-    for against, title in (("truth", "against ground truth"), ("target", "against the reference target")):
+    imported = all(any(c.startswith("velest-import reference") for c in comments_of(t)) for _, _, t in drives)
+    truth_title = ("against the imported reference (the reference columns of the team's logs, <drive>.truth.csv)"
+                   if imported else "against ground truth")
+    for against, title in (("truth", truth_title), ("target", "against the reference target")):
         tab = metric_table(data, [e for e in estimators if e != "target"], against, args.warmup_s)
         shown = [e for e in estimators if tab.get(e)]
         if not shown:
@@ -339,7 +353,8 @@ def cmd_table(args, drives, extra):
                 cells += ["%.3f" % v[0], "%.2f" % v[1]] if v else ["", ""]
                 if v:
                     csv_rows.append([against, e, label, unit, "%.5f" % v[0], "%.3f" % v[1]])
-            lines.append("| %s (%s) | " % (label, unit) + " | ".join(cells) + " |")
+            if any(cells):  # a state no reference covers (an imported drive's) is left out
+                lines.append("| %s (%s) | " % (label, unit) + " | ".join(cells) + " |")
         lines.append("")
     if baselines:
         lines += ["Non-learned baselines (an empty cell: the baseline does not estimate that state):", ""]

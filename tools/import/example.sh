@@ -3,7 +3,7 @@
 # layout, imported into velest's dataset format, trained on, evaluated beside
 # non-learned baselines, and deployed in `velest replay`.
 #   tools/import/example.sh [build-dir] [out-dir] [epochs]
-# 1. seven simulated drives stand in for the team's car (velest-sim drive);
+# 1. ten simulated drives (10 min 24 s of driving) stand in for the team's car (velest-sim drive);
 # 2. `velest-import export` plays the team's logger: one ';'-separated CSV per
 #    drive at 100 Hz, its own column names and units (ms, g, deg/s, km/h, deg),
 #    one IMU, no torques, a reference sensor giving vx and vy (tools/import/example/team-logger.toml);
@@ -18,7 +18,7 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 build=${1:-build/release}
 out=${2:-build/import-example}
-epochs=${3:-30}
+epochs=${3:-300}
 py=/usr/bin/python3
 ex=tools/import/example
 export OPENBLAS_NUM_THREADS=1 MALLOC_MMAP_THRESHOLD_=4294967296 MALLOC_TRIM_THRESHOLD_=4294967296
@@ -34,6 +34,9 @@ sim="$build/tools/sim/velest-sim"
 "$sim" drive --out "$out/sim/ex_autox_wet" --track autocross --track-seed 13 --surface wet --duration 60 --seed 103 >/dev/null
 "$sim" drive --out "$out/sim/ex_skidpad" --track skidpad --surface flat --duration 60 --seed 104 >/dev/null
 "$sim" drive --out "$out/sim/ex_accel" --track acceleration --surface flat --seed 105 >/dev/null
+"$sim" drive --out "$out/sim/ex_autox_flat2" --track autocross --track-seed 16 --surface flat --duration 90 --seed 108 >/dev/null
+"$sim" drive --out "$out/sim/ex_autox_gravel2" --track autocross --track-seed 17 --surface gravel --duration 60 --aggression 1.15 --seed 109 >/dev/null
+"$sim" drive --out "$out/sim/ex_skidpad_wet" --track skidpad --surface wet --duration 60 --seed 110 >/dev/null
 "$sim" drive --out "$out/sim/ex_autox_bumpy" --track autocross --track-seed 14 --surface bumpy --duration 70 --aggression 1.1 --seed 106 >/dev/null
 "$sim" drive --out "$out/sim/ex_autox_test" --track autocross --track-seed 15 --surface flat --duration 90 --aggression 1.15 --seed 107 >/dev/null
 
@@ -59,7 +62,7 @@ step "5/7 training (at most $epochs epochs)"
 nice -n 10 "$py" tools/train/train.py --data "$out/features/train_*.vfeat" --val "$out/features/validation_*.vfeat" \
   --features imu1_ax,imu1_ay,imu1_yaw_rate,wheel_speed_fl,wheel_speed_fr,wheel_speed_rl,wheel_speed_rr,steering_angle \
   --outputs vx,vy --target truth --arch rnn1 --window 250 --warmup 100 --stride 50 \
-  --epochs "$epochs" --patience 10 --seed 1 --out "$out/model" --quiet | tail -n 4
+  --epochs "$epochs" --patience 25 --seed 1 --out "$out/model" --quiet | tail -n 4
 "$build/tools/train/velest-nn" info "$out/model/model.vnn"
 
 step "6/7 velest replay with the model"
@@ -80,5 +83,6 @@ step "7/7 evaluation"
   --estimator team_rnn=team_rnn >/dev/null
 "$py" tools/eval/velest_eval.py plots --dataset "$out/drives" --split test --out "$out/eval" \
   --estimator team_rnn=team_rnn >/dev/null
-sed -n '/^## against ground truth/,/^## MKF/p' "$out/eval/table.md" | sed '$d'
+sed -n '/^## against/,/^## MKF/p' "$out/eval/table.md" | sed '$d'
 step "done: table in $out/eval/table.md, plots in $out/eval/plots, model $out/model/model.vnn"
+grep -q '^| vy (m/s) |' "$out/eval/table.md" || { echo "example: no vy row in $out/eval/table.md" >&2; exit 1; }

@@ -77,6 +77,18 @@ def parse_entry(entry, path):
     return name, start, end
 
 
+STATE_COLUMNS = ("vx_m_s", "vy_m_s", "yaw_rate_rad_s", "ax_m_s2", "ay_m_s2")
+
+
+def has_states(truth_path):
+    """Does a <drive>.truth.csv have any state column (its header row after the '#' lines)?"""
+    with open(truth_path) as f:
+        for line in f:
+            if not line.startswith("#"):
+                return any(c.strip() in STATE_COLUMNS for c in line.split(","))
+    return False
+
+
 def drive_signals(meta_path):
     """Signals a drive has: the meta's `signals` list (imported drives), else all (simulated drives)."""
     if not os.path.exists(meta_path):
@@ -117,8 +129,12 @@ def main(argv=None):
                     fail("%s: drive %s: no %s" % (a.config, name, base + ext))
             if name not in made:
                 dst = os.path.join(cache, name + ".vfeat")
-                cmd = [a.features_tool, "--log", base + ".log", "--truth", base + ".truth.csv", "--out", dst,
-                       "--rate-hz", "%g" % rate]
+                cmd = [a.features_tool, "--log", base + ".log", "--out", dst, "--rate-hz", "%g" % rate]
+                if has_states(base + ".truth.csv"):  # an import without [reference] columns has only t_s
+                    cmd += ["--truth", base + ".truth.csv"]
+                elif target == "reference":
+                    fail("%s: drive %s has no reference columns (%s.truth.csv): target = \"reference\" needs them"
+                         % (a.config, name, base))
                 if target == "pipeline":
                     cmd += ["--target", os.path.join(a.drives, cfg.get("targets_dir", "eval"), name + ".target.csv")]
                 if a.car:
