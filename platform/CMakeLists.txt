@@ -8,7 +8,8 @@ velest_module(platform STATIC
   src/telemetry.cpp
   src/signals.cpp
   src/rt_setup.cpp
-  src/sd_notify.cpp)
+  src/sd_notify.cpp
+  src/latency_histfile.cpp)
 find_package(Threads REQUIRED)
 target_link_libraries(velest_platform PUBLIC Threads::Threads)
 

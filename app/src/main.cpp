@@ -31,6 +31,9 @@ void usage(std::FILE* to) {
                "  --weights <file.vnn>  network weights (overrides [gru].weights; \"\" for none)\n"
                "  --output mkf|gru|gru_with_mkf_fallback   which estimate is sent (overrides [estimator].output)\n"
                "  --precision float|fixed  the network's arithmetic (overrides [gru].precision)\n"
+               "  --rt-priority <1..99> SCHED_FIFO/RR priority of the loop (overrides [realtime].priority)\n"
+               "  --histfile <path>     run, replay --realtime: the loop's wake-up latency on exit, 1 us bins,\n"
+               "                        in cyclictest's --histfile format (tools/bench/loop-latency-vs-cyclictest.sh)\n"
                "  --quiet               no start-up and summary lines\n");
 }
 
@@ -70,6 +73,17 @@ bool common_option(const std::string& a, int& i, int argc, char** argv, velest::
         bad = true;
       }
     }
+  } else if (a == "--rt-priority") {
+    if (auto v = value()) {
+      char* end = nullptr;
+      const long prio = std::strtol(v->c_str(), &end, 10);
+      if (end == nullptr || *end != '\0' || prio < 1 || prio > 99) {
+        std::fprintf(stderr, "velest: --rt-priority %s: expected 1..99\n", v->c_str());
+        bad = true;
+      } else {
+        s.rt_priority = static_cast<int>(prio);
+      }
+    }
   } else if (a == "--quiet") {
     quiet = true;
   } else {
@@ -86,8 +100,8 @@ int replay(int argc, char** argv) {
     if (common_option(a, i, argc, argv, o.startup, o.quiet, bad)) {
       continue;
     }
-    if ((a == "--out" || a == "--frames" || a == "--iface") && i + 1 < argc) {
-      (a == "--out" ? o.out : a == "--frames" ? o.frames : o.iface) = argv[++i];
+    if ((a == "--out" || a == "--frames" || a == "--iface" || a == "--histfile") && i + 1 < argc) {
+      (a == "--out" ? o.out : a == "--frames" ? o.frames : a == "--iface" ? o.iface : o.histfile) = argv[++i];
     } else if (a == "--t0" && i + 1 < argc) {
       char* end = nullptr;
       const double t0 = std::strtod(argv[++i], &end);
@@ -104,6 +118,10 @@ int replay(int argc, char** argv) {
       std::fprintf(stderr, "velest replay: unexpected argument '%s'\n", a.c_str());
       bad = true;
     }
+  }
+  if (!bad && !o.histfile.empty() && !o.realtime) {
+    std::fprintf(stderr, "velest replay: --histfile needs --realtime (wake-up latency of a paced loop)\n");
+    bad = true;
   }
   if (!bad && o.log.empty()) {
     std::fprintf(stderr, "velest replay: which log? (velest replay <drive.log>)\n");
@@ -126,6 +144,8 @@ int run(int argc, char** argv) {
     }
     if (a == "--can" && i + 1 < argc) {
       o.can = argv[++i];
+    } else if (a == "--histfile" && i + 1 < argc) {
+      o.histfile = argv[++i];
     } else if (a == "--cycles" && i + 1 < argc) {
       o.max_cycles = std::strtoull(argv[++i], nullptr, 10);
     } else {

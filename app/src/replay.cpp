@@ -7,12 +7,15 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <optional>
 
 #include "velest/app/pipeline.hpp"
 #include "velest/drivers/candump.hpp"
 #include "velest/platform/clock.hpp"
+#include "velest/platform/latency_histfile.hpp"
 #include "velest/platform/loop.hpp"
 #include "velest/platform/periodic.hpp"
+#include "velest/platform/rt_setup.hpp"
 #include "velest/platform/signals.hpp"
 #include "velest/platform/telemetry.hpp"
 
@@ -84,13 +87,17 @@ class CsvSink {
 template <class Clock>
 platform::LoopExit replay_loop(Clock& clock, TimeNs grid0_log, TimeNs offset, drivers::CandumpCursor& log,
                                Pipeline& pipe, CsvSink& csv, drivers::CandumpWriter* frames,
-                               const std::string& out_iface, platform::TimingTelemetry& telemetry) {
+                               const std::string& out_iface, platform::TimingTelemetry& telemetry,
+                               platform::LatencyHistfile* hist) {
   platform::PeriodicConfig pc;
   pc.period = platform::Period::from_ns(estimation::kGridPeriodNs);
   platform::PeriodicTimer<Clock> timer{clock, pc};
   timer.start_at(grid0_log + offset);
   std::array<drivers::CanFrame, kMaxCycleFrames> out{};
   auto body = [&](const platform::Tick& tick) noexcept -> bool {
+    if (hist != nullptr) {
+      hist->record(tick);
+    }
     const TimeNs t = tick.deadline_ns - offset;
     log.feed_until(t, [&pipe](const drivers::CandumpRecord& r) noexcept { pipe.on_frame(r.frame, r.timestamp_ns); });
     pipe.diagnostics().timing = telemetry.summary();
@@ -152,12 +159,26 @@ int replay_command(const ReplayOptions& o) {
 
   platform::TimingTelemetry telemetry{p};
   platform::MonotonicClock mono;
+  std::optional<platform::LatencyHistfile> hist;
   if (o.realtime) {
+    if (!o.histfile.empty()) {
+      hist.emplace(platform::LatencyHistfile::kDefaultRangeUs);
+    }
+    // Paced like the bus, so set up like the car ([realtime]).
+    const platform::RtReport rt = platform::setup_realtime(s.config.realtime);
+    if (!o.quiet || rt.degraded()) {
+      std::fprintf(stderr, "%s", rt.to_string().c_str());
+    }
+    if (!rt.ok()) {
+      std::fprintf(stderr, "velest: [realtime].strict is set and the system denied real-time operation\n");
+      return 1;
+    }
     const TimeNs offset = mono.now_ns() + p - grid0;
-    replay_loop(mono, grid0, offset, cursor, *pipe, csv, o.frames.empty() ? nullptr : &frames, o.iface, telemetry);
+    replay_loop(mono, grid0, offset, cursor, *pipe, csv, o.frames.empty() ? nullptr : &frames, o.iface, telemetry,
+                hist ? &*hist : nullptr);
   } else {
     platform::SimulatedClock sim{grid0 - p};
-    replay_loop(sim, grid0, 0, cursor, *pipe, csv, o.frames.empty() ? nullptr : &frames, o.iface, telemetry);
+    replay_loop(sim, grid0, 0, cursor, *pipe, csv, o.frames.empty() ? nullptr : &frames, o.iface, telemetry, nullptr);
   }
   const bool csv_ok = csv.close();
   const bool frames_ok = o.frames.empty() || frames.close();
@@ -171,11 +192,15 @@ int replay_command(const ReplayOptions& o) {
                  " GRU steps %" PRIu64 ", fallbacks to MKF %" PRIu64 "\n",
                  o.log.c_str(), log.records(), pipe->cycles(), static_cast<double>(pipe->cycles()) * 0.005,
                  dec.total_errors(), log.malformed(), c.gru_steps, c.fallback_to_mkf);
-    if (o.realtime) {
-      platform::TimingSnapshot snap;
-      if (telemetry.snapshot(snap)) {
-        std::fprintf(stderr, "%s", platform::format_timing_report(snap).c_str());
-      }
+  }
+  platform::TimingSnapshot snap;
+  if (o.realtime && telemetry.snapshot(snap)) {
+    if (!o.quiet) {
+      std::fprintf(stderr, "%s", platform::format_timing_report(snap).c_str());
+    }
+    if (hist && !hist->write(o.histfile.c_str(), snap.wake_latency)) {
+      std::fprintf(stderr, "velest: %s: cannot write the histogram\n", o.histfile.c_str());
+      return 1;
     }
   }
   if (!csv_ok || !frames_ok) {

@@ -15,6 +15,7 @@ struct ReplayOptions {
   std::string iface{"can0"};
   std::optional<std::int64_t> t0_ns;  ///< first grid instant (log time); default: after the first frame
   bool realtime{false};
+  std::string histfile;  ///< with realtime: wake-up latency histogram (cyclictest format) on exit
   bool quiet{false};
 };
 

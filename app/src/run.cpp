@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <ctime>
 #include <memory>
+#include <optional>
 
 #include "velest/app/pipeline.hpp"
 #include "velest/app/ring_feed.hpp"
@@ -18,6 +19,7 @@
 #include "velest/drivers/socketcan.hpp"
 #include "velest/drivers/spsc_ring.hpp"
 #include "velest/platform/clock.hpp"
+#include "velest/platform/latency_histfile.hpp"
 #include "velest/platform/loop.hpp"
 #include "velest/platform/periodic.hpp"
 #include "velest/platform/rt_setup.hpp"
@@ -98,6 +100,10 @@ int run_command(const RunOptions& o) {
   pc.period = platform::Period::from_ns(estimation::kGridPeriodNs);
   platform::PeriodicTimer<platform::MonotonicClock> timer{clock, pc};
   platform::TimingTelemetry telemetry{estimation::kGridPeriodNs};
+  std::optional<platform::LatencyHistfile> histfile;  // allocated here, before the loop
+  if (!o.histfile.empty()) {
+    histfile.emplace(platform::LatencyHistfile::kDefaultRangeUs);
+  }
   platform::SystemdNotifier notifier = platform::SystemdNotifier::from_environment();
   const TimeNs offset = realtime_minus_monotonic();
   const drivers::LoopState state = rt.degraded() ? drivers::LoopState::kDegraded : drivers::LoopState::kRunning;
@@ -106,6 +112,9 @@ int run_command(const RunOptions& o) {
 
   RingFeed feed{ring};
   auto body = [&](const platform::Tick& tick) noexcept -> bool {
+    if (histfile) {
+      histfile->record(tick);
+    }
     const TimeNs t = tick.deadline_ns + offset;
     (void)feed.feed_until(t, *pipe);
     const drivers::RxCounters c = rx.counters();
@@ -157,6 +166,10 @@ int run_command(const RunOptions& o) {
   platform::TimingSnapshot snap;
   if (telemetry.snapshot(snap)) {
     std::fprintf(stderr, "%s", platform::format_timing_report(snap).c_str());
+    if (histfile && !histfile->write(o.histfile.c_str(), snap.wake_latency)) {
+      std::fprintf(stderr, "velest: %s: cannot write the histogram\n", o.histfile.c_str());
+      return 1;
+    }
   }
   return 0;
 }

@@ -64,6 +64,9 @@ std::vector<std::string> start_up(const StartupOptions& opts, Startup& out, GruM
   if (opts.policy) {
     out.config.estimator.policy = *opts.policy;
   }
+  if (opts.rt_priority) {
+    out.config.realtime.priority = *opts.rt_priority;
+  }
   model = std::monostate{};
   if (out.config.gru.weights.empty()) {
     out.gru_status = "no network configured: the MKF runs alone";

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "velest/platform/clock.hpp"
+#include "velest/platform/latency_histfile.hpp"
 #include "velest/platform/loop.hpp"
 #include "velest/platform/periodic.hpp"
 #include "velest/platform/rt_setup.hpp"
@@ -39,7 +40,7 @@ struct Options {
   double seconds = 10.0;
   std::uint64_t loops = 0;
   int cpu = -1;
-  std::size_t histogram_us = 100'000;
+  std::size_t histogram_us = velest::platform::LatencyHistfile::kDefaultRangeUs;
   std::string histfile;
   std::int64_t work_us = 0;
   bool mlock = true;
@@ -125,8 +126,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   // Everything the loop touches is allocated before the RT set-up.
-  std::vector<std::uint32_t> hist(o.histogram_us, 0);
-  std::uint64_t overflows = 0;
+  vp::LatencyHistfile hist{static_cast<std::size_t>(o.histogram_us)};
   vp::MonotonicClock clock;
   const vp::PeriodicConfig config{vp::Period::from_ns(o.interval_us * 1000), 0};
   vp::PeriodicTimer timer{clock, config};
@@ -152,14 +152,7 @@ int main(int argc, char** argv) {
     exit = vp::run_periodic(
         timer, vp::process_stop_flag(), telemetry,
         [&](const vp::Tick& t) noexcept {
-          if (!t.late) {
-            const std::int64_t us = t.latency_ns / 1000;
-            if (us >= 0 && us < static_cast<std::int64_t>(hist.size())) {
-              ++hist[static_cast<std::size_t>(us)];
-            } else {
-              ++overflows;
-            }
-          }
+          hist.record(t);
           while (work_ns > 0 && clock.now_ns() - t.wake_ns < work_ns) {
             // busy compute stand-in; bounded by work_ns
           }
@@ -183,25 +176,9 @@ int main(int argc, char** argv) {
   if (exit == vp::LoopExit::kStopRequested) {
     std::printf("stopped by signal %d after %" PRIu64 " cycles\n", vp::process_stop_flag().reason(), snap.cycles);
   }
-  if (!o.histfile.empty()) {
-    FILE* f = std::fopen(o.histfile.c_str(), "w");
-    if (f == nullptr) {
-      std::fprintf(stderr, "velest-loop-latency: cannot write %s: %s\n", o.histfile.c_str(), std::strerror(errno));
-      return 1;
-    }
-    // cyclictest's --histfile layout.
-    std::fprintf(f, "# Histogram\n");
-    std::uint64_t total = overflows;
-    for (std::size_t i = 0; i < hist.size(); ++i) {
-      std::fprintf(f, "%06zu %06" PRIu32 "\n", i, hist[i]);
-      total += hist[i];
-    }
-    std::fprintf(f, "# Total: %09" PRIu64 "\n# Min Latencies: %05lld\n# Avg Latencies: %05lld\n", total,
-                 static_cast<long long>(snap.wake_latency.min() / 1000),
-                 static_cast<long long>(snap.wake_latency.mean() / 1000.0));
-    std::fprintf(f, "# Max Latencies: %05lld\n# Histogram Overflows: %05" PRIu64 "\n",
-                 static_cast<long long>(snap.wake_latency.max() / 1000), overflows);
-    std::fclose(f);
+  if (!o.histfile.empty() && !hist.write(o.histfile.c_str(), snap.wake_latency)) {
+    std::fprintf(stderr, "velest-loop-latency: cannot write %s: %s\n", o.histfile.c_str(), std::strerror(errno));
+    return 1;
   }
   return 0;
 }

@@ -2,13 +2,18 @@
 # Wake-up latency of velest's periodic loop against cyclictest (rt-tests), in
 # the same run, as ratios of their p50 and p99.
 #
-#   tools/bench/loop-latency-vs-cyclictest.sh [--build DIR] [--seconds 10] [--rounds 3]
-#       [--prio 80] [--interval-us 5000] [--cpu N] [--load N] [--out DIR]
+#   tools/bench/loop-latency-vs-cyclictest.sh [--program velest|loop] [--build DIR] [--seconds 10]
+#       [--rounds 3] [--prio 80] [--interval-us 5000] [--cpu N] [--load N] [--out DIR]
 #
 # Each round runs `cyclictest -m -p PRIO -i INTERVAL -D SECONDS -q -h ...` and
-# `velest-loop-latency` (setup_realtime + PeriodicTimer<MonotonicClock> +
-# run_periodic, the loop that `velest run` uses) with the same priority,
-# interval, duration and affinity, one after the other; the order alternates
+# velest's loop with the same priority, interval, duration and affinity, one
+# after the other. --program velest (the default) is velest itself: `velest
+# replay --realtime` of the sample drive, i.e. velest run's set-up, timer and
+# whole cycle (ZOH, MKF, GRU, encoding) without the CAN socket, for the
+# drive's 25 s (so --seconds, --interval-us and --cpu do not apply to it; the
+# cyclictest rounds then last 25 s too). --program loop is velest-loop-latency
+# (setup_realtime + PeriodicTimer<MonotonicClock> + run_periodic with no work,
+# for any interval and duration). The order alternates
 # between rounds so that a drift of the machine's noise does not favour
 # either. Both write 1 us-bin histograms in cyclictest's --histfile format and
 # both truncate latencies to whole microseconds; the percentiles of both
@@ -19,6 +24,7 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 
 build=build/release
+program=velest
 seconds=10
 rounds=3
 prio=80
@@ -31,6 +37,7 @@ hist_us=100000
 while [ $# -gt 0 ]; do
   case $1 in
     --build) build=$2; shift 2 ;;
+    --program) program=$2; shift 2 ;;
     --seconds) seconds=$2; shift 2 ;;
     --rounds) rounds=$2; shift 2 ;;
     --prio) prio=$2; shift 2 ;;
@@ -38,13 +45,22 @@ while [ $# -gt 0 ]; do
     --cpu) cpu=$2; shift 2 ;;
     --load) load=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
-    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
+    -h|--help) sed -n "2,24p" "$0"; exit 0 ;;
     *) echo "loop-latency: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
 
-ours=$build/platform/bench/velest-loop-latency
-[ -x "$ours" ] || { echo "loop-latency: $ours not built (cmake --build $build --target velest-loop-latency)" >&2; exit 1; }
+drive=test/data/sim/sample.log
+case $program in
+  loop) ours=$build/platform/bench/velest-loop-latency ;;
+  velest)
+    ours=$build/app/velest
+    [ -z "$cpu" ] || { echo "loop-latency: --cpu applies to --program loop only (velest: [realtime].cpus)" >&2; exit 2; }
+    [ "$interval" = 5000 ] || { echo "loop-latency: velest runs at 5000 us" >&2; exit 2; }
+    seconds=$(awk -F'[() ]' 'NR==1{a=$2} {b=$2} END{printf "%d", b-a+0.5}' "$drive") ;;
+  *) echo "loop-latency: --program velest|loop" >&2; exit 2 ;;
+esac
+[ -x "$ours" ] || { echo "loop-latency: $ours not built (cmake --build $build)" >&2; exit 1; }
 command -v cyclictest >/dev/null || { echo "loop-latency: cyclictest not found (apt-get install rt-tests, or tools/setup-debian.sh)" >&2; exit 1; }
 [ -n "$out" ] || out=$(mktemp -d /tmp/velest-loop-latency.XXXXXX)
 mkdir -p "$out"
@@ -79,12 +95,18 @@ percentiles() {
     END { printf "%d %s %s %d %d\n", n + ov, pct(50), pct(99), mx, ov }' "$@"
 }
 
-echo "loop-latency: $rounds rounds of ${seconds} s, SCHED_FIFO $prio, interval $interval us${cpu:+, CPU $cpu}, $load load processes; files in $out"
+echo "loop-latency: $program ($ours), $rounds rounds of ${seconds} s, SCHED_FIFO $prio, interval $interval us${cpu:+, CPU $cpu}, $load load processes; files in $out"
 echo "$(uname -srv); $(nproc) CPUs; $(cyclictest --help 2>&1 | head -1)"
 ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (a ~ /^>/ || b ~ /^>/ || b == 0) print "n/a"; else printf "%.2f", a / b }'; }
 printf '%-6s %-12s %9s %7s %7s %7s %6s\n' round program samples p50_us p99_us max_us ovfl
 run_cyclictest() { cyclictest "${ct_args[@]}" --histfile="$out/cyclictest.$1.hist" >"$out/cyclictest.$1.log" 2>&1; }
-run_ours() { "$ours" "${our_args[@]}" --histfile "$out/velest.$1.hist" >"$out/velest.$1.log" 2>&1; }
+run_ours() {
+  if [ "$program" = velest ]; then
+    "$ours" replay "$drive" --realtime --rt-priority "$prio" --histfile "$out/velest.$1.hist" >"$out/velest.$1.log" 2>&1
+  else
+    "$ours" "${our_args[@]}" --histfile "$out/velest.$1.hist" >"$out/velest.$1.log" 2>&1
+  fi
+}
 r50=()
 r99=()
 for ((r = 1; r <= rounds; r++)); do

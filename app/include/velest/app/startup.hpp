@@ -20,6 +20,7 @@ struct StartupOptions {
   std::optional<std::string> weights;     ///< overrides [gru].weights ("" : no network)
   std::optional<OutputPolicy> policy;     ///< overrides [estimator].output
   std::optional<GruPrecision> precision;  ///< overrides [gru].precision
+  std::optional<int> rt_priority;         ///< overrides [realtime].priority
 };
 
 struct Startup {
