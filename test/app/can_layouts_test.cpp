@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "velest/app/outputs.hpp"
 #include "velest/app/pipeline.hpp"
 #include "velest/drivers/candump.hpp"
 #include "velest/drivers/codec.hpp"
@@ -88,6 +89,28 @@ TEST(CanLayouts, TheTeamDatabaseIsDecodedAndVelestsOwnFramesAreSent) {
   EXPECT_EQ(l.output.messages[static_cast<std::size_t>(out)].id, 0x400U);
   EXPECT_NE(l.source.find("team.dbc + "), std::string::npos) << l.source;
   EXPECT_NE(l.source.find("outputs from velest.dbc"), std::string::npos) << l.source;
+}
+
+TEST(CanLayouts, ADatabaseThatMapsVelestsFramesSendsThemFromIt) {
+  app::CanLayouts l;
+  const auto e = app::load_can_layouts(team(src("drivers/velest.dbc"), ""), "car.toml", l);
+  ASSERT_TRUE(e.empty()) << joined(e);
+  EXPECT_NE(l.source.find("outputs from " + src("drivers/velest.dbc")), std::string::npos) << l.source;
+  // velest.dbc loaded at run time gives the frames it was generated into.
+  app::OutputEncoder from_file{l.output};
+  app::OutputEncoder built_in;
+  app::Estimate est{};
+  est.value = {12.5, -0.75, 0.3, 1.0, -2.0};
+  est.valid.fill(true);
+  std::array<drv::CanFrame, app::kEstimateFrames> a{};
+  std::array<drv::CanFrame, app::kEstimateFrames> b{};
+  from_file.estimate(est, a);
+  built_in.estimate(est, b);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].id, b[i].id);
+    EXPECT_EQ(a[i].len, b[i].len);
+    EXPECT_EQ(a[i].data, b[i].data) << "frame " << i;
+  }
 }
 
 TEST(CanLayouts, ErrorsNameTheKeyTheFileAndTheLine) {
