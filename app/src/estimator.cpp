@@ -24,7 +24,43 @@ std::uint32_t gru_decimation(float model_rate_hz, float loop_rate_hz) noexcept {
   return static_cast<std::uint32_t>(n);
 }
 
-std::optional<std::string> load_gru(const std::string& path, float rate_hz, GruModel& model, GruPrecision precision) {
+nn::SignalSet signals_of(const drivers::CanLayout& input) noexcept {
+  struct Where {
+    Signal signal;
+    drivers::MessageKind kind;
+    std::uint8_t instance;
+    std::size_t field;  // canonical signal index of the message (velest_db.hpp field order)
+  };
+  using K = drivers::MessageKind;
+  static constexpr std::array<Where, nn::kSignalCount> kWhere{{
+      {Signal::imu1_ax, K::kImu1, 0, 0},
+      {Signal::imu1_ay, K::kImu1, 0, 1},
+      {Signal::imu1_yaw_rate, K::kImu1, 0, 2},
+      {Signal::imu2_ax, K::kImu2, 0, 0},
+      {Signal::imu2_ay, K::kImu2, 0, 1},
+      {Signal::imu2_yaw_rate, K::kImu2, 0, 2},
+      {Signal::torque_fl, K::kInverter, 0, 1},
+      {Signal::torque_fr, K::kInverter, 1, 1},
+      {Signal::torque_rl, K::kInverter, 2, 1},
+      {Signal::torque_rr, K::kInverter, 3, 1},
+      {Signal::wheel_speed_fl, K::kInverter, 0, 0},
+      {Signal::wheel_speed_fr, K::kInverter, 1, 0},
+      {Signal::wheel_speed_rl, K::kInverter, 2, 0},
+      {Signal::wheel_speed_rr, K::kInverter, 3, 0},
+      {Signal::steering_angle, K::kSteering, 0, 0},
+  }};
+  nn::SignalSet out;
+  for (const Where& w : kWhere) {
+    const int row = input.index_of(w.kind, w.instance);
+    if (row >= 0 && input.messages[static_cast<std::size_t>(row)].signals[w.field].present) {
+      out.insert(w.signal);
+    }
+  }
+  return out;
+}
+
+std::optional<std::string> load_gru(const std::string& path, float rate_hz, GruModel& model, GruPrecision precision,
+                                    nn::SignalSet available) {
   model = std::monostate{};
   nn::ModelSpec spec;
   if (const auto err = nn::load_weights_file(path, spec)) {
@@ -37,7 +73,7 @@ std::optional<std::string> load_gru(const std::string& path, float rate_hz, GruM
   if (const std::uint32_t n = gru_decimation(spec.sample_rate_hz, rate_hz); n > 1) {
     model_rate_hz = spec.sample_rate_hz;
   }
-  if (const auto err = nn::check_runnable(spec, nn::SignalSet::all(), model_rate_hz, path)) {
+  if (const auto err = nn::check_runnable(spec, available, model_rate_hz, path)) {
     return err->message;
   }
   const auto try_load = [&](auto& net) -> std::optional<std::string> {

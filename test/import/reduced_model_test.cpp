@@ -15,6 +15,7 @@
 #include "velest/app/estimator.hpp"
 #include "velest/drivers/candump.hpp"
 #include "velest/drivers/codec.hpp"
+#include "velest/drivers/dbc_loader.hpp"
 #include "velest/nn/weights.hpp"
 
 namespace {
@@ -112,6 +113,42 @@ TEST(ReducedModel, RefusedWithAMessageNamingWhatIsMissing) {
   const auto missing = nn::check_runnable(spec, nn::SignalSet::all().erase(Signal::steering_angle), 100.0F, "m.vnn");
   ASSERT_TRUE(missing);
   EXPECT_THAT(missing->message, HasSubstr("steering_angle"));
+}
+
+// A car whose DBC mapping leaves the torques out cannot build them: a model
+// that needs them is refused, naming them (they would otherwise decode as 0).
+TEST(ReducedModel, SignalsTheCarsDbcCannotBuildAreNamed) {
+  const nn::SignalSet all = app::signals_of(velest::drivers::default_layout());
+  for (const auto& info : nn::kSignals) {
+    EXPECT_TRUE(all.contains(info.signal)) << info.name;
+  }
+  std::ifstream in{src("test/data/can/team.map")};
+  std::string map;
+  for (std::string line; std::getline(in, line);) {
+    if (line.find("motor_torque_nm") == std::string::npos) {
+      map += line + "\n";
+    }
+  }
+  Scratch dir{"no_torque"};
+  velest::drivers::CanLayout layout{};
+  velest::drivers::LayoutLoadError lerr{};
+  ASSERT_TRUE(velest::drivers::load_can_layout_files(src("test/data/can/team.dbc").c_str(),
+                                                     dir.write("no_torque.map", map).c_str(), layout, lerr))
+      << lerr.text();
+  const nn::SignalSet team = app::signals_of(layout);
+  EXPECT_FALSE(team.contains(Signal::torque_rl));
+  EXPECT_TRUE(team.contains(Signal::wheel_speed_rl));
+  EXPECT_TRUE(team.contains(Signal::imu2_yaw_rate));
+  nn::ModelSpec spec = make_spec({Output::vy}, 200.0F);
+  spec.inputs[0] = Signal::torque_rl;
+  spec.inputs[1] = Signal::torque_rr;
+  const auto model = std::make_unique<app::GruModel>();
+  const std::string path = write_model(dir, "torque.vnn", spec);
+  const auto err = app::load_gru(path, 200.0F, *model, app::GruPrecision::kFloat, team);
+  ASSERT_TRUE(err);
+  EXPECT_THAT(*err, HasSubstr("cannot build: torque_rl, torque_rr"));
+  EXPECT_TRUE(std::holds_alternative<std::monostate>(*model));
+  EXPECT_FALSE(app::load_gru(path, 200.0F, *model, app::GruPrecision::kFloat, all));
 }
 
 TEST(ReducedModel, HundredHertzVxVyModelInTheTwoHundredHertzLoop) {

@@ -16,6 +16,7 @@
 
 #include "velest/app/app_config.hpp"
 #include "velest/app/can_layouts.hpp"
+#include "velest/app/estimator.hpp"
 #include "velest/drivers/can_layout.hpp"
 #include "velest/drivers/candump.hpp"
 #include "velest/drivers/codec.hpp"
@@ -851,8 +852,9 @@ CandumpImport import_candump(const std::string& log, const std::string& config_p
   ImportedDrive& d = out.drive;
   d.files = {log};
   d.rate_hz = rate_hz;
+  const nn::SignalSet carried = app::signals_of(layouts.input);  // what velest itself would build
   for (const auto& info : nn::kSignals) {
-    if (carries(layouts.input, slot_of(info.signal))) {
+    if (carried.contains(info.signal)) {
       d.signals.push_back(info.signal);
     }
   }

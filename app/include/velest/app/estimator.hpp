@@ -32,6 +32,7 @@
 
 #include "velest/app/car.hpp"
 #include "velest/app/frontend.hpp"
+#include "velest/drivers/can_layout.hpp"
 #include "velest/drivers/velest_db.hpp"
 #include "velest/estimation/mkf.hpp"
 #include "velest/estimation/zoh.hpp"
@@ -84,11 +85,16 @@ enum class GruPrecision : std::uint8_t { kFloat, kFixed };
 /// loop rate is not a whole multiple of the model's (to 0.1%).
 [[nodiscard]] std::uint32_t gru_decimation(float model_rate_hz, float loop_rate_hz) noexcept;
 
+/// The network signals a CAN input layout carries (a car's own DBC + mapping
+/// may leave some out; those would decode as 0, so a model must not use them).
+[[nodiscard]] nn::SignalSet signals_of(const drivers::CanLayout& input) noexcept;
+
 /// Loads and checks a weights file for this app (start-up only). On success
 /// `model` holds the network; on failure it is left empty and the message
-/// names the file and the reason.
+/// names the file and the reason (e.g. the signals of `available` it lacks).
 [[nodiscard]] std::optional<std::string> load_gru(const std::string& path, float rate_hz, GruModel& model,
-                                                  GruPrecision precision = GruPrecision::kFloat);
+                                                  GruPrecision precision = GruPrecision::kFloat,
+                                                  nn::SignalSet available = nn::SignalSet::all());
 
 class Estimator {
  public:
