@@ -89,13 +89,11 @@ def has_states(truth_path):
     return False
 
 
-def drive_signals(meta_path):
-    """Signals a drive has: the meta's `signals` list (imported drives), else all (simulated drives)."""
+def read_meta(meta_path):
     if not os.path.exists(meta_path):
-        return None
+        return {}
     with open(meta_path, "rb") as f:
-        meta = tomllib.load(f)
-    return meta.get("signals")
+        return tomllib.load(f)
 
 
 def main(argv=None):
@@ -145,13 +143,18 @@ def main(argv=None):
                 made[name] = dst
             t = vf.read_feature_file(made[name])
             data = t.data.copy()
-            have = drive_signals(base + ".meta.toml")
+            meta_toml = read_meta(base + ".meta.toml")
+            have = meta_toml.get("signals")  # imported drives list theirs; simulated drives have all
             if have is not None:
                 for i, c in enumerate(t.columns):
                     if c in vf.SIGNALS and c not in have:
                         data[:, i] = np.nan
             k = np.arange(len(data)) / t.sample_rate_hz
             keep = (k >= start - 1e-9) & ((k < end - 1e-9) if end is not None else True)
+            if "duration_s" in meta_toml:
+                # velest-features writes as many rows as the truth file has, whatever --rate-hz:
+                # at 100 Hz with a 200 Hz truth the second half would be past the end of the drive.
+                keep &= k <= float(meta_toml["duration_s"]) + 1e-9
             rows = np.nonzero(keep)[0]
             if len(rows) == 0:
                 fail("%s: \"%s\": no rows in that range (the drive has %.1f s)" % (a.config, entry, len(data) / rate))
