@@ -400,10 +400,7 @@ def has_event(t, word):
 
 def cmd_plots(args, drives, extra):
     """The figures; one whose columns a drive lacks (an imported drive's reference) is skipped with a message."""
-    try:
-        plots(args, drives, with_baselines(args, drives, extra)[0])
-    except KeyError as e:
-        print("velest_eval: plots: stopped at a figure that needs column %s, which these drives lack" % e)
+    plots(args, drives, with_baselines(args, drives, extra)[0])
 
 
 def plots(args, drives, extra):
@@ -413,7 +410,8 @@ def plots(args, drives, extra):
     data = [(n, load_drive(args, n, t, extra)) for n, _, t in drives]
     pdir = os.path.join(args.out, "plots")
     os.makedirs(pdir, exist_ok=True)
-    style = {"truth": dict(color="k", lw=1.6, label="ground truth"),
+    imported = all(any(c.startswith("velest-import reference") for c in comments_of(t)) for _, _, t in drives)
+    style = {"truth": dict(color="k", lw=1.6, label="imported reference" if imported else "ground truth"),
              "target": dict(color="tab:green", lw=1.0, ls="--", label="reference target"),
              "reference": dict(color="tab:blue", lw=1.0, label="reference MKF"),
              "baseline": dict(color="tab:red", lw=1.0, label="baseline MKF")}
@@ -423,7 +421,7 @@ def plots(args, drives, extra):
 
     def series(ax, d, col, t0, t1, which=("truth", "target", "reference", "baseline")):
         for k in list(which) + [e for e, _ in extra]:
-            if k in d:
+            if k in d and col in d[k]:  # an imported reference may lack the state
                 s = d[k]
                 m = (s["t_s"] >= t0) & (s["t_s"] <= t1)
                 ax.plot(s["t_s"][m], s[col][m], **style[k])
@@ -439,106 +437,117 @@ def plots(args, drives, extra):
         best = max(data, key=lambda nd: score(nd[1]))
         return best if score(best[1]) > -np.inf else None
 
-    # vy over a lap: the drive with the largest lateral velocity, the 60 s after it first moves.
-    nd = pick(lambda d: np.nanmax(np.abs(d["truth"]["vy_m_s"])))
-    if nd:
-        n, d = nd
-        t = d["truth"]
-        moving = t["t_s"][t["vx_m_s"] > 1.0]
-        t0 = moving[0] if len(moving) else 0.0
-        fig, ax = plt.subplots(figsize=(10, 4))
-        series(ax, d, "vy_m_s", t0, t0 + 60.0)
-        ax.set(xlabel="t [s]", ylabel="vy [m/s]", title="Lateral velocity over a lap (%s)" % n)
-        ax.legend(loc="upper right", fontsize=8)
-        save(fig, "vy_lap.png")
-        # error along the track map
-        if "x_m" in t and "baseline" in d:
-            fig, axs = plt.subplots(1, 2, figsize=(12, 5))
-            for ax, mode in zip(axs, ["baseline", "reference"]):
-                if mode not in d:
-                    continue
-                xa, xb = aligned(t, d[mode])
-                err = np.abs(d[mode]["vy_m_s"][xb] - t["vy_m_s"][xa])
-                sc = ax.scatter(t["x_m"][xa], t["y_m"][xa], c=err, s=2, cmap="inferno", vmin=0,
-                                vmax=max(0.05, float(np.nanpercentile(err, 99))))
-                ax.set(aspect="equal", xlabel="x [m]", ylabel="y [m]", title="|vy error| %s MKF (%s)" % (mode, n))
-                fig.colorbar(sc, ax=ax, label="m/s")
-            save(fig, "vy_error_map.png")
+    # One function per figure; a figure whose columns the drives lack is skipped with a message.
+    def fig_vy_lap():
+        # vy over a lap: the drive with the largest lateral velocity, the 60 s after it first moves.
+        nd = pick(lambda d: np.nanmax(np.abs(d["truth"]["vy_m_s"])))
+        if nd:
+            n, d = nd
+            t = d["truth"]
+            moving = t["t_s"][t["vx_m_s"] > 1.0]
+            t0 = moving[0] if len(moving) else 0.0
+            fig, ax = plt.subplots(figsize=(10, 4))
+            series(ax, d, "vy_m_s", t0, t0 + 60.0)
+            ax.set(xlabel="t [s]", ylabel="vy [m/s]", title="Lateral velocity over a lap (%s)" % n)
+            ax.legend(loc="upper right", fontsize=8)
+            save(fig, "vy_lap.png")
+            # error along the track map
+            if "x_m" in t and "baseline" in d:
+                fig, axs = plt.subplots(1, 2, figsize=(12, 5))
+                for ax, mode in zip(axs, ["baseline", "reference"]):
+                    if mode not in d:
+                        continue
+                    xa, xb = aligned(t, d[mode])
+                    err = np.abs(d[mode]["vy_m_s"][xb] - t["vy_m_s"][xa])
+                    sc = ax.scatter(t["x_m"][xa], t["y_m"][xa], c=err, s=2, cmap="inferno", vmin=0,
+                                    vmax=max(0.05, float(np.nanpercentile(err, 99))))
+                    ax.set(aspect="equal", xlabel="x [m]", ylabel="y [m]", title="|vy error| %s MKF (%s)" % (mode, n))
+                    fig.colorbar(sc, ax=ax, label="m/s")
+                save(fig, "vy_error_map.png")
 
-    # launch
-    nd = pick(lambda d: float(np.sum(has_event(d["truth"], "launch"))) if np.any(has_event(d["truth"], "launch"))
-              else -np.inf)
-    if nd is None:
-        nd = pick(lambda d: float(np.nanmax(d["truth"]["ax_m_s2"])))
-    if nd:
-        n, d = nd
-        t = d["truth"]
-        lm = has_event(t, "launch")
-        t0 = t["t_s"][lm][0] if np.any(lm) else t["t_s"][np.argmax(t["vx_m_s"] > 0.2)]
-        fig, ax = plt.subplots(figsize=(8, 4))
-        series(ax, d, "vx_m_s", t0 - 0.5, t0 + 3.5)
-        ax.set(xlabel="t [s]", ylabel="vx [m/s]", title="Launch (%s)" % n)
-        ax.legend(fontsize=8)
-        save(fig, "launch_vx.png")
+    def fig_launch():
+        # launch
+        nd = pick(lambda d: float(np.sum(has_event(d["truth"], "launch"))) if np.any(has_event(d["truth"], "launch"))
+                  else -np.inf)
+        if nd is None:
+            nd = pick(lambda d: float(np.nanmax(d["truth"]["ax_m_s2"])))
+        if nd:
+            n, d = nd
+            t = d["truth"]
+            lm = has_event(t, "launch")
+            t0 = t["t_s"][lm][0] if np.any(lm) else t["t_s"][np.argmax(t["vx_m_s"] > 0.2)]
+            fig, ax = plt.subplots(figsize=(8, 4))
+            series(ax, d, "vx_m_s", t0 - 0.5, t0 + 3.5)
+            ax.set(xlabel="t [s]", ylabel="vx [m/s]", title="Launch (%s)" % n)
+            ax.legend(fontsize=8)
+            save(fig, "launch_vx.png")
 
-    # high sideslip
-    col = "beta_rear_rad"
-    nd = pick(lambda d: float(np.nanmax(np.abs(d["truth"][col]))) if col in d["truth"] else -np.inf)
-    if nd:
-        n, d = nd
-        t = d["truth"]
-        k = int(np.nanargmax(np.abs(t[col])))
-        tc = t["t_s"][k]
-        fig, axs = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-        series(axs[0], d, "vy_m_s", tc - 3, tc + 3)
-        axs[0].set(ylabel="vy [m/s]", title="High sideslip: %.1f deg at the rear axle (%s)" % (
-            math.degrees(abs(t[col][k])), n))
-        axs[0].legend(fontsize=8)
-        m = (t["t_s"] >= tc - 3) & (t["t_s"] <= tc + 3)
-        axs[1].plot(t["t_s"][m], np.degrees(t[col][m]), "k")
-        axs[1].set(xlabel="t [s]", ylabel="rear sideslip [deg]")
-        save(fig, "high_sideslip_vy.png")
+    def fig_high_sideslip():
+        # high sideslip
+        col = "beta_rear_rad"
+        nd = pick(lambda d: float(np.nanmax(np.abs(d["truth"][col]))) if col in d["truth"] else -np.inf)
+        if nd:
+            n, d = nd
+            t = d["truth"]
+            k = int(np.nanargmax(np.abs(t[col])))
+            tc = t["t_s"][k]
+            fig, axs = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+            series(axs[0], d, "vy_m_s", tc - 3, tc + 3)
+            axs[0].set(ylabel="vy [m/s]", title="High sideslip: %.1f deg at the rear axle (%s)" % (
+                math.degrees(abs(t[col][k])), n))
+            axs[0].legend(fontsize=8)
+            m = (t["t_s"] >= tc - 3) & (t["t_s"] <= tc + 3)
+            axs[1].plot(t["t_s"][m], np.degrees(t[col][m]), "k")
+            axs[1].set(xlabel="t [s]", ylabel="rear sideslip [deg]")
+            save(fig, "high_sideslip_vy.png")
 
-    # IMU freeze
-    nd = pick(lambda d: 1.0 if np.any(has_event(d["truth"], "freeze")) else -np.inf)
-    if nd:
-        n, d = nd
-        t = d["truth"]
-        fm = has_event(t, "freeze")
-        tf0, tf1 = t["t_s"][fm][0], t["t_s"][fm][-1]
-        fig, ax = plt.subplots(figsize=(10, 4))
+    def fig_imu_freeze():
+        # IMU freeze
+        nd = pick(lambda d: 1.0 if np.any(has_event(d["truth"], "freeze")) else -np.inf)
+        if nd:
+            n, d = nd
+            t = d["truth"]
+            fm = has_event(t, "freeze")
+            tf0, tf1 = t["t_s"][fm][0], t["t_s"][fm][-1]
+            fig, ax = plt.subplots(figsize=(10, 4))
+            if "baseline" in d:
+                b = d["baseline"]
+                m = (b["t_s"] >= tf0 - 3) & (b["t_s"] <= tf0 + 6)
+                ax.plot(b["t_s"][m], b["imu1_ay_raw"][m], color="0.6", lw=0.6, label="IMU1 ay (raw)")
+                ax.plot(b["t_s"][m], b["imu2_ay_raw"][m], color="gold", lw=1.2, label="IMU2 ay (raw, frozen)")
+            series(ax, d, "ay_m_s2", tf0 - 3, tf0 + 6)
+            ax.axvspan(tf0, min(tf1, tf0 + 6), color="gold", alpha=0.15)
+            ax.set(xlabel="t [s]", ylabel="ay [m/s^2]", title="IMU2 freeze at t = %.1f s (%s)" % (tf0, n))
+            ax.legend(fontsize=8, loc="upper right")
+            save(fig, "imu_freeze_ay.png")
+
+    def fig_bias_calibration():
+        # standstill bias calibration
+        n, d = data[0]
         if "baseline" in d:
             b = d["baseline"]
-            m = (b["t_s"] >= tf0 - 3) & (b["t_s"] <= tf0 + 6)
-            ax.plot(b["t_s"][m], b["imu1_ay_raw"][m], color="0.6", lw=0.6, label="IMU1 ay (raw)")
-            ax.plot(b["t_s"][m], b["imu2_ay_raw"][m], color="gold", lw=1.2, label="IMU2 ay (raw, frozen)")
-        series(ax, d, "ay_m_s2", tf0 - 3, tf0 + 6)
-        ax.axvspan(tf0, min(tf1, tf0 + 6), color="gold", alpha=0.15)
-        ax.set(xlabel="t [s]", ylabel="ay [m/s^2]", title="IMU2 freeze at t = %.1f s (%s)" % (tf0, n))
-        ax.legend(fontsize=8, loc="upper right")
-        save(fig, "imu_freeze_ay.png")
-
-    # standstill bias calibration
-    n, d = data[0]
-    if "baseline" in d:
-        b = d["baseline"]
-        t = d["truth"]
-        moving = t["t_s"][t["vx_m_s"] > 0.5]
-        t1 = (moving[0] if len(moving) else 3.0) - 0.05  # the standstill only: the biases stay visible
-        m = b["t_s"] <= t1
-        fig, axs = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-        for ax, c, raw in ((axs[0], "ax_m_s2", "ax_raw"), (axs[1], "yaw_rate_rad_s", "r_raw")):
-            ax.plot(b["t_s"][m], b["imu1_" + raw][m], color="0.55", lw=0.7, label="IMU1 raw")
-            ax.plot(b["t_s"][m], b["imu2_" + raw][m], color="tab:orange", lw=0.7, label="IMU2 raw")
-            series(ax, d, c, 0, t1, which=("truth", "baseline"))
-            cal = b["t_s"][b["calibration"] >= 1]
-            if len(cal):
-                ax.axvline(cal[0], color="tab:purple", ls=":", label="calibration done")
-            ax.set(ylabel=c)
-            ax.legend(fontsize=7, loc="upper left")
-        axs[0].set(title="Standstill bias calibration (%s)" % n)
-        axs[1].set(xlabel="t [s]")
-        save(fig, "bias_calibration.png")
+            t = d["truth"]
+            moving = t["t_s"][t["vx_m_s"] > 0.5]
+            t1 = (moving[0] if len(moving) else 3.0) - 0.05  # the standstill only: the biases stay visible
+            m = b["t_s"] <= t1
+            fig, axs = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+            for ax, c, raw in ((axs[0], "ax_m_s2", "ax_raw"), (axs[1], "yaw_rate_rad_s", "r_raw")):
+                ax.plot(b["t_s"][m], b["imu1_" + raw][m], color="0.55", lw=0.7, label="IMU1 raw")
+                ax.plot(b["t_s"][m], b["imu2_" + raw][m], color="tab:orange", lw=0.7, label="IMU2 raw")
+                series(ax, d, c, 0, t1, which=("truth", "baseline"))
+                cal = b["t_s"][b["calibration"] >= 1]
+                if len(cal):
+                    ax.axvline(cal[0], color="tab:purple", ls=":", label="calibration done")
+                ax.set(ylabel=c)
+                ax.legend(fontsize=7, loc="upper left")
+            axs[0].set(title="Standstill bias calibration (%s)" % n)
+            axs[1].set(xlabel="t [s]")
+            save(fig, "bias_calibration.png")
+    for fig in (fig_vy_lap, fig_launch, fig_high_sideslip, fig_imu_freeze, fig_bias_calibration):
+        try:
+            fig()
+        except KeyError as e:
+            print("velest_eval: plots: %s skipped: the drives lack column %s" % (fig.__name__[4:], e))
     for p in written:
         print("velest_eval: wrote " + p)
 
