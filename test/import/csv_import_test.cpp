@@ -116,6 +116,26 @@ TEST(ImportCsv, WheelConversionsInvertTheFrontend) {
   }
 }
 
+TEST(ImportCsv, EachFileMayNameItsOwnTimeColumn) {
+  Scratch dir{"time_columns"};
+  const auto m = vi::parse_mapping(
+      "[csv]\ntime_column = [\"t_imu\", \"t_steer\"]\n[signals]\n"
+      "imu1_ax = { column = \"ax\", unit = \"m/s^2\" }\nimu1_ay = { column = \"ay\", unit = \"m/s^2\" }\n"
+      "imu1_yaw_rate = { column = \"r\", unit = \"rad/s\" }\nsteering_angle = { column = \"d\", unit = \"rad\" }\n",
+      "m.toml");
+  const auto car = vi::testing::reference_car();
+  const std::string imu = dir.write("imu.csv", "t_imu,ax,ay,r\n0,1,2,0.1\n0.005,1,2,0.1\n");
+  const std::string steer = dir.write("steer.csv", "d,t_steer\n0.01,0.002\n");
+  const auto d = vi::import_csv(m, car, {imu, steer}, 200.0);
+  ASSERT_EQ(d.frames.size(), 3U);
+  EXPECT_EQ(d.frames[1].t_ns - d.frames[0].t_ns, 2'000'000);  // merged in time order
+  const std::string other = dir.write("other.csv", "time,d\n0,0\n");
+  EXPECT_THAT(error_of([&] {
+                (void)vi::import_csv(m, car, {imu, other}, 200.0);
+              }),
+              HasSubstr(other + ":1: no time column \"t_imu\" or \"t_steer\""));
+}
+
 TEST(ImportCsv, FixedRateRows) {
   Scratch dir{"fixed_rate"};
   const auto m = vi::parse_mapping(

@@ -337,7 +337,18 @@ Mapping parse_mapping(std::string_view text, const std::string& origin) {
           }
           m.delimiter = d[0];
         } else if (key == "time_column") {
-          m.time_column = need_string(vv, origin, where);
+          // One name, or a list: each file uses the first of them its header has.
+          if (const auto* arr = vv.as_array()) {
+            for (const auto& e : *arr) {
+              m.time_columns.push_back(need_string(e, origin, where));
+            }
+            if (m.time_columns.empty()) {
+              fail_at(origin, line_of(vv), where + " is an empty list");
+            }
+          } else {
+            m.time_columns.push_back(need_string(vv, origin, where));
+          }
+          m.time_column = m.time_columns.front();
         } else if (key == "time_unit") {
           const std::string u = need_string(vv, origin, where);
           const auto unit = find_unit(u);
@@ -596,12 +607,19 @@ ImportedDrive import_csv(const Mapping& m, const app::CarConfig& car, const std:
       }
     }
     if (!m.time_column.empty()) {
-      const auto it = std::find(f.header.begin(), f.header.end(), m.time_column);
-      if (it == f.header.end()) {
-        throw ImportError(path + ":" + std::to_string(f.header_line) + ": no time column \"" + m.time_column + "\" (" +
-                          m.origin + " [csv].time_column)");
+      std::string names;
+      for (const std::string& tc : m.time_columns) {
+        const auto it = std::find(f.header.begin(), f.header.end(), tc);
+        if (it != f.header.end()) {
+          f.time_col = static_cast<int>(it - f.header.begin());
+          break;
+        }
+        names.append(names.empty() ? "\"" : " or \"").append(tc).append("\"");
       }
-      f.time_col = static_cast<int>(it - f.header.begin());
+      if (f.time_col < 0) {
+        throw ImportError(cat({path, ":", std::to_string(f.header_line), ": no time column ", names, " (", m.origin,
+                               " [csv].time_column)"}));
+      }
     }
     fs.push_back(std::move(f));
   }
@@ -696,7 +714,7 @@ ImportedDrive import_csv(const Mapping& m, const app::CarConfig& car, const std:
         const std::string& cell = cells[static_cast<std::size_t>(f.time_col)];
         const Cell k = parse_cell(cell, tv);
         if (k != Cell::kValue) {
-          throw ImportError(where + "time column \"" + m.time_column + "\": " +
+          throw ImportError(where + "time column \"" + f.header[static_cast<std::size_t>(f.time_col)] + "\": " +
                             (k == Cell::kEmpty ? std::string{"empty cell"} : "\"" + cell + "\" is not a number"));
         }
         t_us = t0_us + static_cast<std::int64_t>(std::llround(tv * m.time_unit.to_si * 1e6));

@@ -56,7 +56,8 @@ struct ColumnMap {
 struct Mapping {
   std::string origin;
   char delimiter{','};
-  std::string time_column;  ///< empty: rows at a fixed rate
+  std::string time_column;                ///< empty: rows at a fixed rate
+  std::vector<std::string> time_columns;  ///< time_column and its alternatives: each file uses the first it has
   Unit time_unit{"s", Dimension::kTime, 1.0};
   double rate_hz{0.0};             ///< > 0 without a time column: row k at k / rate_hz
   double t0_unix_s{0.0};           ///< unix time of time 0 (0: the time column is unix time)
