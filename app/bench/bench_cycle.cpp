@@ -59,14 +59,14 @@ const std::vector<drv::RxSample>& received() {
 }
 
 struct Loop {
-  app::Startup s;
-  std::unique_ptr<app::Pipeline> pipe;
   drv::SpscRing<drv::RxSample, 256> ring;
-  app::RingFeed feed{ring};
-  std::array<drv::CanFrame, app::kMaxCycleFrames> out{};
+  std::unique_ptr<app::Pipeline> pipe;
   std::size_t next = 0;
   TimeNs t_first = 0;
   TimeNs t = 0;
+  app::RingFeed feed{ring};
+  std::array<drv::CanFrame, app::kMaxCycleFrames> out{};
+  app::Startup s;
 
   bool start(const char* policy, const char* precision) {
     static app::GruModel model;  // tens of kB: static storage, as in velest run

@@ -8,7 +8,6 @@ namespace velest::app {
 namespace {
 
 using drivers::CanLayout;
-using drivers::MessageKind;
 
 std::string hex_id(std::uint32_t id) {
   std::array<char, 16> b{};
