@@ -140,7 +140,9 @@ TEST(ImportCsv, FixedRateRows) {
   Scratch dir{"fixed_rate"};
   const auto m = vi::parse_mapping(
       "[csv]\nrate_hz = 100\n[signals]\nsteering_angle = { column = \"S\", unit = \"rad\" }\n", "m.toml");
-  const auto d = vi::import_csv(m, vi::testing::reference_car(), {dir.write("a.csv", "S\n0.1\n0.2\n0.3\n")}, 100.0);
+  // With a spreadsheet's UTF-8 byte order mark and CRLF line ends.
+  const auto d = vi::import_csv(m, vi::testing::reference_car(),
+                                {dir.write("a.csv", "\xEF\xBB\xBFS\r\n0.1\r\n0.2\r\n0.3\r\n")}, 100.0);
   ASSERT_EQ(d.frames.size(), 3U);
   EXPECT_EQ(d.frames[2].t_ns - d.frames[0].t_ns, 20'000'000);
 }

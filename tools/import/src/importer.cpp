@@ -587,6 +587,9 @@ ImportedDrive import_csv(const Mapping& m, const app::CarConfig& car, const std:
     for (std::string line; std::getline(in, line);) {
       f.lines.push_back(line);
     }
+    if (!f.lines.empty() && f.lines.front().rfind("\xEF\xBB\xBF", 0) == 0) {
+      f.lines.front().erase(0, 3);  // a UTF-8 byte order mark (spreadsheet exports)
+    }
     for (std::size_t i = 0; i < f.lines.size(); ++i) {
       const std::string t = trim(f.lines[i]);
       if (!t.empty() && t[0] != '#') {
