@@ -222,6 +222,30 @@ TEST(ReducedModel, HundredHertzVxVyModelInTheTwoHundredHertzLoop) {
   EXPECT_LE(fused, kCycles - 400);
 }
 
+TEST(ReducedModel, FixedPointRunsAtTheModelsRateToo) {
+  Scratch dir{"fixed"};
+  const std::string path = write_model(dir, "team.vnn", make_spec({Output::vy}, 100.0F));
+  const auto model = std::make_unique<app::GruModel>();
+  ASSERT_FALSE(app::load_gru(path, 200.0F, *model, app::GruPrecision::kFixed));
+  ASSERT_TRUE(std::holds_alternative<nn::FixedRnn1>(*model));
+  const auto estimator = std::make_unique<app::Estimator>(
+      velest::import::testing::reference_car(), velest::estimation::MkfConfig{}, app::EstimatorConfig{}, *model);
+  velest::drivers::Decoder dec;
+  const Frames& f = sample();
+  std::size_t next = 0;
+  for (std::size_t k = 0; k < 1000; ++k) {
+    const TimeNs t = f.t0 + static_cast<TimeNs>(k) * velest::estimation::kGridPeriodNs;
+    for (; next < f.records.size() && f.records[next].timestamp_ns <= t; ++next) {
+      if (const auto r = dec.decode(f.records[next].frame); r.ok()) {
+        (void)estimator->push(r.message, f.records[next].timestamp_ns);
+      }
+    }
+    (void)estimator->step(t);
+  }
+  EXPECT_EQ(estimator->counters().gru_steps + estimator->counters().gru_refused_input, 500U);
+  EXPECT_EQ(estimator->estimate().source, velest::drivers::EstimatorSource::kFused);
+}
+
 TEST(ReducedModel, AModelWithEveryOutputStillSaysGru) {
   Scratch dir{"full"};
   const std::string path = write_model(
