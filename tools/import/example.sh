@@ -24,7 +24,7 @@ ex=tools/import/example
 export OPENBLAS_NUM_THREADS=1 MALLOC_MMAP_THRESHOLD_=4294967296 MALLOC_TRIM_THRESHOLD_=4294967296
 start=$(date +%s)
 step() { echo "example: $1 ($(($(date +%s) - start)) s)"; }
-rm -rf "$out"
+rm -rf "$out"/{sim,team,drives,features,eval,model}  # only what this script writes
 mkdir -p "$out"/{sim,team,drives,features,eval}
 
 step "1/7 simulated drives"
