@@ -15,7 +15,6 @@
 #include "velest/platform/latency_histfile.hpp"
 #include "velest/platform/loop.hpp"
 #include "velest/platform/periodic.hpp"
-#include "velest/platform/rt_setup.hpp"
 #include "velest/platform/signals.hpp"
 #include "velest/platform/telemetry.hpp"
 
@@ -165,12 +164,8 @@ int replay_command(const ReplayOptions& o) {
       hist.emplace(platform::LatencyHistfile::kDefaultRangeUs);
     }
     // Paced like the bus, so set up like the car ([realtime]).
-    const platform::RtReport rt = platform::setup_realtime(s.config.realtime);
-    if (!o.quiet || rt.degraded()) {
-      std::fprintf(stderr, "%s", rt.to_string().c_str());
-    }
-    if (!rt.ok()) {
-      std::fprintf(stderr, "velest: [realtime].strict is set and the system denied real-time operation\n");
+    bool degraded = false;
+    if (!set_up_realtime_or_report(s.config, o.quiet, degraded)) {
       return 1;
     }
     const TimeNs offset = mono.now_ns() + p - grid0;

@@ -22,7 +22,6 @@
 #include "velest/platform/latency_histfile.hpp"
 #include "velest/platform/loop.hpp"
 #include "velest/platform/periodic.hpp"
-#include "velest/platform/rt_setup.hpp"
 #include "velest/platform/sd_notify.hpp"
 #include "velest/platform/signals.hpp"
 #include "velest/platform/telemetry.hpp"
@@ -81,12 +80,8 @@ int run_command(const RunOptions& o) {
   }
 
   auto pipe = std::make_unique<Pipeline>(s.config, model, s.model_id, s.config_id, s.layouts);
-  const platform::RtReport rt = platform::setup_realtime(s.config.realtime);
-  if (!o.quiet || rt.degraded()) {
-    std::fprintf(stderr, "%s", rt.to_string().c_str());
-  }
-  if (!rt.ok()) {
-    std::fprintf(stderr, "velest: [realtime].strict is set and the system denied real-time operation\n");
+  bool degraded = false;
+  if (!set_up_realtime_or_report(s.config, o.quiet, degraded)) {
     return 1;
   }
   if (!o.quiet) {
@@ -106,7 +101,7 @@ int run_command(const RunOptions& o) {
   }
   platform::SystemdNotifier notifier = platform::SystemdNotifier::from_environment();
   const TimeNs offset = realtime_minus_monotonic();
-  const drivers::LoopState state = rt.degraded() ? drivers::LoopState::kDegraded : drivers::LoopState::kRunning;
+  const drivers::LoopState state = degraded ? drivers::LoopState::kDegraded : drivers::LoopState::kRunning;
   std::array<drivers::CanFrame, kMaxCycleFrames> out{};
   std::uint64_t tx_failed = 0;
 

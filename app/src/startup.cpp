@@ -5,6 +5,7 @@
 #include <iterator>
 
 #include "velest/nn/crc32.hpp"
+#include "velest/platform/rt_setup.hpp"
 
 namespace velest::app {
 namespace {
@@ -87,6 +88,18 @@ std::vector<std::string> start_up(const StartupOptions& opts, Startup& out, GruM
   out.gru_status = "network " + out.config.gru.weights + " loaded (" +
                    (out.config.gru.precision == GruPrecision::kFixed ? "fixed point" : "float") + ")";
   return errors;
+}
+
+bool set_up_realtime_or_report(const AppConfig& config, bool quiet, bool& degraded) {
+  const platform::RtReport rt = platform::setup_realtime(config.realtime);
+  degraded = rt.degraded();
+  if (!quiet || degraded) {
+    std::fprintf(stderr, "%s", rt.to_string().c_str());
+  }
+  if (!rt.ok()) {
+    std::fprintf(stderr, "velest: [realtime].strict is set and the system denied real-time operation\n");
+  }
+  return rt.ok();
 }
 
 bool start_up_or_report(const StartupOptions& opts, Startup& out, GruModel& model) {

@@ -39,6 +39,11 @@ struct Startup {
 /// start_up(), printing each fatal error as one "velest: ..." line on stderr; false: do not start.
 [[nodiscard]] bool start_up_or_report(const StartupOptions& opts, Startup& out, GruModel& model);
 
+/// The [realtime] set-up of the calling thread (the loop), reported on stderr
+/// (always when something was denied, else unless `quiet`). False: strict is
+/// set and the system denied it; do not start. `degraded`: something was denied.
+[[nodiscard]] bool set_up_realtime_or_report(const AppConfig& config, bool quiet, bool& degraded);
+
 [[nodiscard]] const char* policy_name(OutputPolicy p) noexcept;
 [[nodiscard]] std::optional<OutputPolicy> parse_policy(const std::string& s) noexcept;
 
