@@ -12,7 +12,8 @@ if(TARGET velest_import)
   endif()
 endif()
 # The worked example (tools/import/README.md) with a 3-epoch budget: import, splits, training, replay, table.
-if(NOT CMAKE_CROSSCOMPILING AND EXISTS /usr/bin/python3)
+# Release host builds only (its C++ tools are covered under the sanitizers by the tests above).
+if(NOT CMAKE_CROSSCOMPILING AND NOT VELEST_SANITIZE AND EXISTS /usr/bin/python3)
   add_test(NAME test_import_example
     COMMAND ${PROJECT_SOURCE_DIR}/tools/import/example.sh ${PROJECT_BINARY_DIR} ${PROJECT_BINARY_DIR}/test-import-example 3)
   set_tests_properties(test_import_example PROPERTIES LABELS "integration;slow" TIMEOUT 900)
