@@ -360,12 +360,14 @@ def cmd_table(args, drives, extra):
         lines += ["Non-learned baselines (an empty cell: the baseline does not estimate that state):", ""]
         lines += ["- `%s`: %s" % (b, BASELINES[b]) for b in baselines]
         lines.append("")
-    lines += ["## MKF consistency against ground truth", "",
-              "NEES = e' P^-1 e over the 5 states (consistent: mean 5, 95% of steps in [0.83, 12.8]); "
-              "normalised error squared e_i^2 / P_ii per state (consistent: 1); "
-              "NIS per update (consistent: mean = measurement dimension).", ""]
+    checks = {mode: consistency(data, mode, args.warmup_s) for mode in MODES}
+    if any(c is not None for c in checks.values()):  # not for a reference without all five states
+        lines += ["## MKF consistency against ground truth", "",
+                  "NEES = e' P^-1 e over the 5 states (consistent: mean 5, 95% of steps in [0.83, 12.8]); "
+                  "normalised error squared e_i^2 / P_ii per state (consistent: 1); "
+                  "NIS per update (consistent: mean = measurement dimension).", ""]
     for mode in MODES:
-        c = consistency(data, mode, args.warmup_s)
+        c = checks[mode]
         if c is None:
             continue
         lines += ["### %s MKF" % mode, "",
