@@ -7,6 +7,7 @@
 // (RingFeed), runs the cycle and sends its frames without blocking.
 #include "run.hpp"
 
+#include <algorithm>
 #include <cinttypes>
 #include <cstdio>
 #include <ctime>
@@ -44,6 +45,7 @@ TimeNs realtime_minus_monotonic() noexcept {
   return ns(rt) - ns(mono);
 }
 
+constexpr int kMaxRtPriority = 99;           // SCHED_FIFO's highest on Linux
 constexpr std::size_t kRingCapacity = 4096;  // 20 ms of a saturated 1 Mbit/s bus is ~160 frames
 
 }  // namespace
@@ -60,7 +62,12 @@ int run_command(const RunOptions& o) {
   drivers::CanReceiver::Options ro;
   ro.iface = iface;
   ro.rcvbuf_bytes = s.config.can.rcvbuf_bytes;
-  ro.rt_priority = s.config.realtime.policy == platform::SchedPolicy::kOther ? 0 : s.config.realtime.priority;
+  // The receive thread runs one priority above the loop: its work per frame is
+  // short, and the loop then finds in the ring every frame stamped before its
+  // instant, even on one CPU (else frames arriving during a cycle wait for it).
+  ro.rt_priority = s.config.realtime.policy == platform::SchedPolicy::kOther
+                       ? 0
+                       : std::min(s.config.realtime.priority + 1, kMaxRtPriority);
   if (rx.start(ro) != drivers::CanOpenError::kNone) {
     std::fprintf(stderr, "velest: %s\n", rx.error_text());
     return 1;

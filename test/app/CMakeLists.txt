@@ -11,6 +11,12 @@ if(NOT CMAKE_CROSSCOMPILING)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vcan_bench.sh $<TARGET_FILE:velest> ${PROJECT_SOURCE_DIR}/test/data/sim/sample.log
             ${CMAKE_CURRENT_BINARY_DIR}/vcan_bench)
   set_tests_properties(app_vcan_bench PROPERTIES LABELS "socketcan;vcan;integration" TIMEOUT 240 RUN_SERIAL TRUE)
+  # The same with vcan0 down for a second mid-drive: velest keeps running, counts the outage,
+  # flags the silent sensors in its diagnostics and recovers.
+  add_test(NAME app_vcan_outage
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vcan_bench.sh $<TARGET_FILE:velest> ${PROJECT_SOURCE_DIR}/test/data/sim/sample.log
+            ${CMAKE_CURRENT_BINARY_DIR}/vcan_outage outage)
+  set_tests_properties(app_vcan_outage PROPERTIES LABELS "socketcan;vcan;integration" TIMEOUT 240 RUN_SERIAL TRUE)
 endif()
 velest_add_test(test_ring_feed LABELS unit SOURCES ring_feed_test.cpp LIBS velest_app velest_alloc_counter)
 velest_add_test(test_rx_loop_threads LABELS "integration;threads" SOURCES rx_loop_threads_test.cpp LIBS velest_app)
