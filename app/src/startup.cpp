@@ -77,7 +77,10 @@ std::vector<std::string> start_up(const StartupOptions& opts, Startup& out, GruM
     return errors;
   }
   constexpr float kRateHz = 1e9F / static_cast<float>(estimation::kGridPeriodNs);
-  if (auto err = load_gru(out.config.gru.weights, kRateHz, model, out.config.gru.precision)) {
+  // The network may use only the signals the CAN layout carries (a car's own
+  // mapping may leave torques out: those would decode as 0).
+  if (auto err =
+          load_gru(out.config.gru.weights, kRateHz, model, out.config.gru.precision, signals_of(out.layouts.input))) {
     out.gru_status = "network refused: " + *err + "; the MKF runs alone";
     if (out.config.estimator.policy == OutputPolicy::kGru) {
       errors.push_back(*err);

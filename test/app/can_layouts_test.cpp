@@ -10,11 +10,13 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "velest/app/outputs.hpp"
 #include "velest/app/pipeline.hpp"
+#include "velest/app/startup.hpp"
 #include "velest/drivers/candump.hpp"
 #include "velest/drivers/codec.hpp"
 
@@ -154,6 +156,38 @@ TEST(CanLayouts, SomeButNotAllOutputFramesIsRefused) {
   EXPECT_NE(e[0].find("maps some of velest's output frames but not all (missing: EstimateAcceleration"),
             std::string::npos)
       << e[0];
+}
+
+TEST(CanLayouts, ANetworkNeedingASignalTheMappingLeavesOutIsRefused) {
+  // The team's mapping without the inverters' torques; the bundled RNN-1 uses the rear torques.
+  std::string map;
+  std::istringstream in{slurp(src("test/data/can/team.map"))};
+  for (std::string line; std::getline(in, line);) {
+    if (line.find("motor_torque_nm") == std::string::npos) {
+      map += line + "\n";
+    }
+  }
+  std::string cfg = slurp(app::default_car_file());
+  const std::string can = "[can]\n";
+  cfg.replace(
+      cfg.find(can), can.size(),
+      can + "dbc = \"" + src("test/data/can/team.dbc") + "\"\nmapping = \"" + write_temp("notorque.map", map) + "\"\n");
+  cfg.replace(cfg.find("dbc = \"\"\n"), 9, "");
+  cfg.replace(cfg.find("mapping = \"\"\n"), 13, "");
+  const std::string weights = "weights = \"../../nn/models/rnn1.vnn\"";
+  cfg.replace(cfg.find(weights), weights.size(), "weights = \"" + src("nn/models/rnn1.vnn") + "\"");
+  app::StartupOptions o;
+  o.config_path = write_temp("notorque.toml", cfg);
+  app::Startup s;
+  static app::GruModel model;
+  const auto errors = app::start_up(o, s, model);
+  ASSERT_TRUE(errors.empty()) << joined(errors);  // the MKF still runs
+  EXPECT_TRUE(std::holds_alternative<std::monostate>(model));
+  EXPECT_NE(s.gru_status.find("network refused"), std::string::npos) << s.gru_status;
+  EXPECT_NE(s.gru_status.find("torque_rl"), std::string::npos) << s.gru_status;
+
+  o.policy = app::OutputPolicy::kGru;  // a network is required: velest does not start
+  EXPECT_FALSE(app::start_up(o, s, model).empty());
 }
 
 // The sample drive, decoded with velest.dbc and re-encoded in the team's

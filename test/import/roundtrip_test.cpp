@@ -127,7 +127,9 @@ TEST(ImportRoundTrip, TeamLoggerLayoutAtHundredHertz) {
   ASSERT_NEAR(shift, std::round(shift), 1e-6);
   const auto off = static_cast<std::size_t>(std::lround(shift));
   ASSERT_GT(b.rows(), 2000U);
-  ASSERT_LE(b.rows() + off, a.rows() + 1);
+  // The original grid ends with the simulator's truth (25.000 s); the logger's
+  // CSV runs to the last frame of the log (25.04 s): up to 5 rows more.
+  ASSERT_LE(b.rows() + off, a.rows() + 5);
   std::size_t compared = 0;
   for (const auto& col : {"imu1_ax", "imu1_ay", "imu1_yaw_rate", "wheel_speed_fl", "wheel_speed_fr", "wheel_speed_rl",
                           "wheel_speed_rr", "steering_angle"}) {

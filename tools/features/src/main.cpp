@@ -201,8 +201,10 @@ int run(const Options& o) {
   std::vector<float> row;
   nn::SignalFrame signals{};
   std::size_t rows_wanted = std::numeric_limits<std::size_t>::max();
-  if (truth) {
-    rows_wanted = truth->rows();
+  if (truth && truth->rows() > 0) {
+    // The grid covers the truth file's time span at this rate (the truth may be at another rate).
+    const double t_last = truth->columns[truth_cols->t_col].back();
+    rows_wanted = static_cast<std::size_t>(std::floor(t_last * o.rate_hz + 1e-6)) + 1;
   }
   TimeNs last_ns = t0;
   for (std::size_t k = 0; k < rows_wanted; ++k) {
