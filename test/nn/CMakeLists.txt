@@ -12,4 +12,7 @@ if(NOT CMAKE_CROSSCOMPILING AND TARGET velest-nn AND EXISTS /usr/bin/python3)
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/train/smoke_test.py $<TARGET_FILE:velest-nn>)
   set_tests_properties(test_nn_train_smoke PROPERTIES LABELS "integration;slow" TIMEOUT 600
     ENVIRONMENT "MALLOC_MMAP_THRESHOLD_=4294967296;MALLOC_TRIM_THRESHOLD_=4294967296;OPENBLAS_NUM_THREADS=1")
+  # The training GRU's hand-written backward pass against autograd and nn.GRU (a few seconds).
+  add_test(NAME test_nn_train_model COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/train/test_model.py)
+  set_tests_properties(test_nn_train_model PROPERTIES LABELS "unit" TIMEOUT 120 ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 endif()

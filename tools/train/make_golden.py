@@ -4,7 +4,8 @@ weights file (*.vnn) with seeded random weights and a feature file (*.vfeat)
 holding a whole input sequence and PyTorch's float32 outputs ("expected.<output>"
 columns). The tanh cases run PyTorch's own nn.GRU (the reference for the gate
 order); the leaky-ReLU cases run model.LeakyGru, which this script first checks
-against nn.GRU with tanh.
+against nn.GRU with tanh (and its fast training recurrence against autograd,
+tools/train/test_model.py).
 
     /usr/bin/python3 tools/train/make_golden.py [OUT_DIR]
 """
@@ -19,6 +20,7 @@ import torch
 
 import velest_formats as vf
 from export import spec_from_model
+import test_model
 from model import GruNet, LeakyGru
 
 CASES = [
@@ -101,6 +103,8 @@ def main() -> int:
     out_dir.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)
     check_leaky_cell_matches_nn_gru()
+    if test_model.main() != 0:  # the fast recurrence (training) against autograd
+        raise SystemExit("make_golden: model.LeakyGru's fast recurrence differs from autograd")
     for i, case in enumerate(CASES):
         make_case(out_dir, 1000 + i, *case)
     return 0

@@ -32,6 +32,20 @@ class LeakyGru(nn.Module):
             nn.init.uniform_(p, -k, k)
 
     def forward(self, x: torch.Tensor, h0: torch.Tensor | None = None):
+        """[B, T, I] -> ([B, T, H], [1, B, H]); hidden state from h0 (or 0).
+
+        The input projections of all steps are one matrix product (autograd);
+        the recurrence is _GruRecurrence, whose hand-written backward pass
+        makes a training step about 2x faster than autograd through the loop
+        (forward_reference). The two agree to rounding (tools/train/test_model.py).
+        """
+        gi = torch.nn.functional.linear(x, self.weight_ih_l0, self.bias_ih_l0)
+        h = x.new_zeros(x.shape[0], self.hidden_size) if h0 is None else h0[0]
+        y = _GruRecurrence.apply(gi, h, self.weight_hh_l0, self.bias_hh_l0, self.activation == "tanh", self.slope)
+        return y, y[:, -1].unsqueeze(0)
+
+    def forward_reference(self, x: torch.Tensor, h0: torch.Tensor | None = None):
+        """The same equations through autograd, one step at a time (the reference of the fast path)."""
         b, t, _ = x.shape
         hs = self.hidden_size
         h = x.new_zeros(b, hs) if h0 is None else h0[0]
@@ -52,6 +66,74 @@ class LeakyGru(nn.Module):
             outs.append(h)
         y = torch.stack(outs, dim=1)
         return y, h.unsqueeze(0)
+
+
+class _GruRecurrence(torch.autograd.Function):
+    """h_t = (1 - z) * n + z * h_{t-1} over a window, from the input projections gi.
+
+    gi: [B, T, 3H] (W_ih x + b_ih, r z n order), h0: [B, H], w_hh: [3H, H],
+    b_hh: [3H] -> [B, T, H]. Candidate n = tanh or leaky-ReLU(slope) of
+    gi_n + r * (W_hn h + b_hn), as PyTorch's nn.GRU. Backward: plain
+    back-propagation through time with the per-step factors precomputed over
+    the whole window, so each step is a handful of tensor operations.
+    """
+
+    @staticmethod
+    def forward(ctx, gi, h0, w_hh, b_hh, tanh: bool, slope: float):
+        b, t, h3 = gi.shape
+        hs = h3 // 3
+        rz_all = gi.new_empty(t, b, 2 * hs)
+        hn_all = gi.new_empty(t, b, hs)
+        n_all = gi.new_empty(t, b, hs)
+        h_all = gi.new_empty(t + 1, b, hs)  # h_all[k] = hidden state before step k
+        h_all[0] = h0
+        w_hh_t = w_hh.t()
+        h = h_all[0]
+        for k in range(t):
+            gh = torch.addmm(b_hh, h, w_hh_t)
+            g = gi[:, k]
+            rz = torch.sigmoid(g[:, : 2 * hs] + gh[:, : 2 * hs], out=rz_all[k])
+            r, z = rz[:, :hs], rz[:, hs:]
+            hn = hn_all[k]
+            hn.copy_(gh[:, 2 * hs :])
+            pre = g[:, 2 * hs :] + r * hn
+            n = torch.tanh(pre, out=n_all[k]) if tanh else \
+                torch._C._nn.leaky_relu(pre, slope, out=n_all[k])
+            h = torch.add((1 - z) * n, z * h, out=h_all[k + 1])
+        ctx.tanh, ctx.slope = tanh, slope
+        ctx.save_for_backward(w_hh, rz_all, hn_all, n_all, h_all)
+        return h_all[1:].transpose(0, 1)
+
+    @staticmethod
+    def backward(ctx, dy):
+        w_hh, rz_all, hn_all, n_all, h_all = ctx.saved_tensors
+        t, b, hs = n_all.shape
+        r_all, z_all = rz_all[..., :hs], rz_all[..., hs:]
+        # d n / d pre from n (leaky-ReLU keeps the sign of pre for slope > 0)
+        if ctx.tanh:
+            dact = 1 - n_all * n_all
+        else:
+            dact = torch.where(n_all > 0, n_all.new_ones(()), n_all.new_full((), ctx.slope))
+        a_pre = (1 - z_all) * dact                               # dL/dpre = dh * a_pre
+        a_z = (h_all[:-1] - n_all) * z_all * (1 - z_all)         # dL/d(z pre-activation) = dh * a_z
+        a_r = hn_all * r_all * (1 - r_all)                       # dL/d(r pre-activation) = dpre * a_r
+        dy_t = dy.transpose(0, 1)
+        dgh_all = dy.new_empty(t, b, 3 * hs)                     # dL/d(W_hh h + b_hh)
+        dpre_all = dy.new_empty(t, b, hs)
+        dh = dy.new_zeros(b, hs)
+        for k in range(t - 1, -1, -1):
+            dh = dh + dy_t[k]
+            dgh = dgh_all[k]
+            dpre = torch.mul(dh, a_pre[k], out=dpre_all[k])
+            torch.mul(dpre, a_r[k], out=dgh[:, :hs])
+            torch.mul(dh, a_z[k], out=dgh[:, hs : 2 * hs])
+            torch.mul(dpre, r_all[k], out=dgh[:, 2 * hs :])
+            dh = torch.addmm(dh * z_all[k], dgh, w_hh)
+        flat = dgh_all.reshape(t * b, 3 * hs)
+        dw_hh = flat.t().mm(h_all[:-1].reshape(t * b, hs))
+        db_hh = flat.sum(0)
+        dgi = torch.cat([dgh_all[..., : 2 * hs], dpre_all], dim=2).transpose(0, 1)
+        return dgi, dh, dw_hh, db_hh, None, None
 
 
 class GruNet(nn.Module):

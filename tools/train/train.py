@@ -6,6 +6,8 @@ normalisation, windows whose first 200 steps only warm the hidden state up and
 are excluded from the RMSE loss, Adam at 5e-4, gradient clipping by global
 norm, 7.5% output dropout, early stopping on the validation split. RNN-1 (one
 GRU layer of 64) or RNN-2 (two of 32); candidate activation tanh or leaky-ReLU.
+The defaults are that recipe; the committed models add a cosine learning-rate
+decay, a smaller batch and a per-output loss (tools/reproduce.sh, README.md).
 
     /usr/bin/python3 tools/train/train.py --data 'data/train/*.vfeat' --val 'data/val/*.vfeat' \\
         --arch rnn1 --activation leaky_relu --out out/rnn1
@@ -63,10 +65,22 @@ def parse_args(argv=None):
     ap.add_argument("--stride", type=int, default=100)
     ap.add_argument("--warmup", type=int, default=200, help="steps excluded from the loss")
     ap.add_argument("--batch", type=int, default=64)
-    ap.add_argument("--lr", type=float, default=5e-4)
+    ap.add_argument("--lr", type=float, default=5e-4, help="Adam's learning rate (the start of --lr-schedule)")
+    ap.add_argument("--lr-schedule", choices=("constant", "cosine"), default="constant",
+                    help="cosine: from --lr down to --lr-min over --epochs, per optimiser step")
+    ap.add_argument("--lr-min", type=float, default=1e-5)
+    ap.add_argument("--augment-freeze", type=float, default=0.0,
+                    help="share of training windows in which one sensor (an IMU, an inverter, the steering) "
+                         "freezes at its value of a random step until the window's end")
+    ap.add_argument("--loss", choices=("rmse", "output_rmse"), default="rmse",
+                    help="rmse: one RMSE over all normalised outputs; output_rmse: the mean of the outputs' RMSEs "
+                         "(each output weighs in by its own error, so vy does not drown the others)")
     ap.add_argument("--clip", type=float, default=1.0, help="gradient clipping: max global norm")
     ap.add_argument("--dropout", type=float, default=0.075)
     ap.add_argument("--epochs", type=int, default=200)
+    ap.add_argument("--val-mode", choices=("windows", "drives"), default="windows",
+                    help="validation loss over the windows (as the training loss) or over whole drives, "
+                         "each one sequence from its start to its end (as the app runs the network)")
     ap.add_argument("--patience", type=int, default=20, help="early stopping: epochs without a better validation")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--threads", type=int, default=1)
@@ -152,13 +166,57 @@ def build_dataset(a):
                          "need at least one of each (shorter --window or more data)")
     nx = lambda v: (v - norm["in_mean"]) / norm["in_std"]  # noqa: E731
     ny = lambda v: (v - norm["out_mean"]) / norm["out_std"]  # noqa: E731
+    # whole validation drives as the app runs them: one sequence each, the hidden state never reset
+    # (missing inputs at the mean, i.e. 0 once normalised; steps without a target are not scored)
+    val_drives = [(torch.from_numpy(np.nan_to_num(nx(x))).float(), torch.from_numpy(ny(y)).float()) for x, y in val_parts]
     return (rates.pop(), norm, torch.from_numpy(nx(tx)).float(), torch.from_numpy(ny(ty)).float(),
-            torch.from_numpy(nx(vx)).float(), torch.from_numpy(ny(vy)).float(), len(train_files), len(val_files))
+            torch.from_numpy(nx(vx)).float(), torch.from_numpy(ny(vy)).float(), len(train_files), len(val_files),
+            val_drives)
 
 
-def rmse_after_warmup(pred, target, warmup):
-    """The paper's loss: RMSE over all outputs (normalised) of the steps after the warm-up."""
-    return torch.sqrt(torch.mean((pred[:, warmup:] - target[:, warmup:]) ** 2))
+# The signals that one CAN source sends: a frozen or silent source holds all of
+# them at their last value (the zero-order hold), which --augment-freeze imitates.
+SENSOR_GROUPS = {
+    "imu1": ("imu1_ax", "imu1_ay", "imu1_yaw_rate"),
+    "imu2": ("imu2_ax", "imu2_ay", "imu2_yaw_rate"),
+    "inverter_fl": ("torque_fl", "wheel_speed_fl"),
+    "inverter_fr": ("torque_fr", "wheel_speed_fr"),
+    "inverter_rl": ("torque_rl", "wheel_speed_rl"),
+    "inverter_rr": ("torque_rr", "wheel_speed_rr"),
+    "steering": ("steering_angle",),
+}
+
+
+def freeze_groups(features) -> list[list[int]]:
+    """Column indices of each sensor's signals among the features (sensors without one left out)."""
+    groups = []
+    for signals in SENSOR_GROUPS.values():
+        cols = [features.index(s) for s in signals if s in features]
+        if cols:
+            groups.append(cols)
+    return groups
+
+
+def augment_freeze(xb, share, groups, gen) -> None:
+    """In place: in about `share` of the windows one sensor's columns hold from a random step on."""
+    n, t, _ = xb.shape
+    hit = torch.rand(n, generator=gen) < share
+    which = torch.randint(len(groups), (n,), generator=gen)
+    # a start before the window (half of a window at most) freezes all of it: the network
+    # also learns to ignore a sensor that froze long ago, not only the moment it freezes
+    start = (torch.randint(t + t // 2, (n,), generator=gen) - t // 2).clamp_min(0)
+    for i in torch.nonzero(hit).flatten().tolist():
+        cols, s = groups[which[i]], int(start[i])
+        xb[i, s:, cols] = xb[i, s, cols]
+
+
+def rmse_after_warmup(pred, target, warmup, per_output=False):
+    """The paper's loss: RMSE (normalised outputs) of the steps after the warm-up, over all
+    outputs together, or (per_output) the mean of each output's own RMSE."""
+    se = (pred[:, warmup:] - target[:, warmup:]) ** 2
+    if per_output:
+        return torch.sqrt(se.mean(dim=(0, 1))).mean()
+    return torch.sqrt(se.mean())
 
 
 def make_model(n_in, n_out, hidden, activation, slope, dropout) -> GruNet:
@@ -206,6 +264,27 @@ def evaluate(model, vx, vy, warmup, batch, device):
     return math.sqrt(total / count), torch.sqrt(per_out / n_steps).numpy()
 
 
+def evaluate_drives(model, drives, warmup, device):
+    """Per-output RMSE (normalised) over whole drives, each run from a zero state to its end in one
+    sequence, the first `warmup` steps and steps without a target left out: what the app does."""
+    model.eval()
+    n_out = drives[0][1].shape[1]
+    sse, count = torch.zeros(n_out, dtype=torch.float64), torch.zeros(n_out, dtype=torch.float64)
+    longest = max(len(x) for x, _ in drives)
+    with torch.no_grad():  # one padded batch; padding comes after each drive's end, so it changes nothing
+        xb = torch.zeros(len(drives), longest, drives[0][0].shape[1])
+        for i, (x, _) in enumerate(drives):
+            xb[i, : len(x)] = x
+        p = model.forward_normalised(xb.to(device)).cpu()
+        for i, (_, y) in enumerate(drives):
+            e = p[i, warmup : len(y)] - y[warmup:]
+            ok = torch.isfinite(e)
+            sse += torch.where(ok, e, torch.zeros(())).double().pow(2).sum(0)
+            count += ok.double().sum(0)
+    per = torch.sqrt(sse / count.clamp_min(1)).numpy()
+    return math.sqrt(float((sse.sum() / count.sum().clamp_min(1)).item())), per
+
+
 def train(a) -> dict:
     torch.manual_seed(a.seed)
     np.random.seed(a.seed)
@@ -214,13 +293,21 @@ def train(a) -> dict:
                           ("cpu" if a.device == "auto" else a.device))
     if device.type == "cpu":
         torch.use_deterministic_algorithms(True)
-    rate, norm, tx, ty, vx, vy, n_train, n_val = build_dataset(a)
+    rate, norm, tx, ty, vx, vy, n_train, n_val, val_drives = build_dataset(a)
     model = make_model(len(a.features), len(a.outputs), a.hidden, a.activation, a.slope, a.dropout)
     with torch.no_grad():
         for k, v in norm.items():
             getattr(model, k).copy_(torch.from_numpy(v.astype(np.float32)))
     model.to(device)
     opt = torch.optim.Adam(model.parameters(), lr=a.lr)
+    steps_per_epoch = math.ceil(len(tx) / a.batch)
+    total_steps = steps_per_epoch * a.epochs
+    groups = freeze_groups(a.features)
+
+    def lr_at(step: int) -> float:  # step counts from 0 over the whole run
+        if a.lr_schedule == "constant":
+            return a.lr
+        return a.lr_min + 0.5 * (a.lr - a.lr_min) * (1 + math.cos(math.pi * min(step, total_steps) / total_steps))
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     config = {k: v for k, v in vars(a).items() if k not in ("resume",)}
@@ -240,12 +327,17 @@ def train(a) -> dict:
         t0 = time.time()
         model.train()
         perm = torch.randperm(len(tx), generator=gen)
-        nb = math.ceil(len(tx) / a.batch)
+        nb = steps_per_epoch
         running = 0.0
         for i in range(nb):
             idx = perm[i * a.batch : (i + 1) * a.batch]
-            xb, yb = tx[idx].to(device), ty[idx].to(device)
-            loss = rmse_after_warmup(model.forward_normalised(xb), yb, a.warmup)
+            xb, yb = tx[idx], ty[idx]  # copies (index tensor), so augmenting leaves tx alone
+            if a.augment_freeze > 0:
+                augment_freeze(xb, a.augment_freeze, groups, gen)
+            xb, yb = xb.to(device), yb.to(device)
+            for g in opt.param_groups:
+                g["lr"] = lr_at((epoch - 1) * nb + i)
+            loss = rmse_after_warmup(model.forward_normalised(xb), yb, a.warmup, a.loss == "output_rmse")
             opt.zero_grad(set_to_none=True)
             loss.backward()
             torch.nn.utils.clip_grad_norm_(model.parameters(), a.clip)
@@ -253,7 +345,12 @@ def train(a) -> dict:
             running += loss.item()
             prog.batch(epoch, a.epochs, i + 1, nb, running / (i + 1))
         train_loss = running / nb
-        val_loss, val_per = evaluate(model, vx, vy, a.warmup, 256, device)
+        if a.val_mode == "drives":
+            val_loss, val_per = evaluate_drives(model, val_drives, a.warmup, device)
+        else:
+            val_loss, val_per = evaluate(model, vx, vy, a.warmup, 256, device)
+        if a.loss == "output_rmse":  # early stopping on the quantity trained
+            val_loss = float(val_per.mean())
         seconds = time.time() - t0
         improved = val_loss < best
         if improved:
@@ -267,7 +364,7 @@ def train(a) -> dict:
             torch.save(ck, out / "best.pt")
         phys = " ".join(f"{o} {r * s:.3g}" for o, r, s in zip(a.outputs, val_per, norm["out_std"]))
         prog.epoch(f"epoch {epoch:4d} train {train_loss:.4f} val {val_loss:.4f}{' *' if improved else '  '} "
-                   f"(val RMSE {phys}) {seconds:.2f} s")
+                   f"(val RMSE {phys}) lr {opt.param_groups[0]['lr']:.3g} {seconds:.2f} s")
         if epoch - best_epoch >= a.patience:
             print(f"train: early stop: no better validation for {a.patience} epochs")
             break
@@ -278,7 +375,8 @@ def train(a) -> dict:
     best_ck = torch.load(out / "best.pt", map_location="cpu")
     best_model = model_from_checkpoint(best_ck)
     export(best_model, a.features, a.outputs, rate, out / "model.vnn")
-    print(f"train: best validation {best:.4f} at epoch {best_epoch}; exported {out / 'model.vnn'}")
+    print(f"train: best validation {best:.4f} at epoch {best_epoch}; {len(history)} epochs, "
+          f"{sum(h[3] for h in history) / 60:.1f} min; exported {out / 'model.vnn'}")
     return {"history": history, "best": best, "best_epoch": best_epoch, "model": best_model, "rate": rate}
 
 
