@@ -12,6 +12,29 @@ using estimation::TimeNs;
 using nn::Output;
 using nn::Signal;
 
+namespace {
+
+// The network's inputs of a frozen IMU from the other, healthy one; true if it did.
+VELEST_RT bool substitute_frozen_imu(const estimation::MixedKalmanFilter& mkf, nn::SignalFrame& s) noexcept {
+  using estimation::MkfSensor;
+  using estimation::SensorHealth;
+  constexpr std::array<std::array<Signal, 3>, 2> kImu{{{Signal::imu1_ax, Signal::imu1_ay, Signal::imu1_yaw_rate},
+                                                       {Signal::imu2_ax, Signal::imu2_ay, Signal::imu2_yaw_rate}}};
+  const std::array<SensorHealth, 2> h{mkf.health(MkfSensor::kImu1), mkf.health(MkfSensor::kImu2)};
+  for (std::size_t frozen = 0; frozen < 2; ++frozen) {
+    const std::size_t other = 1 - frozen;
+    if (h[frozen] == SensorHealth::kFrozen && h[other] == SensorHealth::kOk) {
+      for (std::size_t i = 0; i < 3; ++i) {
+        s[nn::index(kImu[frozen][i])] = s[nn::index(kImu[other][i])];
+      }
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
 std::uint32_t gru_decimation(float model_rate_hz, float loop_rate_hz) noexcept {
   if (!(model_rate_hz > 0.0F) || !(loop_rate_hz > 0.0F)) {
     return 0;
@@ -118,6 +141,15 @@ Estimator::Estimator(const CarConfig& car, const estimation::MkfConfig& mkf, con
       },
       model_);
   gru_decimation_ = std::max<std::uint32_t>(1, gru_decimation(model_rate, kLoopRateHz));
+  // A new estimator starts the network from a zero hidden state, as training
+  // does (the model may have run before, e.g. in another pipeline).
+  std::visit(
+      [](auto& net) {
+        if constexpr (!std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
+          net.reset();
+        }
+      },
+      model_);
 }
 
 bool Estimator::gru_inputs_fresh(const estimation::ZohFrame& f) const noexcept {
@@ -191,6 +223,9 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
   }
   if (has_gru() && gru_cycle) {
     fill_signals(f, signals_);
+    if (config_.gru_substitute_frozen_imu && substitute_frozen_imu(mkf_, signals_)) {
+      ++counters_.gru_imu_substituted;
+    }
     out_.gru_ran = std::visit(
         [this, &gru_has](auto& net) -> bool {
           if constexpr (std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {

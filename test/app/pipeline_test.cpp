@@ -72,10 +72,11 @@ app::AppConfig reference_config() {
 }
 
 ReplayRun replay(const Tamper& tamper, app::GruModel& model, app::OutputPolicy policy = app::OutputPolicy::kMkf,
-                 int junk_per_frame = 0) {
+                 int junk_per_frame = 0, bool substitute_frozen_imu = true) {
   const Drive& d = sample();
   app::AppConfig cfg = reference_config();
   cfg.estimator.policy = policy;
+  cfg.estimator.gru_substitute_frozen_imu = substitute_frozen_imu;
   auto pipe = std::make_unique<app::Pipeline>(cfg, model, 0, 0);
   ReplayRun run;
   run.est.reserve(d.truth.rows());
@@ -176,6 +177,31 @@ TEST(Pipeline, GruFromTheBundledModelBeatsTheBaselineOnVy) {
   }
   EXPECT_LT(rmse(gru, "vy_m_s", 1), rmse(mkf, "vy_m_s", 1));
   EXPECT_LT(rmse(gru, "vx_m_s", 0), 1.0);
+}
+
+TEST(Pipeline, AFrozenImuFeedsTheNetworkTheOtherImusReadings) {
+  // After IMU2 freezes (18 s; the MKF flags it about 20 ms later) the network
+  // gets IMU1's readings in IMU2's inputs instead of a constant.
+  app::GruModel model;
+  const auto err = app::load_gru(src("nn/models/rnn1.vnn"), 200.0F, model);
+  ASSERT_FALSE(err) << *err;
+  const ReplayRun with = replay({}, model, app::OutputPolicy::kGru);
+  const ReplayRun without = replay({}, model, app::OutputPolicy::kGru, 0, false);
+  for (const auto& [col, out] : {std::pair{"vy_m_s", 1}, std::pair{"yaw_rate_rad_s", 2}, std::pair{"ay_m_s2", 4}}) {
+    const double a = rmse(with, col, static_cast<std::size_t>(out), 19.0);
+    const double b = rmse(without, col, static_cast<std::size_t>(out), 19.0);
+    std::printf("after the freeze: %s RMSE %.3f with the substitution, %.3f without\n", col, a, b);
+    EXPECT_LT(a, b) << col;
+  }
+  // Before the freeze both are the same network on the same inputs.
+  std::size_t first_difference = with.est.size();
+  for (std::size_t k = 0; k < with.est.size() && first_difference == with.est.size(); ++k) {
+    if (with.est[k].value != without.est[k].value) {
+      first_difference = k;
+    }
+  }
+  std::printf("first difference at %.3f s\n", static_cast<double>(first_difference) * 0.005);
+  EXPECT_GE(static_cast<double>(first_difference) * 0.005, 18.0);
 }
 
 TEST(Pipeline, FrozenImu2IsFlaggedAndTheEstimateHolds) {

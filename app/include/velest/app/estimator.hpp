@@ -48,6 +48,10 @@ struct EstimatorConfig {
   OutputPolicy policy{OutputPolicy::kGruWithFallback};
   std::uint32_t gru_warmup_steps{200};
   estimation::TimeNs gru_max_input_age_ns{50'000'000};
+  /// While the MKF finds one IMU frozen (repeating identical readings) and the
+  /// other healthy, the network's inputs of the frozen one get the healthy
+  /// one's readings (a frozen IMU otherwise feeds it a constant it never saw).
+  bool gru_substitute_frozen_imu{true};
 };
 
 /// The states velest publishes, in nn::Output order (vx, vy, yaw rate, ax, ay).
@@ -68,9 +72,10 @@ struct Estimate {
 struct EstimatorCounters {
   std::uint64_t steps{0};
   std::uint64_t gru_steps{0};
-  std::uint64_t gru_refused_input{0};  ///< a network input was not finite: the network did not step
-  std::uint64_t gru_stale_input{0};    ///< cycles with a network input older than the limit
-  std::uint64_t fallback_to_mkf{0};    ///< kGruWithFallback cycles that sent the MKF
+  std::uint64_t gru_refused_input{0};    ///< a network input was not finite: the network did not step
+  std::uint64_t gru_stale_input{0};      ///< cycles with a network input older than the limit
+  std::uint64_t fallback_to_mkf{0};      ///< kGruWithFallback cycles that sent the MKF
+  std::uint64_t gru_imu_substituted{0};  ///< network steps with a frozen IMU's inputs from the other IMU
 };
 
 /// The networks this build can run (shapes are compile-time, see nn/gru.hpp
