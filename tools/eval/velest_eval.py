@@ -417,8 +417,10 @@ def plots(args, drives, extra):
              "target": dict(color="tab:green", lw=1.0, ls="--", label="reference target"),
              "reference": dict(color="tab:blue", lw=1.0, label="reference MKF"),
              "baseline": dict(color="tab:red", lw=1.0, label="baseline MKF")}
-    for e, _ in extra:
-        style[e] = dict(lw=1.0, label=e)
+    # the extra estimators get colours the fixed series do not use
+    free = ["tab:orange", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan", "tab:gray"]
+    for i, (e, _) in enumerate(extra):
+        style[e] = dict(lw=1.0, label=e, color=free[i % len(free)])
     written = []
 
     def series(ax, d, col, t0, t1, which=("truth", "target", "reference", "baseline")):
