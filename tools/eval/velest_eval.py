@@ -88,13 +88,20 @@ def write_table(path, cols, order, comments=()):
 def drives_of(args):
     """[(name, log, truth)] from --dataset/--split (manifest.csv or <split>/ folder) and/or explicit logs."""
     out = []
+    args.ranges = {}  # drive -> [(start_s, end_s)]: a split that is a time range of the drive (tools/import/splits.py)
     if args.dataset:
         manifest = os.path.join(args.dataset, "manifest.csv")
         if os.path.exists(manifest):
             m, _ = read_table(manifest)
-            for name, split in zip(m["drive"], m["split"]):
+            starts = m.get("start_s", np.zeros(len(m["drive"])))
+            ends = m.get("end_s", np.full(len(m["drive"]), np.nan))
+            for name, split, s0, e0 in zip(m["drive"], m["split"], starts, ends):
                 if args.split in ("all", split):
-                    out.append(os.path.join(args.dataset, name + ".log"))
+                    log = os.path.join(args.dataset, name + ".log")
+                    if log not in out:
+                        out.append(log)
+                    if args.split != "all" and (s0 > 0 or np.isfinite(e0)):
+                        args.ranges.setdefault(name, []).append((float(s0), float(e0) if np.isfinite(e0) else np.inf))
         else:
             d = os.path.join(args.dataset, args.split) if args.split != "all" else args.dataset
             out += sorted(os.path.join(d, f) for f in os.listdir(d) if f.endswith(".log"))
@@ -248,6 +255,14 @@ def load_drive(args, name, truth_path, extra):
             path = os.path.join(args.out, "%s.%s.csv" % (name, dict(extra)[mode]))
         if os.path.exists(path):
             d[mode], _ = read_table(path)
+    ranges = getattr(args, "ranges", {}).get(name)
+    if ranges:  # this split is only part of the drive: every series keeps the rows in its time ranges
+        for k, tab in d.items():
+            t = tab["t_s"]
+            keep = np.zeros(len(t), dtype=bool)
+            for s0, e0 in ranges:
+                keep |= (t >= s0 - 1e-9) & (t < e0 - 1e-9)
+            d[k] = {c: v[keep] for c, v in tab.items()}
     return d
 
 
@@ -334,6 +349,10 @@ def cmd_table(args, drives, extra):
     lines = ["# velest evaluation: Table III layout", "",
              "Drives (%d, split `%s`): %s" % (len(drives), args.split, ", ".join(n for n, _, _ in drives)), "",
              "RMSE and %% error (100 RMSE / max|comparison|), first %.1f s of each drive excluded." % args.warmup_s, ""]
+    if getattr(args, "ranges", None):
+        lines[-1:-1] = ["Time ranges of this split (the rest of those drives is another split's): " + ", ".join(
+            "%s %s" % (n, " ".join("%g-%s s" % (s0, "end" if np.isinf(e0) else "%g" % e0) for s0, e0 in r))
+            for n, r in args.ranges.items())]
     csv_rows = [["against", "estimator", "state", "unit", "rmse", "pct_error"]]
     imported = all(any(c.startswith("velest-import reference") for c in comments_of(t)) for _, _, t in drives)
     truth_title = ("against the imported reference (the reference columns of the team's logs, <drive>.truth.csv)"

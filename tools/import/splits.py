@@ -164,12 +164,11 @@ def main(argv=None):
             vf.write_feature_file(out, vf.FeatureTable(t.sample_rate_hz, t.t0_s + rows[0] / t.sample_rate_hz,
                                                        t.columns, t.units, meta, data[rows]))
             print("splits: %s: %d rows (%.1f s) at %g Hz" % (out, len(rows), len(rows) / rate, rate))
-            if not any(m == (name, split) for m in manifest):
-                manifest.append((name, split))
+            manifest.append((name, split, start, end))
     with open(os.path.join(a.drives, "manifest.csv"), "w") as f:
-        f.write("drive,split\n")
-        for name, split in manifest:
-            f.write("%s,%s\n" % (name, split))
+        f.write("drive,split,start_s,end_s\n")  # the evaluation scores each split on its time ranges only
+        for name, split, start, end in manifest:
+            f.write("%s,%s,%g,%s\n" % (name, split, start, "" if end is None else "%g" % end))
     print("splits: wrote %s" % os.path.join(a.drives, "manifest.csv"))
     return 0
 
