@@ -21,7 +21,7 @@ import torch
 import velest_formats as vf
 from export import spec_from_model
 import test_model
-from model import GruNet, LeakyGru
+from model import GruNet
 
 CASES = [
     # name, features, outputs, hidden, activation, steps, weight scale
@@ -52,19 +52,6 @@ def signal_like(name: str, steps: int, rng: np.random.Generator) -> np.ndarray:
     if name.startswith("torque"):
         return 80.0 * base
     return SCALE.get(name, 1.0) * base
-
-
-def check_leaky_cell_matches_nn_gru() -> None:
-    torch.manual_seed(1)
-    ref = torch.nn.GRU(7, 16, batch_first=True)
-    mine = LeakyGru(7, 16, activation="tanh")
-    with torch.no_grad():
-        for n in ("weight_ih_l0", "weight_hh_l0", "bias_ih_l0", "bias_hh_l0"):
-            getattr(mine, n).copy_(getattr(ref, n))
-    x = torch.randn(3, 50, 7)
-    err = (ref(x)[0] - mine(x)[0]).abs().max().item()
-    if err > 1e-6:
-        raise SystemExit(f"make_golden: LeakyGru(tanh) differs from nn.GRU by {err}")
 
 
 def make_case(out_dir: pathlib.Path, seed: int, name, features, outputs, hidden, activation, steps, scale) -> None:
@@ -102,9 +89,8 @@ def main() -> int:
     out_dir = pathlib.Path(sys.argv[1]) if len(sys.argv) > 1 else vf.REPO / "test" / "data" / "nn"
     out_dir.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)
-    check_leaky_cell_matches_nn_gru()
-    if test_model.main() != 0:  # the fast recurrence (training) against autograd
-        raise SystemExit("make_golden: model.LeakyGru's fast recurrence differs from autograd")
+    if test_model.main() != 0:  # the fast recurrence against autograd, LeakyGru(tanh) against nn.GRU
+        raise SystemExit("make_golden: model.LeakyGru differs from autograd or nn.GRU (see above)")
     for i, case in enumerate(CASES):
         make_case(out_dir, 1000 + i, *case)
     return 0
