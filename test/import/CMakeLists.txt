@@ -18,3 +18,9 @@ if(NOT CMAKE_CROSSCOMPILING AND NOT VELEST_SANITIZE AND EXISTS /usr/bin/python3)
     COMMAND ${PROJECT_SOURCE_DIR}/tools/import/example.sh ${PROJECT_BINARY_DIR} ${PROJECT_BINARY_DIR}/test-import-example 3)
   set_tests_properties(test_import_example PROPERTIES LABELS "integration;slow" TIMEOUT 900)
 endif()
+# Training targets from the reference pipeline over a team's own velocity sensors (target = "pipeline").
+if(NOT CMAKE_CROSSCOMPILING AND EXISTS /usr/bin/python3 AND TARGET velest-import)
+  add_test(NAME test_import_pipeline_targets
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/pipeline_targets.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/pipeline_targets)
+  set_tests_properties(test_import_pipeline_targets PROPERTIES LABELS integration TIMEOUT 120)
+endif()
