@@ -23,7 +23,8 @@ void usage(std::FILE* to) {
                "      the 200 Hz estimator on a SocketCAN interface: reads the sensor frames, sends\n"
                "      the estimate (200 Hz) and diagnostics (10 Hz) frames on the same interface\n"
                "  velest replay <drive.log> [--out <estimates.csv>] [--frames <out.log>] [--realtime]\n"
-               "      [--iface <name>] [--t0 <unix seconds of the first grid instant>] [common options]\n"
+               "      [--iface <name>] [--t0 <unix seconds of the first grid instant>] [--cycles-at <instants.txt>]\n"
+               "      [common options]\n"
                "      the same pipeline fed from a candump -L log; deterministic unless --realtime\n"
                "  velest --version\n"
                "common options:\n"
@@ -100,8 +101,13 @@ int replay(int argc, char** argv) {
     if (common_option(a, i, argc, argv, o.startup, o.quiet, bad)) {
       continue;
     }
-    if ((a == "--out" || a == "--frames" || a == "--iface" || a == "--histfile") && i + 1 < argc) {
-      (a == "--out" ? o.out : a == "--frames" ? o.frames : a == "--iface" ? o.iface : o.histfile) = argv[++i];
+    if ((a == "--out" || a == "--frames" || a == "--iface" || a == "--histfile" || a == "--cycles-at") &&
+        i + 1 < argc) {
+      (a == "--out"        ? o.out
+       : a == "--frames"   ? o.frames
+       : a == "--iface"    ? o.iface
+       : a == "--histfile" ? o.histfile
+                           : o.cycles_at) = argv[++i];
     } else if (a == "--t0" && i + 1 < argc) {
       char* end = nullptr;
       const double t0 = std::strtod(argv[++i], &end);
@@ -118,6 +124,10 @@ int replay(int argc, char** argv) {
       std::fprintf(stderr, "velest replay: unexpected argument '%s'\n", a.c_str());
       bad = true;
     }
+  }
+  if (!bad && !o.cycles_at.empty() && o.realtime) {
+    std::fprintf(stderr, "velest replay: --cycles-at is for replays on simulated time (no --realtime)\n");
+    bad = true;
   }
   if (!bad && !o.histfile.empty() && !o.realtime) {
     std::fprintf(stderr, "velest replay: --histfile needs --realtime (wake-up latency of a paced loop)\n");

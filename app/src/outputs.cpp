@@ -36,7 +36,11 @@ void OutputEncoder::estimate(const Estimate& e, std::array<drivers::CanFrame, kE
   vel.vx_valid = ok(Output::vx);
   vel.vy_valid = ok(Output::vy);
   vel.yaw_rate_valid = ok(Output::yaw_rate);
-  out[0] = enc_.encode(vel);
+  // Alive counters from the cycle's grid index: a period the loop skipped
+  // shows to receivers as a counter jump, and a capture of the bus tells
+  // which instant each estimate belongs to.
+  const auto cycle = static_cast<std::uint64_t>(e.t_ns / estimation::kGridPeriodNs);
+  out[0] = enc_.encode(vel, cycle);
 
   drivers::EstimateAcceleration acc{};
   acc.ax_mps2 = f(v(Output::ax));
@@ -44,7 +48,7 @@ void OutputEncoder::estimate(const Estimate& e, std::array<drivers::CanFrame, kE
   acc.ax_valid = ok(Output::ax);
   acc.ay_valid = ok(Output::ay);
   acc.source = e.source;
-  out[1] = enc_.encode(acc);
+  out[1] = enc_.encode(acc, cycle);
 
   drivers::EstimateStd s{};
   s.vx_std_mps = std_or_max(sd(Output::vx), 2.55F);
@@ -53,7 +57,7 @@ void OutputEncoder::estimate(const Estimate& e, std::array<drivers::CanFrame, kE
   s.ax_std_mps2 = std_or_max(sd(Output::ax), 5.1F);
   s.ay_std_mps2 = std_or_max(sd(Output::ay), 5.1F);
   s.source = e.source;
-  out[2] = enc_.encode(s);
+  out[2] = enc_.encode(s, cycle);
 }
 
 void OutputEncoder::diagnostics(const Estimator& est, const DiagnosticsInput& in,

@@ -3,11 +3,13 @@
 // deterministic; with it, the log is paced on CLOCK_MONOTONIC like the car.
 #include "replay.hpp"
 
+#include <algorithm>
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include "velest/app/pipeline.hpp"
 #include "velest/drivers/candump.hpp"
@@ -83,21 +85,53 @@ class CsvSink {
 
 // One replay over any clock: frames stamped up to each deadline (mapped to
 // log time by `offset`) go in, the cycle runs, its frames go out.
+// --cycles-at: the grid instants to run, sorted, read at start-up.
+std::optional<std::vector<TimeNs>> read_instants(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "r");
+  if (f == nullptr) {
+    return std::nullopt;
+  }
+  std::vector<TimeNs> out;
+  double s = 0.0;
+  while (std::fscanf(f, "%lf", &s) == 1) {  // to the microsecond, as --t0 and candump's stamps
+    out.push_back(static_cast<TimeNs>(std::llround(s * 1e6)) * 1000);
+  }
+  const bool ok = std::feof(f) != 0;
+  std::fclose(f);
+  if (!ok) {
+    return std::nullopt;
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 template <class Clock>
 platform::LoopExit replay_loop(Clock& clock, TimeNs grid0_log, TimeNs offset, drivers::CandumpCursor& log,
                                Pipeline& pipe, CsvSink& csv, drivers::CandumpWriter* frames,
                                const std::string& out_iface, platform::TimingTelemetry& telemetry,
-                               platform::LatencyHistfile* hist) {
+                               platform::LatencyHistfile* hist, const std::vector<TimeNs>* cycles_at) {
   platform::PeriodicConfig pc;
   pc.period = platform::Period::from_ns(estimation::kGridPeriodNs);
   platform::PeriodicTimer<Clock> timer{clock, pc};
   timer.start_at(grid0_log + offset);
   std::array<drivers::CanFrame, kMaxCycleFrames> out{};
+  std::size_t next_at = 0;
   auto body = [&](const platform::Tick& tick) noexcept -> bool {
     if (hist != nullptr) {
       hist->record(tick);
     }
     const TimeNs t = tick.deadline_ns - offset;
+    if (cycles_at != nullptr) {  // a period the run skipped: its frames wait for the next cycle
+      while (next_at < cycles_at->size() && (*cycles_at)[next_at] < t) {
+        ++next_at;
+      }
+      if (next_at == cycles_at->size()) {
+        return false;
+      }
+      if ((*cycles_at)[next_at] != t) {
+        return log.has_next();
+      }
+    }
     log.feed_until(t, [&pipe](const drivers::CandumpRecord& r) noexcept { pipe.on_frame(r.frame, r.timestamp_ns); });
     pipe.diagnostics().timing = telemetry.summary();
     pipe.diagnostics().loop_state = drivers::LoopState::kRunning;
@@ -158,6 +192,15 @@ int replay_command(const ReplayOptions& o) {
 
   platform::TimingTelemetry telemetry{p};
   platform::MonotonicClock mono;
+  std::optional<std::vector<TimeNs>> cycles_at;
+  if (!o.cycles_at.empty()) {
+    cycles_at = read_instants(o.cycles_at);
+    if (!cycles_at) {
+      std::fprintf(stderr, "velest: %s: cannot read the grid instants (one per line, seconds since the epoch)\n",
+                   o.cycles_at.c_str());
+      return 1;
+    }
+  }
   std::optional<platform::LatencyHistfile> hist;
   if (o.realtime) {
     if (!o.histfile.empty()) {
@@ -170,10 +213,11 @@ int replay_command(const ReplayOptions& o) {
     }
     const TimeNs offset = mono.now_ns() + p - grid0;
     replay_loop(mono, grid0, offset, cursor, *pipe, csv, o.frames.empty() ? nullptr : &frames, o.iface, telemetry,
-                hist ? &*hist : nullptr);
+                hist ? &*hist : nullptr, nullptr);
   } else {
     platform::SimulatedClock sim{grid0 - p};
-    replay_loop(sim, grid0, 0, cursor, *pipe, csv, o.frames.empty() ? nullptr : &frames, o.iface, telemetry, nullptr);
+    replay_loop(sim, grid0, 0, cursor, *pipe, csv, o.frames.empty() ? nullptr : &frames, o.iface, telemetry, nullptr,
+                cycles_at ? &*cycles_at : nullptr);
   }
   const bool csv_ok = csv.close();
   const bool frames_ok = o.frames.empty() || frames.close();

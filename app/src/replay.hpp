@@ -16,6 +16,10 @@ struct ReplayOptions {
   std::optional<std::int64_t> t0_ns;  ///< first grid instant (log time); default: after the first frame
   bool realtime{false};
   std::string histfile;  ///< with realtime: wake-up latency histogram (cyclictest format) on exit
+  /// Only these grid instants get a cycle (one per line, seconds of log time, e.g. the instants a
+  /// `velest run` capture shows it ran, skipped periods left out); frames wait for the next one,
+  /// as in the run. Empty: every instant.
+  std::string cycles_at;
   bool quiet{false};
 };
 

@@ -65,9 +65,11 @@ int run_command(const RunOptions& o) {
   // The receive thread runs one priority above the loop: its work per frame is
   // short, and the loop then finds in the ring every frame stamped before its
   // instant, even on one CPU (else frames arriving during a cycle wait for it).
-  ro.rt_priority = s.config.realtime.policy == platform::SchedPolicy::kOther
-                       ? 0
-                       : std::min(s.config.realtime.priority + 1, kMaxRtPriority);
+  // Where RLIMIT_RTPRIO allows only the loop's priority, it gets that.
+  if (s.config.realtime.policy != platform::SchedPolicy::kOther) {
+    ro.rt_priority = std::min(s.config.realtime.priority + 1, kMaxRtPriority);
+    ro.rt_priority_fallback = s.config.realtime.priority;
+  }
   if (rx.start(ro) != drivers::CanOpenError::kNone) {
     std::fprintf(stderr, "velest: %s\n", rx.error_text());
     return 1;
@@ -92,9 +94,10 @@ int run_command(const RunOptions& o) {
     return 1;
   }
   if (!o.quiet) {
-    std::fprintf(stderr, "velest: %s; output: %s; on %s (%s receive stamps); CAN database %s\n", s.gru_status.c_str(),
-                 policy_name(s.config.estimator.policy), iface.c_str(), rx.timestamping() ? "kernel" : "user-space",
-                 s.layouts.source.c_str());
+    std::fprintf(stderr, "velest: %s; output: %s; on %s (%s receive stamps, receive thread %s %d); CAN database %s\n",
+                 s.gru_status.c_str(), policy_name(s.config.estimator.policy), iface.c_str(),
+                 rx.timestamping() ? "kernel" : "user-space", rx.rt_priority() > 0 ? "SCHED_FIFO" : "SCHED_OTHER",
+                 rx.rt_priority(), s.layouts.source.c_str());
   }
 
   platform::MonotonicClock clock;

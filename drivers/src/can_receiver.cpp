@@ -166,10 +166,14 @@ CanOpenError CanReceiver::start(const Options& opt) {
   timestamping_.store(sock_.timestamping(), std::memory_order_relaxed);
   stop_.store(false, std::memory_order_relaxed);
   thread_ = std::thread([this] { run(); });
-  if (opt.rt_priority > 0) {
+  rt_priority_ = 0;
+  for (const int prio : {opt.rt_priority, opt.rt_priority_fallback}) {  // best effort (needs CAP_SYS_NICE)
     sched_param sp{};
-    sp.sched_priority = opt.rt_priority;
-    (void)pthread_setschedparam(thread_.native_handle(), SCHED_FIFO, &sp);  // best effort (needs CAP_SYS_NICE)
+    sp.sched_priority = prio;
+    if (prio > 0 && pthread_setschedparam(thread_.native_handle(), SCHED_FIFO, &sp) == 0) {
+      rt_priority_ = prio;
+      break;
+    }
   }
   return CanOpenError::kNone;
 }

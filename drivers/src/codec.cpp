@@ -166,6 +166,17 @@ CanFrame Encoder::encode(const Message& msg) noexcept {
   return encode_next(kind, instance, v);
 }
 
+CanFrame Encoder::encode_sequence(MessageKind kind, std::uint8_t instance, const SignalValues& v,
+                                  std::uint64_t sequence) const noexcept {
+  const int idx = layout_->index_of(kind, instance);
+  if (idx < 0) {
+    return CanFrame{};
+  }
+  const SignalLayout& c = layout_->messages[static_cast<std::size_t>(idx)].counter;
+  const auto span = static_cast<std::uint64_t>(c.raw_max - c.raw_min + 1);  // counters are at most 8 bits wide
+  return encode_values(*layout_, kind, instance, v, static_cast<std::uint8_t>(c.present ? sequence % span : 0U));
+}
+
 CanFrame Encoder::encode_next(MessageKind kind, std::uint8_t instance, const SignalValues& v) noexcept {
   const int idx = layout_->index_of(kind, instance);
   if (idx < 0) {

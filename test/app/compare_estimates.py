@@ -8,12 +8,15 @@
       instant (unix seconds) of velest run's 5 ms loop at or before the first
       sensor frame (velest run's grid is on multiples of 5 ms of the stamps'
       clock, as replay's): the --t0 of `velest replay` of sensors.log; then
-      the --t0 that puts the drive's own log on the same grid.
+      the --t0 that puts the drive's own log on the same grid. Also writes
+      sensors.cycles.txt, the instants velest run had a cycle at (a period it
+      skipped under load has no estimate frame), for `velest replay --cycles-at`.
 
   compare_estimates.py compare <bus.log> <drive.log> <replay-arrivals.log> <replay-log.log> [outage]
       Compares velest run's estimate frames (in bus.log) with
-        - replay-arrivals.log: `velest replay sensors.log --t0 <grid>`, i.e. the
-          same frames at the instants they really arrived, on the same grid.
+        - replay-arrivals.log: `velest replay sensors.log --t0 <grid> --cycles-at
+          sensors.cycles.txt`, i.e. the same frames at the instants they really
+          arrived, on the same grid, with the same periods skipped.
           Timing is then the same, so the estimates agree except where the
           receive thread was late and a frame reached the ring after its
           cycle (velest run prints how many: "late into the ring");
@@ -32,6 +35,7 @@
 
 Estimate frames are decoded with the scalings read from drivers/velest.dbc.
 """
+import os
 import pathlib
 import re
 import sys
@@ -67,12 +71,19 @@ def records(path):
 
 
 def estimates(path, can_id, sigs):
-    """Time stamps (us) and (vx, vy) of every estimate frame."""
+    """Grid instants (us) and (vx, vy) of every estimate frame. velest takes the
+    frame's alive counter from its cycle's grid index, so the instant is the
+    last one at or before the frame's time stamp with that index modulo the
+    counter's range (a late cycle's frame may go out after the next instant)."""
     t, rows = [], []
+    c_start, c_size = sigs["counter"][0], sigs["counter"][1]
+    period_us = int(PERIOD * 1e6)
     for us, cid, data, _ in records(path):
         if cid != can_id:
             continue
         raw = int.from_bytes(bytes.fromhex(data), "little")
+        k = us // period_us
+        k -= (k - ((raw >> c_start) & ((1 << c_size) - 1))) % (1 << c_size)
         vals = []
         for name in ("vx_mps", "vy_mps"):
             start, size, signed, scale, offset = sigs[name]
@@ -80,20 +91,20 @@ def estimates(path, can_id, sigs):
             if signed and v >= 1 << (size - 1):
                 v -= 1 << size
             vals.append(v * scale + offset)
-        t.append(us)
+        t.append(k * period_us)
         rows.append(vals)
     return np.array(t, dtype=np.int64), np.array(rows)
 
 
-def send_delay_us(bus):
-    """velest run's grid instants are multiples of the period in receive-stamp
-    time, and it sends each estimate right after its instant: the smallest
-    send time modulo the period is its fastest wake-up plus compute."""
+def send_delays_us(bus):
+    """How long after its grid instant velest run sent each estimate (its
+    instants are multiples of the period in receive-stamp time)."""
     est_id, sigs = message("VELEST_EST_VEL")
     t, _ = estimates(bus, est_id, sigs)
+    sent = np.array([us for us, cid, _, _ in records(bus) if cid == est_id], dtype=np.int64)
     if len(t) == 0:
         sys.exit("compare: FAIL: no estimate frame from velest run on the bus")
-    return int((t % int(PERIOD * 1e6)).min())
+    return sent - t
 
 
 def sensor_records(bus):
@@ -128,12 +139,18 @@ def split(bus, drive, out):
         sys.exit("compare: FAIL: no sensor frame on the bus")
     with open(out, "w") as f:
         f.writelines(r[3] for r in sensors)
+    # the grid instants velest run had a cycle at (its estimate frames; a skipped period has none)
+    est_id, sigs = message("VELEST_EST_VEL")
+    t_run, _ = estimates(bus, est_id, sigs)
+    with open(os.path.splitext(out)[0] + ".cycles.txt", "w") as f:
+        f.writelines(seconds(int(t)) + "\n" for t in sorted(set(t_run)))
     t0 = grid_t0(sensors[0][0])
     offset = log_offset_us(bus, drive)
     print(seconds(t0), seconds(t0 - offset))
-    print("compare: %d sensor frames on the bus; velest run sent its estimates at least %.3f ms after their grid"
-          " instant; the log starts %.3f s into the capture" % (len(sensors), send_delay_us(bus) / 1000,
-                                                                  (sensors[0][0] - next(records(bus))[0]) / 1e6),
+    delay = send_delays_us(bus)
+    print("compare: %d sensor frames on the bus; velest run sent its estimates %.3f ms (median), %.3f ms (worst)"
+          " after their grid instant; the log starts %.3f s into the capture"
+          % (len(sensors), np.median(delay) / 1000, delay.max() / 1000, (sensors[0][0] - next(records(bus))[0]) / 1e6),
           file=sys.stderr)
 
 

@@ -204,6 +204,26 @@ TEST(Pipeline, AFrozenImuFeedsTheNetworkTheOtherImusReadings) {
   EXPECT_GE(static_cast<double>(first_difference) * 0.005, 18.0);
 }
 
+TEST(Pipeline, EstimateCountersAreTheCyclesGridIndexSoASkippedCycleShows) {
+  app::AppConfig cfg = reference_config();
+  app::GruModel none;
+  auto pipe = std::make_unique<app::Pipeline>(cfg, none, 0, 0);
+  std::array<drv::CanFrame, app::kMaxCycleFrames> out{};
+  drv::Decoder dec;
+  std::vector<unsigned> counters;
+  const TimeNs k0 = 359'433'364'647;             // a grid index (unix time / 5 ms)
+  for (const TimeNs k : {k0, k0 + 1, k0 + 4}) {  // two periods skipped before the third cycle
+    (void)pipe->cycle(k * est::kGridPeriodNs, out);
+    for (std::size_t i = 0; i < app::kEstimateFrames; ++i) {
+      const auto r = dec.decode(out[i]);
+      counters.push_back(r.counter);
+    }
+  }
+  const auto idx = [](TimeNs k) { return static_cast<unsigned>(k % 16); };
+  EXPECT_EQ(counters, (std::vector<unsigned>{idx(k0), idx(k0), idx(k0), idx(k0 + 1), idx(k0 + 1), idx(k0 + 1),
+                                             idx(k0 + 4), idx(k0 + 4), idx(k0 + 4)}));
+}
+
 TEST(Pipeline, FrozenImu2IsFlaggedAndTheEstimateHolds) {
   // The sample's IMU2 freezes at 18 s (the paper's outlier case).
   app::GruModel none;

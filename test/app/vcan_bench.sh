@@ -66,6 +66,7 @@ received=$(sed -n 's/.* \([0-9]*\) frames received.*/\1/p' "$work/run.txt")
 captured=$(wc -l < "$work/sensors.log")
 [ "$captured" -eq "$received" ] ||
   { echo "vcan_bench: FAIL: candump captured $captured sensor frames, velest received $received: no comparison possible"; exit 1; }
-"$velest" replay "$work/sensors.log" --t0 "$t0_bus" --output mkf --weights "" --frames "$work/replay-arrivals.log" --quiet
+"$velest" replay "$work/sensors.log" --t0 "$t0_bus" --cycles-at "$work/sensors.cycles.txt" --output mkf --weights "" \
+  --frames "$work/replay-arrivals.log" --quiet
 "$velest" replay "$log" --t0 "$t0_log" --output mkf --weights "" --frames "$work/replay-log.log" --quiet
 "$py" "$here/compare_estimates.py" compare "$work/bus.log" "$log" "$work/replay-arrivals.log" "$work/replay-log.log" $mode

@@ -112,6 +112,7 @@ class CanReceiver {
     std::span<const std::uint32_t> ids{};  ///< empty: every ID of the layout that velest does not send itself
     int rcvbuf_bytes{0};                   ///< SO_RCVBUF, 0: system default
     int rt_priority{0};                    ///< > 0: SCHED_FIFO priority of the RX thread (best effort)
+    int rt_priority_fallback{0};           ///< > 0: tried when rt_priority is refused (e.g. RLIMIT_RTPRIO)
     int reopen_interval_ms{100};           ///< how often an outage checks for the interface
   };
 
@@ -127,6 +128,8 @@ class CanReceiver {
   /// Why start() failed (read it only after a failed start()).
   [[nodiscard]] const char* error_text() const noexcept { return sock_.error_text(); }
   [[nodiscard]] RxCounters counters() const noexcept;
+  /// The SCHED_FIFO priority the RX thread got (0: none, it runs SCHED_OTHER).
+  [[nodiscard]] int rt_priority() const noexcept { return rt_priority_; }
   /// Whether the kernel gives receive time stamps through SO_TIMESTAMPING on this socket.
   [[nodiscard]] bool timestamping() const noexcept { return timestamping_.load(std::memory_order_relaxed); }
 
@@ -141,6 +144,7 @@ class CanReceiver {
   std::atomic<bool> stop_{false};
   std::thread thread_;
   std::atomic<bool> timestamping_{false};
+  int rt_priority_{0};
 };
 
 /// Replays a candump log into the ring with simulated time: pump_until(t) pushes

@@ -144,11 +144,26 @@ class Encoder {
     }
     return encode_next(M::kKind, instance, v);
   }
+  /// Same, with the alive counter taken from `sequence` (modulo the counter's
+  /// range) instead of the frame's own count: e.g. a periodic sender's cycle
+  /// index, so that a skipped cycle shows to receivers as a counter jump.
+  template <class M>
+  VELEST_RT [[nodiscard]] CanFrame encode(const M& msg, std::uint64_t sequence) noexcept {
+    SignalValues v{};
+    to_values(msg, v);
+    std::uint8_t instance = 0;
+    if constexpr (M::kInstances > 1) {
+      instance = msg.instance;
+    }
+    return encode_sequence(M::kKind, instance, v, sequence);
+  }
   /// Same, for a Message variant (std::monostate gives an empty frame, len 0 and id 0).
   VELEST_RT [[nodiscard]] CanFrame encode(const Message& msg) noexcept;
 
  private:
   VELEST_RT CanFrame encode_next(MessageKind kind, std::uint8_t instance, const SignalValues& v) noexcept;
+  VELEST_RT CanFrame encode_sequence(MessageKind kind, std::uint8_t instance, const SignalValues& v,
+                                     std::uint64_t sequence) const noexcept;
   const CanLayout* layout_;
   std::array<std::uint8_t, kMaxMessages> counters_{};
 };

@@ -150,7 +150,7 @@ struct GnssVelocity {
   friend constexpr bool operator==(const GnssVelocity&, const GnssVelocity&) = default;
 };
 
-/// velest estimate part 1, 200 Hz: velocity and yaw rate at the centre of gravity. The three VELEST_EST_* frames of one cycle carry the same counter value.
+/// velest estimate part 1, 200 Hz: velocity and yaw rate at the centre of gravity. The three VELEST_EST_* frames of one cycle carry the same counter value: the cycle's grid index (unix time / 5 ms) modulo 16, so a skipped cycle shows as a jump.
 /// Frame VELEST_EST_VEL, ID 0x400.
 struct EstimateVelocity {
   static constexpr MessageKind kKind = MessageKind::kEstimateVelocity;
