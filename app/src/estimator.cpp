@@ -15,7 +15,7 @@ using nn::Signal;
 namespace {
 
 // The network's inputs of a frozen IMU from the other, healthy one; true if it did.
-VELEST_RT bool substitute_frozen_imu(const estimation::MixedKalmanFilter& mkf, nn::SignalFrame& s) noexcept {
+VELEST_RT bool substitute_from_healthy_imu(const estimation::MixedKalmanFilter& mkf, nn::SignalFrame& s) noexcept {
   using estimation::MkfSensor;
   using estimation::SensorHealth;
   constexpr std::array<std::array<Signal, 3>, 2> kImu{{{Signal::imu1_ax, Signal::imu1_ay, Signal::imu1_yaw_rate},
@@ -34,6 +34,12 @@ VELEST_RT bool substitute_frozen_imu(const estimation::MixedKalmanFilter& mkf, n
 }
 
 }  // namespace
+
+bool network_inputs(const estimation::ZohFrame& f, const estimation::MixedKalmanFilter& mkf, bool substitute_frozen_imu,
+                    nn::SignalFrame& out) noexcept {
+  fill_signals(f, out);
+  return substitute_frozen_imu && substitute_from_healthy_imu(mkf, out);
+}
 
 std::uint32_t gru_decimation(float model_rate_hz, float loop_rate_hz) noexcept {
   if (!(model_rate_hz > 0.0F) || !(loop_rate_hz > 0.0F)) {
@@ -222,8 +228,7 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
     gru_has.fill(false);
   }
   if (has_gru() && gru_cycle) {
-    fill_signals(f, signals_);
-    if (config_.gru_substitute_frozen_imu && substitute_frozen_imu(mkf_, signals_)) {
+    if (network_inputs(f, mkf_, config_.gru_substitute_frozen_imu, signals_)) {
       ++counters_.gru_imu_substituted;
     }
     out_.gru_ran = std::visit(

@@ -2,15 +2,19 @@
 //
 // The log goes through exactly the app's input path: the drivers' candump
 // reader and decoder, the app's SensorFrontend (bus units -> wheel-side SI)
-// and the estimation ZeroOrderHold, ticked on the grid. Training therefore
-// sees what `velest` will see on the car.
+// and the estimation ZeroOrderHold, ticked on the loop's grid, and the app's
+// network_inputs() beside the MKF (a frozen IMU's inputs from the other IMU,
+// as [estimator] gru_substitute_frozen_imu says). Training therefore sees
+// what `velest` will feed the network on the car.
 //
 //   velest-features --log drive.log --out drive.vfeat [--truth drive.truth.csv]
 //                   [--target drive.target.csv] [--config car.toml] [--rate-hz 200]
 //
 // --config (alias --car) is velest's configuration file: the [vehicle] table
 // and the CAN database ([can].dbc, [can].mapping) are read exactly as velest reads them.
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -22,6 +26,7 @@
 #include "grid_csv.hpp"
 #include "velest/app/app_config.hpp"
 #include "velest/app/can_layouts.hpp"
+#include "velest/app/estimator.hpp"
 #include "velest/app/frontend.hpp"
 #include "velest/drivers/candump.hpp"
 #include "velest/drivers/codec.hpp"
@@ -168,6 +173,19 @@ int run(const Options& o) {
   log.report_to(stderr, o.log.c_str());
   velest::app::FrameInput input{layouts.input, car};
   velest::estimation::ZeroOrderHold zoh;
+  // The app's MKF beside the ZOH, at the loop's rate: its freeze detection
+  // decides, as in the app, when a frozen IMU's inputs come from the other one.
+  velest::estimation::MixedKalmanFilter mkf{config.mkf, car.geometry};
+  const bool substitute = config.estimator.gru_substitute_frozen_imu;
+  constexpr double kLoopRateHz = 1e9 / static_cast<double>(velest::estimation::kGridPeriodNs);
+  const std::uint32_t every =
+      velest::app::gru_decimation(static_cast<float>(o.rate_hz), static_cast<float>(kLoopRateHz));
+  if (every == 0) {
+    std::fprintf(stderr,
+                 "velest-features: --rate-hz %g: the app's %g Hz loop runs only networks whose rate divides it\n",
+                 o.rate_hz, kLoopRateHz);
+    return 2;
+  }
 
   velest::drivers::CandumpCursor cursor{log};
   if (!cursor.has_next()) {
@@ -175,7 +193,7 @@ int run(const Options& o) {
     return 1;
   }
   // Grid: the truth file's t0 (the simulator's timestamp base), else the first frame.
-  const auto period_ns = static_cast<TimeNs>(std::llround(1e9 / o.rate_hz));
+  const TimeNs period_ns = velest::estimation::kGridPeriodNs;
   TimeNs t0 = cursor.next_timestamp_ns();
   if (truth) {
     if (const auto t0s = truth->comment_number("t0_unix_s")) {
@@ -207,16 +225,28 @@ int run(const Options& o) {
     rows_wanted = static_cast<std::size_t>(std::floor(t_last * o.rate_hz + 1e-6)) + 1;
   }
   TimeNs last_ns = t0;
+  std::size_t substituted = 0;
   for (std::size_t k = 0; k < rows_wanted; ++k) {
-    const TimeNs t = t0 + static_cast<TimeNs>(k) * period_ns;
-    cursor.feed_until(t, [&](const velest::drivers::CandumpRecord& r) noexcept {
-      (void)input.push(r.frame, r.timestamp_ns, zoh);
-      last_ns = r.timestamp_ns;
-    });
+    // Loop cycles up to and including this row's (a row every `every` cycles).
+    TimeNs t = 0;
+    bool frozen_imu_replaced = false;
+    const auto row_cycle = static_cast<std::int64_t>(k * every);
+    for (std::int64_t cycle = std::max<std::int64_t>(0, row_cycle - every + 1); cycle <= row_cycle; ++cycle) {
+      t = t0 + cycle * period_ns;
+      cursor.feed_until(t, [&](const velest::drivers::CandumpRecord& r) noexcept {
+        (void)input.push(r.frame, r.timestamp_ns, zoh);
+        last_ns = r.timestamp_ns;
+      });
+      const velest::estimation::ZohFrame& f = zoh.tick(t);
+      mkf.step(f);
+      if (cycle == row_cycle) {
+        frozen_imu_replaced = velest::app::network_inputs(f, mkf, substitute, signals);
+      }
+    }
     if (!truth && !cursor.has_next() && last_ns < t) {
       break;  // without a truth file: the grid ends at the last frame
     }
-    velest::app::fill_signals(zoh.tick(t), signals);
+    substituted += frozen_imu_replaced ? 1U : 0U;
     row.clear();
     for (const nn::Signal s : inputs) {
       row.push_back(signals[nn::index(s)]);
@@ -236,9 +266,9 @@ int run(const Options& o) {
   }
   std::fprintf(stderr,
                "velest-features: %s: %zu rows x %zu columns at %.0f Hz; %zu frames decoded, %llu decode errors,"
-               " %zu malformed lines\n",
+               " %zu malformed lines; %zu rows with a frozen IMU's inputs from the other IMU\n",
                o.out.c_str(), table.rows(), table.columns.size(), o.rate_hz, log.records(),
-               static_cast<unsigned long long>(input.decoder().total_errors()), log.malformed());
+               static_cast<unsigned long long>(input.decoder().total_errors()), log.malformed(), substituted);
   return 0;
 }
 

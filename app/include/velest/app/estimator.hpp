@@ -90,6 +90,14 @@ enum class GruPrecision : std::uint8_t { kFloat, kFixed };
 /// loop rate is not a whole multiple of the model's (to 0.1%).
 [[nodiscard]] std::uint32_t gru_decimation(float model_rate_hz, float loop_rate_hz) noexcept;
 
+/// The network's inputs of one cycle, exactly as the estimator builds them
+/// (velest-features writes the same for training): the signals of the ZOH
+/// frame and, with `substitute_frozen_imu`, while `mkf` (already stepped on
+/// `f`) finds one IMU frozen and the other healthy, the frozen IMU's inputs
+/// replaced by the healthy one's. Returns true if it substituted.
+VELEST_RT bool network_inputs(const estimation::ZohFrame& f, const estimation::MixedKalmanFilter& mkf,
+                              bool substitute_frozen_imu, nn::SignalFrame& out) noexcept;
+
 /// The network signals a CAN input layout carries (a car's own DBC + mapping
 /// may leave some out; those would decode as 0, so a model must not use them).
 [[nodiscard]] nn::SignalSet signals_of(const drivers::CanLayout& input) noexcept;

@@ -1,0 +1,193 @@
+// velest-features writes exactly the inputs the app feeds its network, so that
+// a model is trained on what it will see on the car. The sample drive's IMU2
+// freezes at 18 s: from the MKF's freeze detection on, both the app
+// ([estimator] gru_substitute_frozen_imu) and velest-features give the network
+// IMU1's readings in IMU2's inputs.
+//  - The committed RNN-1 stepped offline on the feature file's rows gives the
+//    app Estimator's network outputs bit for bit over the whole drive, the
+//    frozen part included.
+//  - At 100 Hz the rows are the 200 Hz file's even rows (the MKF still steps
+//    at the loop's rate, as in the app).
+//  - With the substitution switched off in the configuration, the frozen
+//    values stay in the file.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+
+#include "velest/app/app_config.hpp"
+#include "velest/app/estimator.hpp"
+#include "velest/drivers/candump.hpp"
+#include "velest/drivers/codec.hpp"
+#include "velest/nn/feature_file.hpp"
+#include "velest/nn/weights.hpp"
+
+namespace {
+
+namespace app = velest::app;
+namespace nn = velest::nn;
+using nn::Signal;
+using velest::estimation::TimeNs;
+
+std::string src(const std::string& rel) {
+  const char* s = std::getenv("VELEST_SOURCE_DIR");
+  return std::string{s != nullptr ? s : "."} + "/" + rel;
+}
+
+std::string bin(const std::string& rel) {
+  const char* s = std::getenv("VELEST_BINARY_DIR");
+  return std::string{s != nullptr ? s : "."} + "/" + rel;
+}
+
+class FeaturesMatchApp : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() / ("velest_features_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  [[nodiscard]] std::string path(const std::string& f) const { return (dir_ / f).string(); }
+
+  /// velest-features on the sample drive; the table it wrote.
+  nn::FeatureTable features(const std::string& out, int rate_hz, const std::string& config = "") const {
+    const std::string cmd = bin("tools/features/velest-features") + " --log " + src("test/data/sim/sample.log") +
+                            " --truth " + src("test/data/sim/sample.truth.csv") + " --out " + path(out) +
+                            " --rate-hz " + std::to_string(rate_hz) +
+                            (config.empty() ? std::string{} : " --config " + config) + " 2>" + path(out + ".err");
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    nn::FeatureTable t;
+    const auto err = nn::read_feature_file(path(out), t);
+    EXPECT_FALSE(err) << (err ? err->message : "");
+    return t;
+  }
+
+  std::filesystem::path dir_;
+};
+
+std::size_t col(const nn::FeatureTable& t, Signal s) {
+  const auto c = t.column(nn::name(s));
+  EXPECT_TRUE(c.has_value()) << nn::name(s);
+  return c.value_or(0);
+}
+
+constexpr double kFreezeS = 18.0;  // test/data/sim/sample.meta.toml: freeze:imu2@18.000-end
+
+TEST_F(FeaturesMatchApp, NetworkOnTheFeatureFileEqualsTheAppsNetworkThroughTheImuFreeze) {
+  const nn::FeatureTable t = features("sample.vfeat", 200);
+  ASSERT_GT(t.rows(), 4000U);
+
+  // The app: Estimator with the committed RNN-1 and the default configuration.
+  std::vector<std::string> errors;
+  const app::AppConfig config = app::load_app_config(app::default_car_file(), errors);
+  ASSERT_TRUE(errors.empty()) << errors.front();
+  ASSERT_TRUE(config.estimator.gru_substitute_frozen_imu);
+  const auto model = std::make_unique<app::GruModel>();
+  const std::string weights = src("nn/models/rnn1.vnn");
+  ASSERT_FALSE(app::load_gru(weights, 200.0F, *model));
+  const auto estimator = std::make_unique<app::Estimator>(config.car, config.mkf, config.estimator, *model);
+
+  // Offline: the same weights stepped on the file's rows (what `velest-nn run` does).
+  nn::ModelSpec spec;
+  ASSERT_FALSE(nn::load_weights_file(weights, spec));
+  const auto offline = std::make_unique<nn::Rnn1>();
+  ASSERT_FALSE(offline->load(spec, weights));
+  std::vector<std::pair<Signal, std::size_t>> cols;
+  for (const Signal s : nn::kAllSignals) {
+    if (const auto c = t.column(nn::name(s))) {
+      cols.emplace_back(s, *c);
+    }
+  }
+  ASSERT_EQ(cols.size(), nn::kSignalCount);
+
+  velest::drivers::CandumpReader log;
+  ASSERT_TRUE(log.open(src("test/data/sim/sample.log").c_str()));
+  velest::drivers::CandumpCursor cursor{log};
+  velest::drivers::Decoder dec;
+  const TimeNs t0 = static_cast<TimeNs>(std::llround(t.t0_s * 1e6)) * 1000;
+  nn::SignalFrame signals{};
+  std::array<float, nn::kOutputCount> expect{};
+  std::size_t compared = 0;
+  for (std::size_t k = 0; k < t.rows(); ++k) {
+    const TimeNs now = t0 + static_cast<TimeNs>(k) * velest::estimation::kGridPeriodNs;
+    cursor.feed_until(now, [&](const velest::drivers::CandumpRecord& r) noexcept {
+      if (const auto d = dec.decode(r.frame); d.ok()) {
+        (void)estimator->push(d.message, r.timestamp_ns);
+      }
+    });
+    const app::Estimate& e = estimator->step(now);
+    for (const auto& [s, c] : cols) {
+      signals[nn::index(s)] = t.at(k, c);
+    }
+    if (!offline->step(signals, expect)) {
+      continue;
+    }
+    ASSERT_TRUE(e.gru_ran) << "row " << k;
+    for (std::size_t o = 0; o < nn::kOutputCount; ++o) {
+      ASSERT_EQ(e.gru[o], static_cast<double>(expect[o])) << "row " << k << " output " << o;
+    }
+    ++compared;
+  }
+  EXPECT_GT(compared, t.rows() - 50);
+  // The freeze was substituted in both, from shortly after it began to the end.
+  const std::uint64_t substituted = estimator->counters().gru_imu_substituted;
+  const auto frozen_rows = static_cast<std::uint64_t>(static_cast<double>(t.rows()) - kFreezeS * 200.0);
+  EXPECT_GT(substituted, frozen_rows - 40);
+  EXPECT_LE(substituted, frozen_rows);
+  std::size_t equal_imus = 0;
+  for (std::size_t k = static_cast<std::size_t>(kFreezeS * 200.0); k < t.rows(); ++k) {
+    equal_imus += t.at(k, col(t, Signal::imu2_ay)) == t.at(k, col(t, Signal::imu1_ay)) ? 1U : 0U;
+  }
+  EXPECT_EQ(equal_imus, substituted);
+}
+
+TEST_F(FeaturesMatchApp, HundredHertzRowsAreTheTwoHundredHertzEvenRows) {
+  const nn::FeatureTable a = features("a.vfeat", 200);
+  const nn::FeatureTable b = features("b.vfeat", 100);
+  ASSERT_EQ(a.columns.size(), b.columns.size());
+  ASSERT_EQ(b.rows(), (a.rows() + 1) / 2);
+  const std::size_t imu2_ay = col(a, Signal::imu2_ay);
+  const std::size_t imu1_ay = col(a, Signal::imu1_ay);
+  std::size_t substituted = 0;
+  for (std::size_t k = 0; k < b.rows(); ++k) {
+    for (std::size_t c = 0; c < a.columns.size(); ++c) {
+      const float x = a.at(2 * k, c);
+      const float y = b.at(k, c);
+      ASSERT_TRUE(x == y || (std::isnan(x) && std::isnan(y))) << "row " << k << " column " << a.columns[c].name;
+    }
+    substituted += b.at(k, imu2_ay) == b.at(k, imu1_ay) && k > 1000 ? 1U : 0U;
+  }
+  EXPECT_GT(substituted, 0U);
+}
+
+TEST_F(FeaturesMatchApp, WithoutSubstitutionTheFrozenValuesStay) {
+  std::ifstream in{app::default_car_file()};
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string cfg = text.str();
+  const std::string on = "gru_substitute_frozen_imu = true";
+  const auto at = cfg.find(on);
+  ASSERT_NE(at, std::string::npos);
+  cfg.replace(at, on.size(), "gru_substitute_frozen_imu = false");
+  std::ofstream{path("nosub.toml")} << cfg;
+
+  const nn::FeatureTable t = features("nosub.vfeat", 200, path("nosub.toml"));
+  const std::size_t imu2_ay = col(t, Signal::imu2_ay);
+  const auto from = static_cast<std::size_t>((kFreezeS + 0.1) * 200.0);
+  ASSERT_GT(t.rows(), from + 100);
+  for (std::size_t k = from; k < t.rows(); ++k) {
+    ASSERT_EQ(t.at(k, imu2_ay), t.at(from, imu2_ay)) << "row " << k;
+  }
+  std::ifstream err{path("nosub.vfeat.err")};
+  std::stringstream msg;
+  msg << err.rdbuf();
+  EXPECT_NE(msg.str().find("0 rows with a frozen IMU's inputs from the other IMU"), std::string::npos) << msg.str();
+}
+
+}  // namespace
