@@ -151,10 +151,6 @@ def main(argv=None):
                         data[:, i] = np.nan
             k = np.arange(len(data)) / t.sample_rate_hz
             keep = (k >= start - 1e-9) & ((k < end - 1e-9) if end is not None else True)
-            if "duration_s" in meta_toml:
-                # velest-features writes as many rows as the truth file has, whatever --rate-hz:
-                # at 100 Hz with a 200 Hz truth the second half would be past the end of the drive.
-                keep &= k <= float(meta_toml["duration_s"]) + 1e-9
             rows = np.nonzero(keep)[0]
             if len(rows) == 0:
                 fail("%s: \"%s\": no rows in that range (the drive has %.1f s)" % (a.config, entry, len(data) / rate))
