@@ -1,49 +1,74 @@
 #!/usr/bin/env bash
 # Reproduces velest's trained models and the paper's accuracy table from scratch:
-#   1. the standard dataset (velest-sim dataset, seed 1: 18 drives, 32 min);
-#   2. the reference targets (reference-mode MKF + non-causal Gaussian smoothing);
-#   3. one feature file per drive through the app's decode + zero-order hold (velest-features);
-#   4. RNN-1 (GRU 64) and RNN-2 (GRU 32x2) (tools/train/train.py): the paper's recipe (input/output
-#      normalisation, 500-step windows whose first 200 steps are outside the RMSE loss, Adam, gradient
-#      clipping, 7.5% output dropout, early stopping on the validation split) with what measured better
-#      here (tools/train/README.md): the mean of the five outputs' RMSEs as the loss, batch 32, Adam
-#      from 1e-3 with a cosine decay over the epochs, validation on whole drives as the app runs them,
-#      and a tanh candidate (leaky-ReLU was worse on validation with this recipe);
-#   5. every test drive replayed through `velest replay` with each model, float and fixed point;
+#   1. the standard dataset (velest-sim dataset, seed 1: 18 drives, 32 min, the paper's Table I split), and
+#      as more training data all drives of `velest-sim dataset` with the extra seeds (8 x 18 drives,
+#      4 h 18 min; none shares a track or a seed with a seed-1 drive): with the paper's 22 min of training
+#      data the network's vy error is 2.8x what it is with 4.7 h (tools/train/README.md, "How much data");
+#   2. the reference targets (reference-mode MKF + non-causal Gaussian smoothing) of every drive;
+#   3. one feature file per drive through the app's decode + zero-order hold + frozen-IMU substitution
+#      (velest-features);
+#   4. RNN-1 (GRU 64) and RNN-2 (GRU 32x2) (tools/train/train.py), side by side, one core each: the
+#      paper's recipe (input/output normalisation, 500-step windows whose first 200 steps are outside the
+#      RMSE loss, Adam, gradient clipping, 7.5% output dropout, early stopping on the validation split)
+#      with what measured better here (tools/train/README.md): the mean of the five outputs' RMSEs as the
+#      loss, batch 32, Adam from 1e-3 with a cosine decay over the epochs, validation on whole drives as
+#      the app runs them, and a tanh candidate (leaky-ReLU was worse on validation with this recipe);
+#      validation = the standard dataset's 4 validation drives;
+#   5. the standard dataset's test drives replayed through `velest replay` with each model, float and
+#      fixed point;
 #   6. Table III against ground truth and the reference target, and the paper's figures.
-#   tools/reproduce.sh [build-dir] [out-dir] [epochs]
+#   tools/reproduce.sh [build-dir] [out-dir] [epochs] [extra seeds, e.g. "2 3 4 5 6 7 8" or ""]
 # nn/models/rnn1.vnn and rnn2.vnn came from
 #   tools/reproduce.sh build/release build/reproduce
-# (15 epochs; RNN-1 best at epoch 8, RNN-2 at 15). Training took 3.3 min (RNN-1) + 4.1 min (RNN-2)
-# of one core, the whole script 8.7 min wall (458 s CPU), on the shared 2-core machine under load.
+# (16 epochs; best validation of both at epoch 16). Training took 34 min (RNN-1) and 53 min (RNN-2),
+# side by side on the shared 2-core machine; the whole script 58 min wall.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build/release}
 out=${2:-build/reproduce}
-epochs=${3:-15}
+epochs=${3:-16}
+extra_seeds=${4-2 3 4 5 6 7 8 9}
 py=/usr/bin/python3
 export OPENBLAS_NUM_THREADS=1 MALLOC_MMAP_THRESHOLD_=4294967296 MALLOC_TRIM_THRESHOLD_=4294967296
 mkdir -p "$out"/{dataset,eval,features}
 
-echo "reproduce: 1/6 dataset"
-"$build/tools/sim/velest-sim" dataset --out "$out/dataset" --seed 1 | tail -n 1
-echo "reproduce: 2/6 reference targets (all splits)"
-"$py" tools/eval/velest_eval.py run --dataset "$out/dataset" --split all --out "$out/eval" \
-  --runner "$build/tools/eval/velest-eval-run" >/dev/null
-"$py" tools/eval/velest_eval.py targets --dataset "$out/dataset" --split all --out "$out/eval" >/dev/null
-echo "reproduce: 3/6 features"
-for log in "$out"/dataset/*.log; do
-  d=$(basename "$log" .log)
-  "$build/tools/features/velest-features" --log "$log" --truth "$out/dataset/$d.truth.csv" \
-    --target "$out/eval/$d.target.csv" --out "$out/features/$d.vfeat" 2>/dev/null
+# One dataset: drives, reference targets, feature files (step 1-3).
+prepare() {  # dataset-dir eval-dir features-dir seed
+  "$build/tools/sim/velest-sim" dataset --out "$1" --seed "$4" | tail -n 1
+  "$py" tools/eval/velest_eval.py run --dataset "$1" --split all --out "$2" \
+    --runner "$build/tools/eval/velest-eval-run" >/dev/null
+  "$py" tools/eval/velest_eval.py targets --dataset "$1" --split all --out "$2" >/dev/null
+  mkdir -p "$3"
+  for log in "$1"/*.log; do
+    d=$(basename "$log" .log)
+    "$build/tools/features/velest-features" --log "$log" --truth "$1/$d.truth.csv" \
+      --target "$2/$d.target.csv" --out "$3/$d.vfeat" 2>/dev/null
+  done
+}
+echo "reproduce: 1-3/6 the standard dataset (seed 1): drives, reference targets, features"
+prepare "$out/dataset" "$out/eval" "$out/features" 1
+data=(--data "$out/features/train_*.vfeat")
+for seed in $extra_seeds; do
+  echo "reproduce: 1-3/6 more training drives (seed $seed): drives, reference targets, features"
+  x="$out/more/seed$seed"
+  prepare "$x/dataset" "$x/eval" "$x/features" "$seed"
+  rm -f "$x"/dataset/*.log "$x"/eval/*.csv  # only the feature files are needed from here on
+  data+=(--data "$x/features/*.vfeat")
 done
 recipe=(--activation tanh --batch 32 --lr 1e-3 --lr-schedule cosine --lr-min 1e-5 --loss output_rmse
         --clip 1 --dropout 0.075 --window 500 --stride 100 --warmup 200 --val-mode drives --patience 10 --seed 1)
+echo "reproduce: 4/6 training rnn1 and rnn2 side by side ($epochs epochs at most, early stopping on validation;" \
+  "progress in $out/rnn1.train.log, $out/rnn2.train.log)"
+pids=()
 for arch in rnn1 rnn2; do
-  echo "reproduce: 4/6 training $arch ($epochs epochs at most, early stopping on validation)"
-  "$py" tools/train/train.py --data "$out/features/train_*.vfeat" --val "$out/features/validation_*.vfeat" \
-    --arch "$arch" "${recipe[@]}" --epochs "$epochs" --out "$out/$arch" --quiet | tee "$out/$arch.train.log" | tail -n 1
+  "$py" tools/train/train.py "${data[@]}" --val "$out/features/validation_*.vfeat" \
+    --arch "$arch" "${recipe[@]}" --epochs "$epochs" --out "$out/$arch" --quiet >"$out/$arch.train.log" 2>&1 &
+  pids+=($!)
 done
+for i in 0 1; do
+  wait "${pids[$i]}" || { echo "reproduce: training failed, see $out/rnn$((i + 1)).train.log" >&2; exit 1; }
+done
+tail -q -n 1 "$out/rnn1.train.log" "$out/rnn2.train.log"
 echo "reproduce: 5/6 velest replay of the test drives"
 extra=()
 for arch in rnn1 rnn2; do
