@@ -2,7 +2,8 @@
 # Reproduces velest's trained models and the paper's accuracy table from scratch:
 #   1. the standard dataset (velest-sim dataset, seed 1: 18 drives, 32 min, the paper's Table I split), and
 #      as more training data all drives of `velest-sim dataset` with the extra seeds (8 x 18 drives,
-#      4 h 18 min; none shares a track or a seed with a seed-1 drive): with the paper's 22 min of training
+#      4 h 18 min; no autocross track and no drive seed repeats a seed-1 drive's; skidpad and
+#      acceleration are the standard layouts in every seed): with the paper's 22 min of training
 #      data the network's vy error is 2.8x what it is with 4.7 h (tools/train/README.md, "How much data");
 #   2. the reference targets (reference-mode MKF + non-causal Gaussian smoothing) of every drive;
 #   3. one feature file per drive through the app's decode + zero-order hold + frozen-IMU substitution
