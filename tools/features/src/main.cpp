@@ -10,6 +10,8 @@
 //   velest-features --log drive.log --out drive.vfeat [--truth drive.truth.csv]
 //                   [--target drive.target.csv] [--config car.toml] [--rate-hz 200]
 //
+// --rate-hz: the network's rate, 200 Hz (the loop's) or a divisor of it (a row
+// every 200 / rate loop cycles, the cycles the app steps such a network on).
 // --config (alias --car) is velest's configuration file: the [vehicle] table
 // and the CAN database ([can].dbc, [can].mapping) are read exactly as velest reads them.
 #include <algorithm>
