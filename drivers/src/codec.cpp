@@ -147,9 +147,7 @@ void values_of(const Message& msg, SignalValues& out, MessageKind& kind, std::ui
         if constexpr (!std::is_same_v<M, std::monostate>) {
           to_values(m, out);
           kind = M::kKind;
-          if constexpr (M::kInstances > 1) {
-            instance = m.instance;
-          }
+          instance = instance_of(m);
         }
       },
       msg);

@@ -112,6 +112,16 @@ class Decoder {
   std::array<std::int16_t, kMaxMessages> last_counter_{};  // -1: none yet
 };
 
+/// Which of the message kind's frames `msg` is (0 for a kind with one frame).
+template <class M>
+VELEST_RT [[nodiscard]] constexpr std::uint8_t instance_of(const M& msg) noexcept {
+  if constexpr (M::kInstances > 1) {
+    return msg.instance;
+  } else {
+    return 0;
+  }
+}
+
 /// Frame for the values of `kind`/`instance` using `layout` (len 0, id 0 if the layout has no such frame).
 VELEST_RT [[nodiscard]] CanFrame encode_values(const CanLayout& layout, MessageKind kind, std::uint8_t instance,
                                                const SignalValues& values, std::uint8_t counter) noexcept;
@@ -121,11 +131,7 @@ template <class M>
 VELEST_RT [[nodiscard]] CanFrame encode(const M& msg, std::uint8_t counter) noexcept {
   SignalValues v{};
   to_values(msg, v);
-  std::uint8_t instance = 0;
-  if constexpr (M::kInstances > 1) {
-    instance = msg.instance;
-  }
-  return encode_values(default_layout(), M::kKind, instance, v, counter);
+  return encode_values(default_layout(), M::kKind, instance_of(msg), v, counter);
 }
 
 /// Encoder that keeps the alive counter of every frame (for transmitters: the
@@ -138,11 +144,7 @@ class Encoder {
   VELEST_RT [[nodiscard]] CanFrame encode(const M& msg) noexcept {
     SignalValues v{};
     to_values(msg, v);
-    std::uint8_t instance = 0;
-    if constexpr (M::kInstances > 1) {
-      instance = msg.instance;
-    }
-    return encode_next(M::kKind, instance, v);
+    return encode_next(M::kKind, instance_of(msg), v);
   }
   /// Same, with the alive counter taken from `sequence` (modulo the counter's
   /// range) instead of the frame's own count: e.g. a periodic sender's cycle
@@ -151,11 +153,7 @@ class Encoder {
   VELEST_RT [[nodiscard]] CanFrame encode(const M& msg, std::uint64_t sequence) noexcept {
     SignalValues v{};
     to_values(msg, v);
-    std::uint8_t instance = 0;
-    if constexpr (M::kInstances > 1) {
-      instance = msg.instance;
-    }
-    return encode_sequence(M::kKind, instance, v, sequence);
+    return encode_sequence(M::kKind, instance_of(msg), v, sequence);
   }
   /// Same, for a Message variant (std::monostate gives an empty frame, len 0 and id 0).
   VELEST_RT [[nodiscard]] CanFrame encode(const Message& msg) noexcept;
