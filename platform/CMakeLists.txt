@@ -9,7 +9,8 @@ velest_module(platform STATIC
   src/signals.cpp
   src/rt_setup.cpp
   src/sd_notify.cpp
-  src/latency_histfile.cpp)
+  src/latency_histfile.cpp
+  src/read_file.cpp)
 find_package(Threads REQUIRED)
 target_link_libraries(velest_platform PUBLIC Threads::Threads)
 

@@ -1,21 +1,19 @@
 #include "velest/app/startup.hpp"
 
 #include <cstdio>
-#include <fstream>
-#include <iterator>
 
 #include "velest/nn/crc32.hpp"
+#include "velest/platform/read_file.hpp"
 #include "velest/platform/rt_setup.hpp"
 
 namespace velest::app {
 namespace {
 
 std::optional<std::uint32_t> file_crc(const std::string& path) {
-  std::ifstream in{path, std::ios::binary};
-  if (!in) {
+  std::vector<std::uint8_t> bytes;
+  if (platform::read_file(path, bytes)) {
     return std::nullopt;
   }
-  const std::vector<std::uint8_t> bytes{std::istreambuf_iterator<char>{in}, std::istreambuf_iterator<char>{}};
   return nn::crc32(bytes);
 }
 

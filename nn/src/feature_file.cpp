@@ -3,10 +3,10 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
-#include <iterator>
 #include <stdexcept>
 
 #include "velest/nn/crc32.hpp"
+#include "velest/platform/read_file.hpp"
 
 namespace velest::nn {
 namespace {
@@ -56,7 +56,9 @@ class Cursor {
                                                      std::to_string(b_.size()) + " inside " + std::string{what}};
       return false;
     }
-    std::memcpy(dst, b_.data() + pos_, n);
+    if (n != 0) {  // a table of zero rows has no data buffer (dst may be null)
+      std::memcpy(dst, b_.data() + pos_, n);
+    }
     pos_ += n;
     return true;
   }
@@ -227,11 +229,10 @@ std::optional<LoadError> write_feature_file(const std::string& path, const Featu
 }
 
 std::optional<LoadError> read_feature_file(const std::string& path, FeatureTable& out) {
-  std::ifstream f{path, std::ios::binary};
-  if (!f) {
-    return LoadError{LoadErrorCode::io, path + ": cannot open: " + std::strerror(errno)};
+  std::vector<std::uint8_t> bytes;
+  if (const auto err = platform::read_file(path, bytes)) {
+    return LoadError{LoadErrorCode::io, path + ": " + *err};
   }
-  const std::vector<std::uint8_t> bytes{std::istreambuf_iterator<char>{f}, std::istreambuf_iterator<char>{}};
   return decode_feature_file(bytes, path, out);
 }
 

@@ -4,10 +4,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 
 #include "velest/nn/crc32.hpp"
+#include "velest/platform/read_file.hpp"
 
 namespace velest::nn {
 namespace {
@@ -35,7 +34,9 @@ class Reader {
                                          std::to_string(pos_) + ")");
       return false;
     }
-    std::memcpy(dst, bytes_.data() + pos_, n);
+    if (n != 0) {  // an empty tensor or file: no buffer to copy from or to
+      std::memcpy(dst, bytes_.data() + pos_, n);
+    }
     pos_ += n;
     return true;
   }
@@ -266,13 +267,9 @@ std::optional<LoadError> parse_weights(std::span<const std::uint8_t> bytes, std:
 }
 
 std::optional<LoadError> load_weights_file(const std::string& path, ModelSpec& out) {
-  std::ifstream f{path, std::ios::binary};
-  if (!f) {
-    return LoadError{LoadErrorCode::io, path + ": cannot open weights file: " + std::strerror(errno)};
-  }
-  const std::vector<std::uint8_t> bytes{std::istreambuf_iterator<char>{f}, std::istreambuf_iterator<char>{}};
-  if (f.bad()) {
-    return LoadError{LoadErrorCode::io, path + ": read error"};
+  std::vector<std::uint8_t> bytes;
+  if (const auto err = platform::read_file(path, bytes)) {
+    return LoadError{LoadErrorCode::io, path + ": " + *err};
   }
   return parse_weights(bytes, path, out);
 }

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "golden.hpp"
 #include "velest/nn/feature_file.hpp"
@@ -79,6 +80,29 @@ TEST(FeatureFile, RefusesDamage) {
   b = good;
   b[1] = 'X';
   EXPECT_EQ(decode_feature_file(b, "f", u)->code, LoadErrorCode::bad_magic);
+}
+
+// A table with columns but no rows (a drive shorter than one sample): its
+// data buffer is empty, and decoding must not copy into a null pointer
+// (UndefinedBehaviorSanitizer in the debug-asan build; found by fuzzing).
+TEST(FeatureFile, ZeroRowsRoundTrip) {
+  FeatureTable t = sample_table();
+  t.data.clear();
+  const auto bytes = encode_feature_file(t);
+  FeatureTable u;
+  const auto e = decode_feature_file(bytes, "empty", u);
+  ASSERT_FALSE(e) << e->message;
+  EXPECT_EQ(u.rows(), 0U);
+  EXPECT_EQ(u.columns.size(), t.columns.size());
+}
+
+TEST(FeatureFile, ADirectoryIsAnErrorNotAnException) {
+  FeatureTable u;
+  std::optional<LoadError> e;
+  ASSERT_NO_THROW(e = read_feature_file(testing::TempDir(), u));
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, LoadErrorCode::io);
+  EXPECT_NE(e->message.find("is a directory"), std::string::npos) << e->message;
 }
 
 TEST(FeatureFile, WriterRefusesBadTables) {

@@ -1,9 +1,11 @@
 // The weights file: round trip, and every refusal with its precise message.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <optional>
 
 #include "golden.hpp"
 #include "velest/nn/crc32.hpp"
@@ -55,6 +57,28 @@ TEST(Weights, MissingFileSaysSo) {
   ASSERT_TRUE(e);
   EXPECT_EQ(e->code, LoadErrorCode::io);
   EXPECT_NE(e->message.find("/nonexistent/model.vnn: cannot open"), std::string::npos) << e->message;
+}
+
+// `--weights <a directory>` aborted velest with an uncaught std::ios_base::failure.
+TEST(Weights, ADirectoryIsAnErrorNotAnException) {
+  ModelSpec m;
+  std::optional<LoadError> e;
+  ASSERT_NO_THROW(e = load_weights_file(testing::TempDir(), m));
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, LoadErrorCode::io);
+  EXPECT_NE(e->message.find(": is a directory, not a file"), std::string::npos) << e->message;
+}
+
+TEST(Weights, EmptyFileIsTruncated) {
+  const std::string path = testing::TempDir() + "/velest_empty.vnn";
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  ASSERT_NE(f, nullptr);
+  std::fclose(f);
+  ModelSpec m;
+  const auto e = load_weights_file(path, m);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, LoadErrorCode::truncated) << e->message;
+  std::remove(path.c_str());
 }
 
 TEST(Weights, EveryTruncationIsReportedAsTruncated) {
