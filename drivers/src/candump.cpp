@@ -1,5 +1,6 @@
 #include "velest/drivers/candump.hpp"
 
+#include <algorithm>
 #include <cstring>
 
 namespace velest::drivers {
@@ -302,12 +303,38 @@ void CandumpReader::note(CandumpError e, std::string_view text) noexcept {
     issues_[malformed_] = Issue{line_, e};
   }
   ++malformed_;
-  if (sink_ != nullptr) {
+  ++by_error_[static_cast<std::size_t>(e)];
+  if (sink_ != nullptr && malformed_ <= kPrintedIssues) {
     while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) {
       text.remove_suffix(1);
     }
-    std::fprintf(sink_, "%s:%zu: %s: %.*s\n", name_, line_, to_string(e), static_cast<int>(text.size()), text.data());
+    // A too-long line is shown to 80 characters only (the whole line was never read).
+    const int shown = e == CandumpError::kTooLong ? 80 : static_cast<int>(text.size());
+    std::fprintf(sink_, "%s:%zu: %s: %.*s%s\n", name_, line_, to_string(e),
+                 std::min(shown, static_cast<int>(text.size())), text.data(), e == CandumpError::kTooLong ? "..." : "");
+    if (malformed_ == kPrintedIssues) {
+      std::fprintf(sink_, "%s: further malformed lines are counted, not shown\n", name_);
+    }
   }
+}
+
+void CandumpReader::print_summary() const noexcept {
+  if (sink_ == nullptr || malformed_ == 0) {
+    return;
+  }
+  std::fprintf(sink_, "%s: %zu malformed line%s skipped (", name_, malformed_, malformed_ == 1 ? "" : "s");
+  const char* sep = "";
+  for (std::size_t i = 0; i < by_error_.size(); ++i) {
+    if (by_error_[i] != 0) {
+      std::fprintf(sink_, "%s%zu %s", sep, by_error_[i], to_string(static_cast<CandumpError>(i)));
+      sep = ", ";
+    }
+  }
+  std::fprintf(sink_, ")");
+  if (malformed_ > kPrintedIssues) {
+    std::fprintf(sink_, "; the first %zu shown above, first at line %zu", kPrintedIssues, issues_[0].line);
+  }
+  std::fprintf(sink_, "\n");
 }
 
 bool CandumpReader::next(CandumpRecord& out) noexcept {

@@ -2,8 +2,11 @@
 // with their line numbers, writing lines that parse back identically.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "velest/drivers/candump.hpp"
 #include "velest/drivers/codec.hpp"
@@ -201,4 +204,116 @@ TEST(CandumpFiles, WriterAndReaderRoundTripAndReportBadLines) {
   CandumpReader missing;
   EXPECT_FALSE(missing.open("/nonexistent/velest.log"));
   EXPECT_FALSE(missing.next(rec));
+}
+
+namespace {
+// The whole text a reader printed to its report sink.
+std::string read_all(std::FILE* f) {
+  std::rewind(f);
+  std::string out;
+  std::array<char, 512> buf{};
+  while (std::fgets(buf.data(), static_cast<int>(buf.size()), f) != nullptr) {
+    out += buf.data();
+  }
+  return out;
+}
+std::size_t count_lines(const std::string& s) { return static_cast<std::size_t>(std::count(s.begin(), s.end(), '\n')); }
+
+// A file of `text` for a reader.
+std::FILE* file_of(const std::string& text) {
+  std::FILE* f = std::tmpfile();
+  std::fputs(text.c_str(), f);
+  std::rewind(f);
+  return f;
+}
+}  // namespace
+
+// A CAN FD log is thousands of malformed lines: the first few are printed,
+// the rest counted, and the summary says how many of which reason.
+TEST(CandumpFiles, MalformedLinesArePrintedUpToACapThenSummarised) {
+  std::string text;
+  for (int i = 0; i < 1000; ++i) {
+    text += "(1." + std::to_string(100000 + i) + ") can0 123##1DEADBEEF\n";
+  }
+  text += "garbage\n(2.0) can0 100#00\n";
+  std::FILE* in = file_of(text);
+  std::FILE* report = std::tmpfile();
+  CandumpReader r;
+  r.attach(in);
+  r.report_to(report, "fd.log");
+  CandumpRecord rec;
+  int n = 0;
+  while (r.next(rec)) {
+    ++n;
+  }
+  EXPECT_EQ(n, 1);
+  EXPECT_EQ(r.malformed(), 1001U);
+  EXPECT_EQ(r.malformed(CandumpError::kFdUnsupported), 1000U);
+  EXPECT_EQ(r.malformed(CandumpError::kBadTimestamp), 1U);
+  r.print_summary();
+  const std::string out = read_all(report);
+  // kPrintedIssues lines, one "further lines" notice, one summary
+  EXPECT_EQ(count_lines(out), CandumpReader::kPrintedIssues + 2) << out;
+  EXPECT_NE(out.find("fd.log:1: CAN FD frames are not supported: (1.100000) can0 123##1DEADBEEF\n"), std::string::npos)
+      << out;
+  EXPECT_NE(out.find("fd.log: 1001 malformed lines skipped (1 missing or malformed (seconds.fraction) timestamp, "
+                     "1000 CAN FD frames are not supported); the first 5 shown above, first at line 1\n"),
+            std::string::npos)
+      << out;
+  std::fclose(report);
+  std::fclose(in);
+}
+
+// Stamps going backwards: counted with the first line and step; a record
+// whose cycle has already been fed is dropped, not fed late.
+TEST(CandumpCursor, BackwardsStampsAreCountedAndLateOnesDropped) {
+  std::FILE* in = file_of(
+      "(10.000000) can0 100#01\n"
+      "(10.004000) can0 100#02\n"
+      "(10.003000) can0 100#03\n"  // back 1 ms, same cycle: fed
+      "(10.006000) can0 100#04\n"
+      "(10.001000) can0 100#05\n"  // back 5 ms, before the 10.005 cycle already fed: dropped
+      "(10.009000) can0 100#06\n");
+  CandumpReader r;
+  r.attach(in);
+  CandumpCursor c{r};
+  std::vector<int> fed;
+  const auto sink = [&fed](const CandumpRecord& rec) noexcept { fed.push_back(rec.frame.data[0]); };
+  c.feed_until(10'005'000'000, sink);
+  EXPECT_EQ(fed, (std::vector<int>{1, 2, 3}));
+  EXPECT_EQ(c.next_line(), 4U);
+  c.feed_until(10'010'000'000, sink);
+  EXPECT_EQ(fed, (std::vector<int>{1, 2, 3, 4, 6}));
+  EXPECT_FALSE(c.has_next());
+  EXPECT_EQ(c.out_of_order(), 2U);
+  EXPECT_EQ(c.dropped_late(), 1U);
+  EXPECT_EQ(c.first_out_of_order_line(), 3U);
+  EXPECT_EQ(c.first_out_of_order_step_ns(), 1'000'000);
+  std::fclose(in);
+}
+
+// With a jump limit, a stamp far behind the one before is left for the loop
+// (a jump back of the log's clock, not a late frame); after restart_time()
+// (the loop re-based its clock on it) it is fed.
+TEST(CandumpCursor, AJumpBackStopsTheFeedAndRestartTimeAcceptsIt) {
+  std::FILE* in = file_of("(100.000000) can0 100#01\n(50.000000) can0 100#02\n(50.001000) can0 100#03\n");
+  CandumpReader r;
+  r.attach(in);
+  CandumpCursor c{r};
+  c.set_jump_limit(2'000'000'000);
+  int fed = 0;
+  const auto sink = [&fed](const CandumpRecord&) noexcept { ++fed; };
+  c.feed_until(100'000'000'000, sink);
+  EXPECT_EQ(fed, 1);
+  ASSERT_TRUE(c.has_next());
+  EXPECT_EQ(c.next_timestamp_ns(), 50'000'000'000);
+  EXPECT_EQ(c.next_line(), 2U);
+  c.feed_until(100'005'000'000, sink);  // still waiting for the loop
+  EXPECT_EQ(fed, 1);
+  c.restart_time();
+  c.feed_until(50'005'000'000, sink);
+  EXPECT_EQ(fed, 3);
+  EXPECT_EQ(c.dropped_late(), 0U);
+  EXPECT_EQ(c.out_of_order(), 0U);
+  std::fclose(in);
 }

@@ -7,11 +7,13 @@
 ///     (1436509052.250100) can0 321#R              remote frame
 ///
 /// The line parser and formatter are heap-free and noexcept (the fuzz target
-/// drives the parser). CandumpReader skips malformed lines, counting them and
-/// keeping their line numbers; it never stops a replay for one bad line.
+/// drives the parser). CandumpReader skips malformed lines, counting them (per
+/// reason) and keeping their line numbers; it prints the first
+/// kPrintedIssues and a summary, and never stops a replay for one bad line.
 /// CAN FD lines (`123##...`) are reported as unsupported.
 
 #include <array>
+#include <climits>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -42,6 +44,8 @@ enum class CandumpError : std::uint8_t {
   kFdUnsupported,  ///< CAN FD frame ("##")
   kTrailing,       ///< unexpected characters after the frame
 };
+inline constexpr std::size_t kCandumpErrorCount = 9;
+static_assert(static_cast<std::size_t>(CandumpError::kTrailing) + 1 == kCandumpErrorCount);
 
 [[nodiscard]] const char* to_string(CandumpError e) noexcept;
 
@@ -62,6 +66,8 @@ class CandumpReader {
     CandumpError error{};
   };
   static constexpr std::size_t kKeptIssues = 16;
+  /// Malformed lines printed to the report sink; the rest are counted (see print_summary()).
+  static constexpr std::size_t kPrintedIssues = 5;
 
   CandumpReader() = default;
   ~CandumpReader();
@@ -72,7 +78,8 @@ class CandumpReader {
   [[nodiscard]] bool open(const char* path) noexcept;
   /// Reads from an already open stream (not closed by the reader).
   void attach(std::FILE* f) noexcept;
-  /// Prints every malformed line to `sink` as "<name>:<line>: <reason>: <text>" (nullptr: silent).
+  /// Prints the first kPrintedIssues malformed lines to `sink` as "<name>:<line>: <reason>: <text>"
+  /// (nullptr: silent), and print_summary() the count of all of them.
   void report_to(std::FILE* sink, const char* name) noexcept {
     sink_ = sink;
     name_ = name;
@@ -87,6 +94,11 @@ class CandumpReader {
   /// The first kKeptIssues malformed lines.
   [[nodiscard]] const std::array<Issue, kKeptIssues>& issues() const noexcept { return issues_; }
   [[nodiscard]] std::size_t issue_count() const noexcept { return malformed_ < kKeptIssues ? malformed_ : kKeptIssues; }
+  /// Malformed lines of one reason.
+  [[nodiscard]] std::size_t malformed(CandumpError e) const noexcept { return by_error_[static_cast<std::size_t>(e)]; }
+  /// To the report sink, if any malformed lines: "<name>: <n> malformed lines skipped (<n> <reason>, ...)",
+  /// and how many of them were not printed.
+  void print_summary() const noexcept;
   /// Re-reads from the start (for looping replays); counters keep running.
   bool rewind() noexcept;
 
@@ -100,34 +112,95 @@ class CandumpReader {
   std::size_t records_{};
   std::size_t malformed_{};
   std::array<Issue, kKeptIssues> issues_{};
+  std::array<std::size_t, kCandumpErrorCount> by_error_{};
   std::array<char, kCandumpMaxLine + 2> buf_{};
 };
 
 /// A log consumed in time order by a loop whose clock advances in steps (a
 /// replay, the feature extraction, the evaluation runner): each feed_until(t)
 /// hands every record stamped at or before t to `sink`, once.
+///
+/// Time stamps that go backwards are counted (out_of_order()), with the line
+/// and the size of the first step back. A record stamped at or before the t of
+/// an earlier feed_until() (its cycle has run: it can only be fed late, with a
+/// stamp older than what the cycle saw) is not fed but dropped and counted
+/// (dropped_late()). With a jump limit set, a record stamped more than the
+/// limit before the record fed before it is a jump back of the log's clock,
+/// not a late frame: feed_until() stops in front of it, and the loop re-bases
+/// its clock on it and calls restart_time() (app/log_time.hpp).
 class CandumpCursor {
  public:
   /// Reads the first record; `reader` must outlive the cursor.
-  explicit CandumpCursor(CandumpReader& reader) noexcept : reader_{&reader} { have_ = reader.next(rec_); }
+  explicit CandumpCursor(CandumpReader& reader) noexcept : reader_{&reader} { advance(); }
 
   /// False once every record was fed (or the log had none).
   [[nodiscard]] bool has_next() const noexcept { return have_; }
   /// Time stamp of the next record (only while has_next()).
   [[nodiscard]] std::int64_t next_timestamp_ns() const noexcept { return rec_.timestamp_ns; }
+  /// Line number of the next record (only while has_next()).
+  [[nodiscard]] std::size_t next_line() const noexcept { return rec_line_; }
+
+  /// Stamps this far (ns) behind the record before are jumps, not late frames; <= 0: none are.
+  void set_jump_limit(std::int64_t limit_ns) noexcept { jump_limit_ = limit_ns; }
 
   template <class Sink>
   void feed_until(std::int64_t t_ns, Sink&& sink) noexcept {
     while (have_ && rec_.timestamp_ns <= t_ns) {
-      sink(static_cast<const CandumpRecord&>(rec_));
-      have_ = reader_->next(rec_);
+      if (jump_limit_ > 0 && last_stamp_ != kNoTime && last_stamp_ - rec_.timestamp_ns > jump_limit_) {
+        break;  // a jump back: the loop decides
+      }
+      if (rec_.timestamp_ns < last_stamp_) {
+        note_out_of_order();
+      }
+      last_stamp_ = rec_.timestamp_ns;
+      if (rec_.timestamp_ns <= fed_until_) {
+        ++dropped_late_;
+      } else {
+        sink(static_cast<const CandumpRecord&>(rec_));
+      }
+      advance();
+    }
+    fed_until_ = t_ns;
+  }
+
+  /// Forgets the previous feeds' instants (the loop's clock was re-based).
+  void restart_time() noexcept {
+    fed_until_ = kNoTime;
+    last_stamp_ = kNoTime;
+  }
+
+  /// Records stamped before the record preceding them in the file.
+  [[nodiscard]] std::size_t out_of_order() const noexcept { return out_of_order_; }
+  /// Of those, the ones stamped at or before an instant already fed: dropped.
+  [[nodiscard]] std::size_t dropped_late() const noexcept { return dropped_late_; }
+  /// The first out-of-order record: its line and how far (ns) before its predecessor it is stamped.
+  [[nodiscard]] std::size_t first_out_of_order_line() const noexcept { return first_back_line_; }
+  [[nodiscard]] std::int64_t first_out_of_order_step_ns() const noexcept { return first_back_ns_; }
+
+ private:
+  static constexpr std::int64_t kNoTime = INT64_MIN;
+  void advance() noexcept {
+    have_ = reader_->next(rec_);
+    rec_line_ = reader_->line_number();
+  }
+  void note_out_of_order() noexcept {
+    if (out_of_order_++ == 0) {
+      first_back_line_ = rec_line_;
+      first_back_ns_ = last_stamp_ - rec_.timestamp_ns;
     }
   }
 
- private:
   CandumpReader* reader_;
   CandumpRecord rec_{};
   bool have_{};
+  std::size_t rec_line_{};
+  std::int64_t jump_limit_{0};
+  std::int64_t fed_until_{kNoTime};
+  std::int64_t last_stamp_{kNoTime};
+  std::size_t out_of_order_{};
+  std::size_t dropped_late_{};
+  std::size_t first_back_line_{};
+  std::int64_t first_back_ns_{};
 };
 
 /// Writes a candump -L file that canplayer and candump's tools read.
