@@ -158,6 +158,27 @@ Estimator::Estimator(const CarConfig& car, const estimation::MkfConfig& mkf, con
       model_);
 }
 
+void Estimator::reset() noexcept {
+  ++counters_.resets;
+  zoh_.reset();
+  mkf_.reset();
+  std::visit(
+      [](auto& net) {
+        if constexpr (!std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
+          net.reset();
+        }
+      },
+      model_);
+  signals_ = {};
+  gru_out_ = {};
+  gru_valid_steps_ = 0;
+  gru_has_ = {};
+  cycle_ = 0;
+  out_ = Estimate{};
+  out_.std_dev.fill(std::numeric_limits<double>::quiet_NaN());
+  out_.gru.fill(std::numeric_limits<double>::quiet_NaN());
+}
+
 bool Estimator::gru_inputs_fresh(const estimation::ZohFrame& f) const noexcept {
   const auto inputs = std::visit(
       [](const auto& net) -> std::span<const Signal> {

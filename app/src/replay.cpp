@@ -11,6 +11,7 @@
 #include <optional>
 #include <vector>
 
+#include "velest/app/log_time.hpp"
 #include "velest/app/pipeline.hpp"
 #include "velest/drivers/candump.hpp"
 #include "velest/platform/clock.hpp"
@@ -107,7 +108,7 @@ std::optional<std::vector<TimeNs>> read_instants(const std::string& path) {
 
 template <class Clock>
 platform::LoopExit replay_loop(Clock& clock, TimeNs grid0_log, TimeNs offset, drivers::CandumpCursor& log,
-                               Pipeline& pipe, CsvSink& csv, drivers::CandumpWriter* frames,
+                               LogTimeGuard& guard, Pipeline& pipe, CsvSink& csv, drivers::CandumpWriter* frames,
                                const std::string& out_iface, platform::TimingTelemetry& telemetry,
                                platform::LatencyHistfile* hist, const std::vector<TimeNs>* cycles_at) {
   platform::PeriodicConfig pc;
@@ -119,6 +120,16 @@ platform::LoopExit replay_loop(Clock& clock, TimeNs grid0_log, TimeNs offset, dr
   auto body = [&](const platform::Tick& tick) noexcept -> bool {
     if (hist != nullptr) {
       hist->record(tick);
+    }
+    // A gap in the log's time, or its clock jumping back: the grid moves to
+    // the next frame (log time = clock time - offset) and the pipeline starts over.
+    if (log.has_next()) {
+      if (const TimeNs shift = guard.check(tick.deadline_ns - offset, log.next_timestamp_ns(), log.next_line());
+          shift != 0) {
+        offset -= shift;
+        pipe.reset();
+        log.restart_time();
+      }
     }
     const TimeNs t = tick.deadline_ns - offset;
     if (cycles_at != nullptr) {  // a period the run skipped: its frames wait for the next cycle
@@ -167,6 +178,7 @@ int replay_command(const ReplayOptions& o) {
   }
   log.report_to(stderr, o.log.c_str());
   drivers::CandumpCursor cursor{log};
+  cursor.set_jump_limit(s.config.max_gap_ns);  // jumps back are the guard's (replay_loop)
   if (!cursor.has_next()) {
     std::fprintf(stderr, "velest: %s: no CAN frames in the log\n", o.log.c_str());
     return 1;
@@ -190,6 +202,7 @@ int replay_command(const ReplayOptions& o) {
   }
   (void)platform::install_stop_handlers();
 
+  LogTimeGuard guard{s.config.max_gap_ns, p};
   platform::TimingTelemetry telemetry{p};
   platform::MonotonicClock mono;
   std::optional<std::vector<TimeNs>> cycles_at;
@@ -212,26 +225,45 @@ int replay_command(const ReplayOptions& o) {
       return 1;
     }
     const TimeNs offset = mono.now_ns() + p - grid0;
-    replay_loop(mono, grid0, offset, cursor, *pipe, csv, o.frames.empty() ? nullptr : &frames, o.iface, telemetry,
-                hist ? &*hist : nullptr, nullptr);
+    replay_loop(mono, grid0, offset, cursor, guard, *pipe, csv, o.frames.empty() ? nullptr : &frames, o.iface,
+                telemetry, hist ? &*hist : nullptr, nullptr);
   } else {
     platform::SimulatedClock sim{grid0 - p};
-    replay_loop(sim, grid0, 0, cursor, *pipe, csv, o.frames.empty() ? nullptr : &frames, o.iface, telemetry, nullptr,
-                cycles_at ? &*cycles_at : nullptr);
+    replay_loop(sim, grid0, 0, cursor, guard, *pipe, csv, o.frames.empty() ? nullptr : &frames, o.iface, telemetry,
+                nullptr, cycles_at ? &*cycles_at : nullptr);
   }
   const bool csv_ok = csv.close();
   const bool frames_ok = o.frames.empty() || frames.close();
 
   const auto& c = pipe->estimator().counters();
   const auto& dec = pipe->decoder();
+  log.print_summary();
+  // Log time: always said, even with --quiet (the output does not cover the whole log).
+  if (guard.gaps() + guard.jumps_back() > 0) {
+    std::fprintf(stderr,
+                 "velest: %s: %" PRIu64 " gap%s and %" PRIu64
+                 " jump%s back in log time beyond [estimator].max_gap_s = %.3f s: the estimator started over "
+                 "at each (first at line %zu, stamped %+.6f s from the cycle before it); the output skips them\n",
+                 o.log.c_str(), guard.gaps(), guard.gaps() == 1 ? "" : "s", guard.jumps_back(),
+                 guard.jumps_back() == 1 ? "" : "s", static_cast<double>(s.config.max_gap_ns) * 1e-9,
+                 guard.first_line(), static_cast<double>(guard.first_delta_ns()) * 1e-9);
+  }
+  if (cursor.out_of_order() > 0) {
+    std::fprintf(stderr,
+                 "velest: %s: %zu frames stamped earlier than the frame before them (first at line %zu, %.6f s "
+                 "back); %zu of them were stamped before a cycle already run and were dropped\n",
+                 o.log.c_str(), cursor.out_of_order(), cursor.first_out_of_order_line(),
+                 static_cast<double>(cursor.first_out_of_order_step_ns()) * 1e-9, cursor.dropped_late());
+  }
   if (!o.quiet) {
     std::fprintf(stderr,
                  "velest: replayed %s: %zu frames, %" PRIu64 " cycles (%.1f s), %" PRIu64
                  " decode errors, %zu malformed lines;"
                  " GRU steps %" PRIu64 " (%" PRIu64
-                 " with a frozen IMU's inputs from the other), fallbacks to MKF %" PRIu64 "\n",
+                 " with a frozen IMU's inputs from the other), fallbacks to MKF %" PRIu64 ", estimator resets %" PRIu64
+                 "\n",
                  o.log.c_str(), log.records(), pipe->cycles(), static_cast<double>(pipe->cycles()) * 0.005,
-                 dec.total_errors(), log.malformed(), c.gru_steps, c.gru_imu_substituted, c.fallback_to_mkf);
+                 dec.total_errors(), log.malformed(), c.gru_steps, c.gru_imu_substituted, c.fallback_to_mkf, c.resets);
   }
   platform::TimingSnapshot snap;
   if (o.realtime && telemetry.snapshot(snap)) {

@@ -14,6 +14,7 @@
 #include <memory>
 #include <optional>
 
+#include "velest/app/log_time.hpp"
 #include "velest/app/pipeline.hpp"
 #include "velest/app/ring_feed.hpp"
 #include "velest/drivers/can_receiver.hpp"
@@ -43,6 +44,24 @@ TimeNs realtime_minus_monotonic() noexcept {
   clock_gettime(CLOCK_REALTIME, &rt);
   const auto ns = [](const timespec& t) { return static_cast<TimeNs>(t.tv_sec) * 1'000'000'000 + t.tv_nsec; };
   return ns(rt) - ns(mono);
+}
+
+// The same, or nullopt when this thread was preempted while it read the
+// clocks (the two monotonic reads bracketing the real-time one are further
+// apart than 100 us), so a preemption is never taken for a clock step.
+std::optional<TimeNs> realtime_minus_monotonic_checked() noexcept {
+  timespec m0{};
+  timespec rt{};
+  timespec m1{};
+  clock_gettime(CLOCK_MONOTONIC, &m0);
+  clock_gettime(CLOCK_REALTIME, &rt);
+  clock_gettime(CLOCK_MONOTONIC, &m1);
+  const auto ns = [](const timespec& t) { return static_cast<TimeNs>(t.tv_sec) * 1'000'000'000 + t.tv_nsec; };
+  constexpr TimeNs kMaxReadNs = 100'000;
+  if (ns(m1) - ns(m0) > kMaxReadNs) {
+    return std::nullopt;
+  }
+  return ns(rt) - (ns(m0) + (ns(m1) - ns(m0)) / 2);
 }
 
 constexpr int kMaxRtPriority = 99;           // SCHED_FIFO's highest on Linux
@@ -110,15 +129,27 @@ int run_command(const RunOptions& o) {
     histfile.emplace(platform::LatencyHistfile::kDefaultRangeUs);
   }
   platform::SystemdNotifier notifier = platform::SystemdNotifier::from_environment();
-  const TimeNs offset = realtime_minus_monotonic();
   const drivers::LoopState state = degraded ? drivers::LoopState::kDegraded : drivers::LoopState::kRunning;
   std::array<drivers::CanFrame, kMaxCycleFrames> out{};
   std::uint64_t tx_failed = 0;
 
-  RingFeed feed{ring};
+  RingFeed feed{ring, s.config.max_gap_ns};
+  TimeNs offset = realtime_minus_monotonic();
+  std::uint64_t clock_steps = 0;
   auto body = [&](const platform::Tick& tick) noexcept -> bool {
     if (histfile) {
       histfile->record(tick);
+    }
+    // The wall clock was stepped: the grid follows the stamps' clock (a whole
+    // number of periods, keeping its phase) and the estimator starts over, as
+    // held samples and new ones no longer share a time base.
+    const std::optional<TimeNs> measured = realtime_minus_monotonic_checked();
+    if (const TimeNs shift = measured ? clock_step_shift(offset, *measured, estimation::kGridPeriodNs) : 0;
+        shift != 0) {
+      offset += shift;
+      ++clock_steps;
+      pipe->reset();
+      feed.restart_time();
     }
     const TimeNs t = tick.deadline_ns + offset;
     (void)feed.feed_until(t, *pipe);
@@ -164,10 +195,13 @@ int run_command(const RunOptions& o) {
                " decode errors, %" PRIu64 " ring overflows, %" PRIu64 " kernel drops, %" PRIu64 " outages; %" PRIu64
                " frames not sent; %" PRIu64 " frames held for the next cycle, %" PRIu64
                " late into the ring;"
-               " GRU steps %" PRIu64 ", fallbacks to MKF %" PRIu64 "\n",
+               " GRU steps %" PRIu64 ", fallbacks to MKF %" PRIu64 "; estimator resets %" PRIu64 " (%" PRIu64
+               " silences beyond [estimator].max_gap_s, %" PRIu64 " wall-clock steps), %" PRIu64
+               " frames stamped beyond max_gap_s ahead dropped\n",
                exit == platform::LoopExit::kStopRequested ? "signal" : "cycle limit", pipe->cycles(), c.frames,
                c.decode_errors, c.ring_overflows, c.kernel_drops, c.outages, tx_failed, feed.held_back(),
-               feed.late_into_ring(), ec.gru_steps, ec.fallback_to_mkf);
+               feed.late_into_ring(), ec.gru_steps, ec.fallback_to_mkf, ec.resets, feed.gaps(), clock_steps,
+               feed.dropped_far_ahead());
   platform::TimingSnapshot snap;
   if (telemetry.snapshot(snap)) {
     std::fprintf(stderr, "%s", platform::format_timing_report(snap).c_str());

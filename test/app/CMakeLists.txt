@@ -18,5 +18,15 @@ if(NOT CMAKE_CROSSCOMPILING)
             ${CMAKE_CURRENT_BINARY_DIR}/vcan_outage outage)
   set_tests_properties(app_vcan_outage PROPERTIES LABELS "socketcan;vcan;integration" TIMEOUT 240 RUN_SERIAL TRUE)
 endif()
+# velest replay on hostile logs and files (a frame in the year 2100, an hour's gap, a reversed
+# log, a CAN FD log, a directory for weights): bounded output, one clear report each.
+if(NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME app_hostile_logs
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hostile_logs.sh $<TARGET_FILE:velest> ${PROJECT_SOURCE_DIR}/test/data/sim/sample.log
+            ${CMAKE_CURRENT_BINARY_DIR}/hostile_logs)
+  set_tests_properties(app_hostile_logs PROPERTIES LABELS "integration" TIMEOUT 300
+    ENVIRONMENT "VELEST_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endif()
 velest_add_test(test_ring_feed LABELS unit SOURCES ring_feed_test.cpp LIBS velest_app velest_alloc_counter)
 velest_add_test(test_rx_loop_threads LABELS "integration;threads" SOURCES rx_loop_threads_test.cpp LIBS velest_app)
+velest_add_test(test_log_time LABELS unit SOURCES log_time_test.cpp LIBS velest_app)

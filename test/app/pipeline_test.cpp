@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -312,4 +313,70 @@ TEST(Pipeline, FrameLossBadChecksumsAndUnrelatedTrafficAreCountedNotFatal) {
     EXPECT_EQ(flood.allocations, 0u);
   }
   expect_accurate(flood);
+}
+
+namespace {
+// Cycles from grid instant `from` (exclusive) to `to` (inclusive), fed the sample's frames stamped in (from, t].
+std::vector<app::Estimate> cycles_between(app::Pipeline& pipe, TimeNs from, TimeNs to) {
+  const Drive& d = sample();
+  std::vector<app::Estimate> out;
+  std::array<drv::CanFrame, app::kMaxCycleFrames> frames{};
+  std::size_t next = 0;
+  while (next < d.frames.size() && d.frames[next].timestamp_ns <= from) {
+    ++next;
+  }
+  for (TimeNs t = from + est::kGridPeriodNs; t <= to; t += est::kGridPeriodNs) {
+    while (next < d.frames.size() && d.frames[next].timestamp_ns <= t) {
+      pipe.on_frame(d.frames[next].frame, d.frames[next].timestamp_ns);
+      ++next;
+    }
+    (void)pipe.cycle(t, frames);
+    out.push_back(pipe.estimator().estimate());
+  }
+  return out;
+}
+}  // namespace
+
+// After a gap (velest replay, velest run) the pipeline starts over: after
+// reset() it estimates exactly what a new pipeline does from the same frames,
+// network included (hidden state, warm-up), bit for bit.
+TEST(Pipeline, ResetStartsOverExactlyAsANewPipeline) {
+  app::GruModel model;
+  const auto err = app::load_gru(src("nn/models/rnn1.vnn"), 200.0F, model);
+  ASSERT_FALSE(err) << *err;
+  app::AppConfig cfg = reference_config();
+  cfg.estimator.policy = app::OutputPolicy::kGruWithFallback;
+  const TimeNs t0 = sample().t0;
+  const TimeNs cut = t0 + 10'000'000'000;
+  const TimeNs end = t0 + 20'000'000'000;
+
+  auto used = std::make_unique<app::Pipeline>(cfg, model, 0, 0);
+  (void)cycles_between(*used, t0 - est::kGridPeriodNs, cut);
+  velest::platform::AllocationCounter allocs;
+  used->reset();
+  const std::uint64_t reset_allocs = allocs.count();
+  const auto after_reset = cycles_between(*used, cut, end);
+  EXPECT_EQ(used->estimator().counters().resets, 1U);
+  if (velest::platform::alloc_counter_linked()) {
+    EXPECT_EQ(reset_allocs, 0U) << "reset() allocated";
+  }
+  used.reset();
+
+  auto fresh = std::make_unique<app::Pipeline>(cfg, model, 0, 0);
+  const auto from_new = cycles_between(*fresh, cut, end);
+  ASSERT_EQ(after_reset.size(), from_new.size());
+  std::size_t gru_sent = 0;
+  for (std::size_t k = 0; k < from_new.size(); ++k) {
+    const auto& a = after_reset[k];
+    const auto& b = from_new[k];
+    ASSERT_EQ(a.source, b.source) << "cycle " << k;
+    ASSERT_EQ(a.valid, b.valid) << "cycle " << k;
+    for (std::size_t i = 0; i < a.value.size(); ++i) {
+      ASSERT_EQ(a.value[i], b.value[i]) << "cycle " << k << " output " << i;
+      ASSERT_EQ(a.mkf[i], b.mkf[i]) << "cycle " << k << " output " << i;
+    }
+    gru_sent += a.source == drv::EstimatorSource::kGru ? 1U : 0U;
+  }
+  EXPECT_GT(gru_sent, 0U) << "the network never took over after its warm-up";
+  EXPECT_NE(from_new.front().source, drv::EstimatorSource::kGru) << "a reset network must warm up again";
 }

@@ -70,6 +70,37 @@ TEST(RingFeed, AStampFarAheadIsAClockStepAndGoesInNow) {
   EXPECT_EQ(f.feed.feed_until(10 * kMs, *f.pipe), 1U);
 }
 
+// The bus silent for longer than max_gap: the pipeline starts over before the
+// first message after the silence, as `velest replay` does at a gap in a log.
+TEST(RingFeed, ASilenceBeyondMaxGapResetsThePipeline) {
+  Fixture f;
+  app::RingFeed feed{f.ring, 2'000 * kMs};
+  f.rx(1 * kMs);
+  f.rx(2 * kMs);
+  EXPECT_EQ(feed.feed_until(5 * kMs, *f.pipe), 2U);
+  f.rx(1'900 * kMs);  // 1.9 s of silence: integrated through
+  EXPECT_EQ(feed.feed_until(1'900 * kMs, *f.pipe), 1U);
+  EXPECT_EQ(f.pipe->estimator().counters().resets, 0U);
+  f.rx(4'000 * kMs);  // 2.1 s of silence
+  velest::platform::AllocationCounter allocs;
+  EXPECT_EQ(feed.feed_until(4'000 * kMs, *f.pipe), 1U);
+  EXPECT_EQ(allocs.count(), 0U);
+  EXPECT_EQ(feed.gaps(), 1U);
+  EXPECT_EQ(f.pipe->estimator().counters().resets, 1U);
+}
+
+// Stamped beyond max_gap ahead of the cycle (before a step of the stamps'
+// clock, or garbage): dropped and counted, so it cannot hold a channel.
+TEST(RingFeed, AStampBeyondMaxGapAheadIsDropped) {
+  Fixture f;
+  app::RingFeed feed{f.ring, 2'000 * kMs};
+  f.rx(3'600'000 * kMs);
+  f.rx(4 * kMs);
+  EXPECT_EQ(feed.feed_until(5 * kMs, *f.pipe), 1U);
+  EXPECT_EQ(feed.dropped_far_ahead(), 1U);
+  EXPECT_EQ(f.pipe->estimator().counters().resets, 0U);
+}
+
 TEST(RingFeed, AFullRingIsDrainedInOneCycle) {
   Fixture f;
   for (int i = 0; i < 64; ++i) {

@@ -44,6 +44,10 @@ struct AppConfig {
   platform::RtConfig realtime;
   /// Diagnostics frames every this many cycles (20: 10 Hz at 200 Hz).
   std::uint32_t diagnostics_every{20};
+  /// [estimator].max_gap_s: no frame for longer than this, or the receive
+  /// stamps' clock jumping back by more, resets the estimator and moves the
+  /// grid to the next frame instead of integrating through (log_time.hpp).
+  estimation::TimeNs max_gap_ns{5'000'000'000};
 };
 
 /// Reads `path`. On failure returns the errors, one line each, every one naming its key.

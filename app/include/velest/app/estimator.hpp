@@ -76,6 +76,7 @@ struct EstimatorCounters {
   std::uint64_t gru_stale_input{0};      ///< cycles with a network input older than the limit
   std::uint64_t fallback_to_mkf{0};      ///< kGruWithFallback cycles that sent the MKF
   std::uint64_t gru_imu_substituted{0};  ///< network steps with a frozen IMU's inputs from the other IMU
+  std::uint64_t resets{0};               ///< reset() calls (log gaps, clock jumps)
 };
 
 /// The networks this build can run (shapes are compile-time, see nn/gru.hpp
@@ -122,6 +123,13 @@ class Estimator {
   }
   /// The cycle at grid instant `t_ns`.
   VELEST_RT const Estimate& step(estimation::TimeNs t_ns) noexcept;
+
+  /// Back to the state after construction, as after a gap or a jump of the
+  /// receive stamps' clock that must not be integrated through: the MKF
+  /// re-initialises, the network restarts from a zero hidden state (and warms
+  /// up again), the zero-order hold forgets every sample. Counters keep
+  /// running; `resets` counts the calls. Bounded, allocates nothing.
+  VELEST_RT void reset() noexcept;
 
   [[nodiscard]] const Estimate& estimate() const noexcept { return out_; }
   [[nodiscard]] const estimation::MixedKalmanFilter& mkf() const noexcept { return mkf_; }

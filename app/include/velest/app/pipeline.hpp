@@ -36,6 +36,14 @@ class Pipeline {
   /// and returns how many (3, or 6 on a diagnostics cycle).
   VELEST_RT std::size_t cycle(estimation::TimeNs t_ns, std::array<drivers::CanFrame, kMaxCycleFrames>& out) noexcept;
 
+  /// After a gap in the input's time or a jump of its clock: the estimator
+  /// starts over (Estimator::reset) and the decoder forgets the alive
+  /// counters, so the first frame of each ID after the gap is accepted.
+  VELEST_RT void reset() noexcept {
+    estimator_.reset();
+    decoder_.reset_counters();
+  }
+
   /// Set by the loop before a cycle: timing and bus figures for diagnostics.
   DiagnosticsInput& diagnostics() noexcept { return diag_; }
   [[nodiscard]] const Estimator& estimator() const noexcept { return estimator_; }

@@ -8,7 +8,11 @@
 /// extraction for training see: samples stamped at or before each instant.
 /// One stamped more than kMaxHoldNs ahead is not held back (a clock step, not
 /// a late wake-up): it goes in now, and the zero-order hold counts it as
-/// future-stamped.
+/// future-stamped; one stamped more than `max_gap_ns` ahead (from before a
+/// step of the stamps' clock, or garbage) is dropped and counted.
+/// A message stamped more than `max_gap_ns` after the one before it (the bus
+/// was silent that long) resets the pipeline before it goes in, as
+/// `velest replay` does at a gap in a log (log_time.hpp).
 
 #include <cstddef>
 #include <cstdint>
@@ -26,7 +30,9 @@ class RingFeed {
   static constexpr estimation::TimeNs kMaxHoldNs = 4 * estimation::kGridPeriodNs;
 
   /// `ring` must outlive the feed; this thread must be its only consumer.
-  explicit RingFeed(drivers::SpscRingRef<drivers::RxSample>& ring) noexcept : ring_{&ring} {}
+  /// `max_gap_ns` <= 0: no gap detection.
+  explicit RingFeed(drivers::SpscRingRef<drivers::RxSample>& ring, estimation::TimeNs max_gap_ns = 0) noexcept
+      : ring_{&ring}, max_gap_{max_gap_ns} {}
 
   /// Moves every message stamped at or before `t_ns` into `pipe`; returns how
   /// many. Bounded: at most the ring's capacity plus the one held back.
@@ -57,6 +63,17 @@ class RingFeed {
   /// they go into the current cycle, where a replay of the capture puts them
   /// into the earlier one.
   [[nodiscard]] std::uint64_t late_into_ring() const noexcept { return late_into_ring_; }
+  /// Silences longer than max_gap_ns after which the pipeline was reset.
+  [[nodiscard]] std::uint64_t gaps() const noexcept { return gaps_; }
+  /// Messages stamped more than max_gap_ns after their cycle's instant: dropped.
+  [[nodiscard]] std::uint64_t dropped_far_ahead() const noexcept { return dropped_far_ahead_; }
+
+  /// The grid was re-based (a step of the stamps' clock): forget the previous
+  /// instants and stamps, so the next message is neither late nor after a gap.
+  VELEST_RT void restart_time() noexcept {
+    previous_t_ = std::numeric_limits<estimation::TimeNs>::min();
+    have_last_ = false;
+  }
 
  private:
   // False: `s` is for a later cycle.
@@ -65,6 +82,18 @@ class RingFeed {
     if (s.timestamp_ns > t_ns && s.timestamp_ns <= t_ns + kMaxHoldNs) {
       return false;
     }
+    if (max_gap_ > 0 && s.timestamp_ns - t_ns > max_gap_) {
+      ++dropped_far_ahead_;
+      return true;
+    }
+    if (max_gap_ > 0 && have_last_ && s.timestamp_ns - last_stamp_ > max_gap_) {
+      ++gaps_;
+      pipe.reset();
+    }
+    if (!have_last_ || s.timestamp_ns > last_stamp_) {
+      last_stamp_ = s.timestamp_ns;
+    }
+    have_last_ = true;
     late_into_ring_ += s.timestamp_ns <= previous_t_ns ? 1U : 0U;
     if (s.kind == drivers::RxKind::kMessage) {
       pipe.on_message(s.message, s.timestamp_ns);
@@ -77,8 +106,13 @@ class RingFeed {
   drivers::RxSample held_sample_{};
   bool held_{false};
   estimation::TimeNs previous_t_{std::numeric_limits<estimation::TimeNs>::min()};
+  estimation::TimeNs max_gap_;
+  estimation::TimeNs last_stamp_{0};
+  bool have_last_{false};
   std::uint64_t held_back_{0};
   std::uint64_t late_into_ring_{0};
+  std::uint64_t gaps_{0};
+  std::uint64_t dropped_far_ahead_{0};
 };
 
 }  // namespace velest::app

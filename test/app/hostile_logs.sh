@@ -1,0 +1,84 @@
+#!/usr/bin/env bash
+# velest replay on hostile input, as a new user would feed it: each case must
+# end promptly with bounded output and say in a line or two what it found.
+#   - a frame stamped in the year 2100 appended to a drive (was: ran for ever,
+#     filling the disk);
+#   - a one-hour gap in the middle of the drive (was: 720,000 empty cycles);
+#   - the drive's lines in reverse order (was: silently 1 cycle);
+#   - a CAN FD log (was: one message per line, uncapped);
+#   - --weights naming a directory (was: uncaught std::ios_base::failure, exit 134);
+#   - [estimator] max_gap_s out of range (one line naming the key).
+#   hostile_logs.sh <velest> <drive.log> <work-dir>
+set -euo pipefail
+: "${VELEST_SOURCE_DIR:?set VELEST_SOURCE_DIR to the source tree}"
+velest=$1
+log=$2
+work=$3
+mkdir -p "$work"
+cd "$work"
+fail() {
+  echo "hostile_logs: FAIL: $*" >&2
+  exit 1
+}
+rows() { grep -vc '^#' "$1"; }
+base_rows=$(awk -F'[() ]' 'NR==1{a=$2} {b=$2} END{printf "%d", (b - a) / 0.005 + 2}' "$log")
+
+# 1. a frame stamped far in the future
+awk '{print} END{print "(4102444800.000000) can0 100#0000000000000000"}' "$log" > future.log
+rc=0
+timeout 60 "$velest" replay future.log --output mkf --weights "" --out future.csv --frames future.out.log \
+  2> future.err || rc=$?
+[ "$rc" -eq 0 ] || fail "future-stamped frame: exit $rc (124: ran past 60 s); $(tail -n 3 future.err)"
+n=$(rows future.csv)
+[ "$n" -le $((base_rows + 2)) ] || fail "future-stamped frame: $n rows of estimates for a drive of $base_rows cycles"
+grep -q "1 gap and 0 jumps back in log time beyond \[estimator\].max_gap_s = 5.000 s" future.err ||
+  fail "future-stamped frame: no gap reported: $(cat future.err)"
+grep -q "estimator resets 1" future.err || fail "future-stamped frame: the estimator was not reset: $(cat future.err)"
+
+# 2. a one-hour gap in the middle
+awk -F'[() ]' 'NR==1{s=$2+12} {if ($2 >= s) { t=sprintf("%.6f", $2 + 3600); sub(/\([0-9.]+\)/, "(" t ")") } print}' \
+  "$log" > gap.log
+rc=0
+timeout 60 "$velest" replay gap.log --output mkf --weights "" --out gap.csv 2> gap.err || rc=$?
+[ "$rc" -eq 0 ] || fail "one-hour gap: exit $rc; $(tail -n 3 gap.err)"
+n=$(rows gap.csv)
+[ "$n" -le $((base_rows + 2)) ] || fail "one-hour gap: $n rows of estimates for a drive of $base_rows cycles"
+grep -q "1 gap and 0 jumps back" gap.err || fail "one-hour gap: not reported: $(cat gap.err)"
+grep -q "first at line [0-9]*, stamped +3599.99[0-9]* s from the cycle before it" gap.err || fail "one-hour gap: the gap's size is not reported: $(cat gap.err)"
+
+# 3. the drive backwards
+tac "$log" > reversed.log
+rc=0
+timeout 60 "$velest" replay reversed.log --output mkf --weights "" --out reversed.csv 2> reversed.err || rc=$?
+[ "$rc" -eq 0 ] || fail "reversed log: exit $rc; $(tail -n 3 reversed.err)"
+total=$(wc -l < "$log")
+grep -q "reversed.log: $((total - 1)) frames stamped earlier than the frame before them (first at line 2" reversed.err ||
+  fail "reversed log: backwards stamps not reported: $(cat reversed.err)"
+n=$(rows reversed.csv)
+[ "$n" -le $((base_rows / 100)) ] || fail "reversed log: $n cycles run on a log in reverse"
+
+# 4. a CAN FD log: the first few lines are shown, then a summary
+awk -F'[() ]' '{printf "(%s) can0 123##1%s\n", $2, "00112233445566778899AABBCCDDEEFF"}' "$log" > fd.log
+echo "(1780308100.000000) can0 100#0000000000000000" >> fd.log
+rc=0
+timeout 60 "$velest" replay fd.log --output mkf --weights "" 2> fd.err || rc=$?
+[ "$rc" -eq 0 ] || fail "CAN FD log: exit $rc; $(tail -n 3 fd.err)"
+[ "$(wc -l < fd.err)" -le 12 ] || fail "CAN FD log: $(wc -l < fd.err) lines of messages: $(head -n 20 fd.err)"
+grep -q "fd.log: $total malformed lines skipped ($total CAN FD frames are not supported)" fd.err ||
+  fail "CAN FD log: no summary: $(cat fd.err)"
+
+# 5. --weights naming a directory
+rc=0
+"$velest" replay "$log" --weights "$work" --output gru 2> dir.err || rc=$?
+[ "$rc" -eq 1 ] || fail "--weights <directory>: exit $rc (134: abort), expected 1: $(cat dir.err)"
+grep -q "$work: is a directory, not a file" dir.err || fail "--weights <directory>: $(cat dir.err)"
+[ "$(wc -l < dir.err)" -le 2 ] || fail "--weights <directory>: more than one line: $(cat dir.err)"
+
+# 6. max_gap_s out of range
+sed 's/^max_gap_s = .*/max_gap_s = 0.0/' "$VELEST_SOURCE_DIR/app/config/fs-car.toml" > bad.toml
+grep -q '^max_gap_s = 0.0' bad.toml || fail "app/config/fs-car.toml has no max_gap_s"
+rc=0
+"$velest" replay "$log" --config bad.toml 2> badcfg.err || rc=$?
+[ "$rc" -eq 1 ] || fail "max_gap_s = 0: exit $rc: $(cat badcfg.err)"
+grep -q "\[estimator\].max_gap_s" badcfg.err || fail "max_gap_s = 0: the key is not named: $(cat badcfg.err)"
+echo "hostile_logs: ok"
