@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 
 #include "velest/nn/crc32.hpp"
 #include "velest/platform/read_file.hpp"
@@ -123,7 +124,11 @@ std::string ModelSpec::describe() const {
     s += (l == 0 ? "GRU(" : "+GRU(") + std::to_string(in) + "->" + std::to_string(layers[l].hidden_size) + ")";
     in = layers[l].hidden_size;
   }
-  s += "+Dense(" + std::to_string(in) + "->" + std::to_string(outputs.size()) + "), " + std::string{name(activation)};
+  s += "+Dense(" + std::to_string(in) + "->" + std::to_string(outputs.size()) + ")";
+  if (has_variance) {
+    s += "+Variance(" + std::to_string(in) + "->" + std::to_string(outputs.size()) + ")";
+  }
+  s += ", " + std::string{name(activation)};
   if (activation == Activation::leaky_relu) {
     s += " (slope " + std::to_string(leaky_slope) + ")";
   }
@@ -144,11 +149,13 @@ static std::optional<LoadError> parse_body(std::span<const std::uint8_t> bytes, 
     return LoadError{LoadErrorCode::bad_magic, std::string{origin} + ": not a velest weights file (no VELESTNN magic)"};
   }
   const std::uint32_t version = r.u32("version");
-  if (!r.error() && version != kWeightsVersion) {
+  if (!r.error() && (version < kWeightsOldestVersion || version > kWeightsVersion)) {
     return LoadError{LoadErrorCode::bad_version, std::string{origin} + ": weights file version " +
-                                                     std::to_string(version) + ", this build reads version " +
+                                                     std::to_string(version) + ", this build reads versions " +
+                                                     std::to_string(kWeightsOldestVersion) + " to " +
                                                      std::to_string(kWeightsVersion)};
   }
+  out.version = version;
   const std::uint32_t n_in = r.u32("n_inputs");
   const std::uint32_t n_out = r.u32("n_outputs");
   const std::uint32_t n_layers = r.u32("n_layers");
@@ -228,6 +235,33 @@ static std::optional<LoadError> parse_body(std::span<const std::uint8_t> bytes, 
   }
   out.dense_w = r.floats(n_out * in, "dense W");
   out.dense_b = r.floats(n_out, "dense b");
+  if (version >= 2) {
+    const std::uint32_t flags = r.u32("flags");
+    if (!r.error() && (flags & ~kWeightsFlagVariance) != 0) {
+      r.fail(LoadErrorCode::bad_value, "unknown flags " + hex32(flags) + " (bit 0: variance head)");
+    }
+    out.input_min = r.floats(n_in, "input min");
+    out.input_max = r.floats(n_in, "input max");
+    for (std::size_t i = 0; i < out.input_min.size() && i < out.input_max.size() && !r.error(); ++i) {
+      if (!(out.input_min[i] <= out.input_max[i])) {
+        r.fail(LoadErrorCode::bad_value, "input " + std::to_string(i) + "'s range is empty (min " +
+                                             std::to_string(out.input_min[i]) + " > max " +
+                                             std::to_string(out.input_max[i]) + ")");
+      }
+    }
+    out.has_variance = (flags & kWeightsFlagVariance) != 0;
+    if (out.has_variance) {
+      out.var_w = r.floats(n_out * in, "variance W");
+      out.var_b = r.floats(n_out, "variance b");
+      out.var_scale = r.floats(n_out, "variance scale");
+      if (!r.error() && !positive(out.var_scale)) {
+        r.fail(LoadErrorCode::bad_value, "a variance scale is not positive");
+      }
+    }
+  } else {
+    out.input_min.assign(n_in, std::numeric_limits<float>::lowest());
+    out.input_max.assign(n_in, std::numeric_limits<float>::max());
+  }
   const std::size_t body_end = r.pos();
   const std::uint32_t stored = r.u32("checksum");
   if (r.error()) {
@@ -277,7 +311,7 @@ std::optional<LoadError> load_weights_file(const std::string& path, ModelSpec& o
 std::vector<std::uint8_t> serialize_weights(const ModelSpec& spec) {
   Writer w;
   w.raw(kWeightsMagic.data(), kWeightsMagic.size());
-  w.u32(kWeightsVersion);
+  w.u32(spec.version);
   w.u32(static_cast<std::uint32_t>(spec.inputs.size()));
   w.u32(static_cast<std::uint32_t>(spec.outputs.size()));
   w.u32(static_cast<std::uint32_t>(spec.layers.size()));
@@ -305,6 +339,19 @@ std::vector<std::uint8_t> serialize_weights(const ModelSpec& spec) {
   }
   w.floats(spec.dense_w);
   w.floats(spec.dense_b);
+  if (spec.version >= 2) {
+    w.u32(spec.has_variance ? kWeightsFlagVariance : 0U);
+    const auto range = [&spec](const std::vector<float>& v, float missing) {
+      return v.size() == spec.inputs.size() ? v : std::vector<float>(spec.inputs.size(), missing);
+    };
+    w.floats(range(spec.input_min, std::numeric_limits<float>::lowest()));
+    w.floats(range(spec.input_max, std::numeric_limits<float>::max()));
+    if (spec.has_variance) {
+      w.floats(spec.var_w);
+      w.floats(spec.var_b);
+      w.floats(spec.var_scale);
+    }
+  }
   w.u32(crc32(w.bytes()));
   return std::move(w.bytes());
 }

@@ -66,6 +66,50 @@ TEST(GruFixedGolden, Rnn2Tanh) { expect_close<FixedRnn2>("rnn2_tanh", 0.02, 0.00
 TEST(GruFixedGolden, Rnn2LeakyRelu) { expect_close<FixedRnn2>("rnn2_leaky", 0.02, 0.004); }
 TEST(GruFixedGolden, ReducedModelRunsPaddedInRnn1) { expect_close<FixedRnn1>("reduced_vy", 0.02, 0.004); }
 
+// The variance head in fixed point runs on the dequantised hidden state: its
+// std is within a few percent of PyTorch's (the hidden state's quantisation
+// error through the log-variance weights), as is the mean.
+template <typename Net>
+void expect_std_close(const std::string& name, double rel_tol) {
+  const Golden g = load_golden(name);
+  static Net net;
+  ASSERT_FALSE(net.load(g.spec, name));
+  ASSERT_TRUE(net.has_variance());
+  double worst = 0.0;
+  double sum = 0.0;
+  std::size_t n = 0;
+  for (std::size_t t = 0; t < g.steps(); ++t) {
+    std::array<float, Net::kMaxIn> x{};
+    for (std::size_t i = 0; i < g.spec.inputs.size(); ++i) {
+      x[i] = g.input(t, i);
+    }
+    std::array<float, Net::kMaxOut> y{};
+    std::array<float, Net::kMaxOut> var{};
+    ASSERT_TRUE(net.forward(x, y));
+    net.variance(var);
+    for (std::size_t o = 0; o < g.spec.outputs.size(); ++o) {
+      const double rel =
+          std::fabs(std::sqrt(static_cast<double>(var[o])) / static_cast<double>(g.expected_std(t, o)) - 1.0);
+      worst = std::max(worst, rel);
+      sum += rel;
+      ++n;
+    }
+  }
+  std::printf("fixed golden %s: std relative error max %.3g, mean %.3g\n", name.c_str(), worst,
+              sum / static_cast<double>(n));
+  EXPECT_LE(worst, rel_tol);
+  EXPECT_LE(sum / static_cast<double>(n), rel_tol / 5);
+}
+
+TEST(GruFixedGolden, Rnn1TanhVarianceHead) {
+  expect_close<FixedRnn1>("rnn1_tanh_var", 0.02, 0.004);
+  expect_std_close<FixedRnn1>("rnn1_tanh_var", 0.05);
+}
+TEST(GruFixedGolden, Rnn2LeakyReluVarianceHead) {
+  expect_close<FixedRnn2>("rnn2_leaky_var", 0.02, 0.004);
+  expect_std_close<FixedRnn2>("rnn2_leaky_var", 0.05);
+}
+
 TEST(GruFixed, TablesAreAccurate) {
   const auto& t = fixed::tables();
   double worst_s = 0.0;

@@ -50,6 +50,85 @@ TEST(GruGolden, Rnn1LeakyReluMatchesPyTorch) { expect_matches<Rnn1>("rnn1_leaky"
 TEST(GruGolden, Rnn2TanhMatchesPyTorch) { expect_matches<Rnn2>("rnn2_tanh", 1e-5); }
 TEST(GruGolden, Rnn2LeakyReluMatchesPyTorch) { expect_matches<Rnn2>("rnn2_leaky", 1e-5); }
 // 5 inputs, 48 units, output vy only, run zero-padded in Rnn1's capacity.
+// The variance head: PyTorch's predicted std (model.GruNet.forward_dist) to a
+// relative 1e-5 at every step, beside the mean outputs.
+template <typename Net>
+void expect_std_matches(const std::string& name, double rel_tol) {
+  const Golden g = load_golden(name);
+  ASSERT_TRUE(g.spec.has_variance);
+  static Net net;
+  ASSERT_FALSE(net.load(g.spec, name));
+  ASSERT_TRUE(net.has_variance());
+  double worst_mean = 0.0;
+  double worst_rel = 0.0;
+  double lo = 1e30;
+  double hi = 0.0;
+  for (std::size_t t = 0; t < g.steps(); ++t) {
+    std::array<float, Net::kMaxIn> x{};
+    for (std::size_t i = 0; i < g.spec.inputs.size(); ++i) {
+      x[i] = g.input(t, i);
+    }
+    std::array<float, Net::kMaxOut> y{};
+    std::array<float, Net::kMaxOut> var{};
+    ASSERT_TRUE(net.forward(x, y));
+    net.variance(var);
+    for (std::size_t o = 0; o < g.spec.outputs.size(); ++o) {
+      worst_mean = std::max(worst_mean, static_cast<double>(std::fabs(y[o] - g.expected(t, o))));
+      const double want = static_cast<double>(g.expected_std(t, o));
+      worst_rel = std::max(worst_rel, std::fabs(std::sqrt(static_cast<double>(var[o])) - want) / want);
+      lo = std::min(lo, want);
+      hi = std::max(hi, want);
+    }
+  }
+  std::printf("golden %s: mean max |error| %.3g, std max relative error %.3g (std %.3g..%.3g) over %zu steps\n",
+              name.c_str(), worst_mean, worst_rel, lo, hi, g.steps());
+  EXPECT_LE(worst_mean, 1e-5 * 2);
+  EXPECT_LE(worst_rel, rel_tol);
+  EXPECT_GT(hi / lo, 10.0);  // the head really varies: a constant would not test the hidden-state path
+}
+
+TEST(GruGolden, Rnn1VarianceHeadMatchesPyTorch) { expect_std_matches<Rnn1>("rnn1_tanh_var", 1e-5); }
+TEST(GruGolden, Rnn2VarianceHeadMatchesPyTorch) { expect_std_matches<Rnn2>("rnn2_leaky_var", 1e-5); }
+
+TEST(GruGolden, VersionOneFileRunsTheSameAndHasNoUncertainty) {
+  Golden g = load_golden("rnn1_tanh");
+  ASSERT_FALSE(load_weights_file(test::data_path("rnn1_tanh_v1.vnn"), g.spec));
+  static Rnn1 net;
+  ASSERT_FALSE(net.load(g.spec, "v1"));
+  EXPECT_FALSE(net.has_variance());
+  EXPECT_FALSE(net.has_input_ranges());
+  EXPECT_LE(max_error(g, net), 1e-5);
+  std::array<float, 5> var{};
+  net.variance(var);
+  EXPECT_TRUE(std::isnan(var[0]) && std::isnan(var[4]));
+  SignalFrame frame{};
+  frame.fill(1e30F);  // far outside anything: a version 1 file records no ranges, so nothing is outside
+  EXPECT_FALSE(net.outside_training_range(frame, 0.0F));
+}
+
+TEST(GruGolden, InputOutsideTheTrainingRangeIsNamed) {
+  const Golden g = load_golden("rnn1_tanh_var");
+  static Rnn1 net;
+  ASSERT_FALSE(net.load(g.spec, "r"));
+  ASSERT_TRUE(net.has_input_ranges());
+  SignalFrame frame{};
+  for (std::size_t i = 0; i < g.spec.inputs.size(); ++i) {
+    frame[index(g.spec.inputs[i])] = 0.5F * (g.spec.input_min[i] + g.spec.input_max[i]);
+  }
+  EXPECT_FALSE(net.outside_training_range(frame, 0.0F));
+  const Signal s = g.spec.inputs[4];
+  const std::size_t k = index(s);
+  const float width = g.spec.input_max[4] - g.spec.input_min[4];
+  frame[k] = g.spec.input_max[4] + 0.05F * width;
+  ASSERT_TRUE(net.outside_training_range(frame, 0.0F));
+  EXPECT_EQ(*net.outside_training_range(frame, 0.0F), s);
+  EXPECT_FALSE(net.outside_training_range(frame, 0.1F));  // inside the margin
+  frame[k] = g.spec.input_min[4] - 0.2F * width;
+  EXPECT_EQ(net.outside_training_range(frame, 0.1F), std::optional<Signal>{s});
+  frame[k] = std::nanf("");
+  EXPECT_TRUE(net.outside_training_range(frame, 0.1F));
+}
+
 TEST(GruGolden, ReducedModelRunsPaddedInRnn1) { expect_matches<Rnn1>("reduced_vy", 1e-5); }
 
 TEST(GruGolden, StepGathersFeaturesByName) {

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <optional>
 
 #include "golden.hpp"
@@ -49,6 +50,85 @@ TEST(Weights, SerializeIsTheInverseOfParse) {
   ModelSpec m;
   ASSERT_FALSE(parse_weights(bytes, "x", m));
   EXPECT_EQ(serialize_weights(m), bytes);  // byte-identical with Python's writer
+}
+
+TEST(Weights, VersionTwoWithAVarianceHeadRoundTrips) {
+  const auto bytes = file_bytes(test::data_path("rnn1_tanh_var.vnn"));
+  ModelSpec m;
+  const auto e = parse_weights(bytes, "x", m);
+  ASSERT_FALSE(e) << e->message;
+  EXPECT_EQ(m.version, 2U);
+  EXPECT_TRUE(m.has_variance);
+  EXPECT_EQ(m.describe(), "GRU(13->64)+Dense(64->5)+Variance(64->5), tanh, 200.000000 Hz");
+  EXPECT_EQ(m.var_w.size(), 5U * 64U);
+  ASSERT_EQ(m.var_scale.size(), 5U);
+  ASSERT_EQ(m.input_min.size(), 13U);
+  for (std::size_t i = 0; i < 13; ++i) {
+    EXPECT_LT(m.input_min[i], m.input_max[i]);
+    EXPECT_GT(m.input_min[i], std::numeric_limits<float>::lowest());
+  }
+  EXPECT_EQ(serialize_weights(m), bytes);  // byte-identical with Python's writer
+}
+
+TEST(Weights, VersionOneStillLoadsWithoutUncertainty) {
+  // rnn1_tanh_v1.vnn: rnn1_tanh's network in the version 1 format (the format
+  // of every weights file before the variance head).
+  const auto bytes = file_bytes(test::data_path("rnn1_tanh_v1.vnn"));
+  ModelSpec v1;
+  const auto e = parse_weights(bytes, "v1.vnn", v1);
+  ASSERT_FALSE(e) << e->message;
+  EXPECT_EQ(v1.version, 1U);
+  EXPECT_FALSE(v1.has_variance);
+  EXPECT_TRUE(v1.var_w.empty());
+  ASSERT_EQ(v1.input_min.size(), 13U);
+  EXPECT_EQ(v1.input_min[0], std::numeric_limits<float>::lowest());
+  EXPECT_EQ(v1.input_max[12], std::numeric_limits<float>::max());
+  EXPECT_EQ(serialize_weights(v1), bytes);  // written back as version 1
+  ModelSpec v2;
+  ASSERT_FALSE(load_weights_file(test::data_path("rnn1_tanh.vnn"), v2));
+  EXPECT_EQ(v1.dense_w, v2.dense_w);
+  EXPECT_EQ(v1.layers[0].w_hh, v2.layers[0].w_hh);
+}
+
+TEST(Weights, BadVarianceFieldsAreRefusedPrecisely) {
+  ModelSpec good;
+  ASSERT_FALSE(load_weights_file(test::data_path("rnn1_tanh_var.vnn"), good));
+  ModelSpec m = good;
+  m.var_scale[3] = 0.0F;
+  auto e = parse_weights(serialize_weights(m), "w", m);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, LoadErrorCode::bad_value);
+  EXPECT_EQ(e->message, "w: a variance scale is not positive");
+  m = good;
+  m.input_min[2] = m.input_max[2] + 1.0F;
+  e = parse_weights(serialize_weights(m), "w", m);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, LoadErrorCode::bad_value);
+  EXPECT_NE(e->message.find("input 2's range is empty"), std::string::npos) << e->message;
+  m = good;
+  m.var_b[1] = std::nanf("");
+  e = parse_weights(serialize_weights(m), "w", m);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->message, "w: variance b[1] is not finite (nan)");
+  // unknown flag bits: the flags field follows the dense layer
+  auto b = serialize_weights(good);
+  const std::size_t flags_at = b.size() - 4 - 4 * (13 + 13 + 5 * 64 + 5 + 5) - 4;
+  std::uint32_t flags = 0;
+  std::memcpy(&flags, b.data() + flags_at, 4);
+  ASSERT_EQ(flags, kWeightsFlagVariance);
+  set_u32(b, flags_at, 5);
+  fix_crc(b);
+  e = parse_weights(b, "w", m);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, LoadErrorCode::bad_value);
+  EXPECT_NE(e->message.find("unknown flags 0x00000005"), std::string::npos) << e->message;
+  // a variance head announced but missing: truncated, one line
+  set_u32(b, flags_at, 1);
+  b.erase(b.end() - 4 - 4 * 5, b.end() - 4);
+  fix_crc(b);
+  e = parse_weights(b, "w", m);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, LoadErrorCode::truncated) << e->message;
 }
 
 TEST(Weights, MissingFileSaysSo) {
@@ -120,11 +200,11 @@ TEST(Weights, BadMagicVersionAndValues) {
   b[0] = 'X';
   EXPECT_EQ(parse_weights(b, "w", m)->code, LoadErrorCode::bad_magic);
   b = good;
-  set_u32(b, 8, 2);
+  set_u32(b, 8, 3);
   fix_crc(b);
   const auto v = parse_weights(b, "w", m);
   EXPECT_EQ(v->code, LoadErrorCode::bad_version);
-  EXPECT_EQ(v->message, "w: weights file version 2, this build reads version 1");
+  EXPECT_EQ(v->message, "w: weights file version 3, this build reads versions 1 to 2");
   b = good;
   set_u32(b, 24, 7);  // hidden size 64 -> 7: the sizes no longer add up: truncated/trailing, never accepted
   fix_crc(b);

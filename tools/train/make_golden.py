@@ -2,7 +2,10 @@
 """Writes the golden vectors of the C++ GRU tests (test/data/nn): for each case a
 weights file (*.vnn) with seeded random weights and a feature file (*.vfeat)
 holding a whole input sequence and PyTorch's float32 outputs ("expected.<output>"
-columns). The tanh cases run PyTorch's own nn.GRU (the reference for the gate
+columns; for the cases with a variance head also "expected_std.<output>", the
+predicted standard deviations). Every case is a version 2 file with the inputs'
+ranges; rnn1_tanh_v1.vnn is rnn1_tanh's network in the version 1 format (no
+ranges, no variance head), which must still load and give the same outputs. The tanh cases run PyTorch's own nn.GRU (the reference for the gate
 order); the leaky-ReLU cases run model.LeakyGru, which this script first checks
 against nn.GRU with tanh (and its fast training recurrence against autograd,
 tools/train/test_model.py).
@@ -24,7 +27,7 @@ import test_model
 from model import GruNet
 
 CASES = [
-    # name, features, outputs, hidden, activation, steps, weight scale
+    # name, features, outputs, hidden, activation, steps, weight scale[, variance head]
     # (the scale pushes the gates out of their linear range; leaky-ReLU layers
     # are unbounded, and at 2.5x RNN-2's outputs reach 25, where PyTorch's own
     # float32 result is 1.4e-5 from float64: beyond the 1e-5 test, so 2x)
@@ -35,7 +38,11 @@ CASES = [
     # a reduced model (steering + wheel speeds -> vy, 48 units) that runs padded in Rnn1's capacity
     ("reduced_vy", "steering_angle,wheel_speed_fl,wheel_speed_fr,wheel_speed_rl,wheel_speed_rr", "vy", [48], "tanh",
      300, 2.5),
+    # Gaussian heads: the mean as above and a log-variance head over the same hidden state
+    ("rnn1_tanh_var", "paper", "all", [64], "tanh", 1000, 2.5, True),
+    ("rnn2_leaky_var", "paper", "all", [32, 32], "leaky_relu", 400, 2.0, True),
 ]
+V1_COPY = "rnn1_tanh"  # also written as <name>_v1.vnn in the version 1 format
 
 SCALE = {"imu1_ax": 8.0, "imu1_ay": 10.0, "imu2_ax": 8.0, "imu2_ay": 10.0, "imu1_yaw_rate": 1.0,
          "imu2_yaw_rate": 1.0, "steering_angle": 0.3}
@@ -54,12 +61,13 @@ def signal_like(name: str, steps: int, rng: np.random.Generator) -> np.ndarray:
     return SCALE.get(name, 1.0) * base
 
 
-def make_case(out_dir: pathlib.Path, seed: int, name, features, outputs, hidden, activation, steps, scale) -> None:
+def make_case(out_dir: pathlib.Path, seed: int, name, features, outputs, hidden, activation, steps, scale,
+              variance=False) -> None:
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     inputs = vf.resolve_features(features)
     outs = vf.resolve_outputs(outputs)
-    model = GruNet(len(inputs), hidden, len(outs), activation=activation, slope=0.2, dropout=0.0)
+    model = GruNet(len(inputs), hidden, len(outs), activation=activation, slope=0.2, dropout=0.0, variance=variance)
     with torch.no_grad():  # larger than the default init, so the gates leave their linear range
         for layer in model.layers:
             for p in layer.parameters():
@@ -71,18 +79,35 @@ def make_case(out_dir: pathlib.Path, seed: int, name, features, outputs, hidden,
         model.in_std.copy_(torch.from_numpy(x.std(axis=0) * (0.8 + 0.4 * rng.random(len(inputs)))))
         model.out_mean.copy_(torch.from_numpy(rng.normal(size=len(outs)).astype(np.float32)))
         model.out_std.copy_(torch.from_numpy((0.5 + 3 * rng.random(len(outs))).astype(np.float32)))
+        # the training ranges: most of the sequence's own range (so that some steps are outside)
+        lo, hi = x.min(axis=0), x.max(axis=0)
+        model.in_min.copy_(torch.from_numpy(lo + 0.05 * (hi - lo)))
+        model.in_max.copy_(torch.from_numpy(hi - 0.05 * (hi - lo)))
+        if variance:  # log-variances spread over a few units, and a calibration factor per output
+            model.var_head.weight.copy_(torch.from_numpy(rng.normal(0, 0.6, model.var_head.weight.shape)))
+            model.var_head.bias.copy_(torch.from_numpy(rng.normal(-1, 0.5, len(outs))))
+            model.var_scale.copy_(torch.from_numpy(0.5 + 1.5 * rng.random(len(outs))))
         model.eval()
-        y = model(torch.from_numpy(x)[None])[0].numpy()
+        y, var = model.forward_dist(torch.from_numpy(x)[None])
         y64 = model.double()(torch.from_numpy(x).double()[None])[0].numpy()
         model.float()
+    y = y[0].numpy()
+    err64 = np.abs(y - y64).max()
     vf.write_weights(out_dir / f"{name}.vnn", spec_from_model(model, inputs, outs, 200.0))
+    if name == V1_COPY:
+        vf.write_weights(out_dir / f"{name}_v1.vnn", spec_from_model(model, inputs, outs, 200.0, version=1))
     cols = inputs + ["expected." + o for o in outs]
     units = [vf.SIGNAL_UNITS[s] for s in inputs] + [vf.OUTPUT_UNITS[o] for o in outs]
+    if variance:
+        cols += ["expected_std." + o for o in outs]
+        units += [vf.OUTPUT_UNITS[o] for o in outs]
+        y = np.concatenate([y, np.sqrt(var[0].numpy())], axis=1)
     meta = f"golden={name}\nseed={seed}\nmade_by=tools/train/make_golden.py\ntorch={torch.__version__}\n"
     vf.write_feature_file(out_dir / f"{name}.vfeat",
                           vf.FeatureTable(200.0, 0.0, cols, units, meta, np.concatenate([x, y], axis=1)))
-    print(f"make_golden: {name}: {inputs.__len__()} inputs, {hidden} {activation}, {steps} steps, "
-          f"|y| max {np.abs(y).max():.3g}, PyTorch float32 vs float64 {np.abs(y - y64).max():.3g}")
+    print(f"make_golden: {name}: {inputs.__len__()} inputs, {hidden} {activation}{' + variance' if variance else ''}, "
+          f"{steps} steps, "
+          f"|y| max {np.abs(y).max():.3g}, PyTorch float32 vs float64 {err64:.3g}")
 
 
 def main() -> int:

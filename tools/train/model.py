@@ -1,6 +1,10 @@
 """The GRU network in PyTorch, shaped exactly as the C++ inference runs it
 (nn/include/velest/nn/gru.hpp): GRU layers, output dropout (training only), a
-dense head; input/output normalisation kept as buffers.
+dense head; input/output normalisation kept as buffers. With `variance=True` a
+second dense head beside the first gives each output's log-variance (of the
+normalised output), the Gaussian head of nn/include/velest/nn/weights.hpp's
+version 2; its calibration (`var_scale`) and the training inputs' ranges
+(`in_min`, `in_max`) are buffers too.
 
 The candidate activation is tanh (PyTorch's nn.GRU, the reference for the gate
 order) or leaky-ReLU (the paper's choice; nn.GRU has only tanh, so
@@ -138,7 +142,7 @@ class _GruRecurrence(torch.autograd.Function):
 
 class GruNet(nn.Module):
     def __init__(self, n_in: int, hidden: list[int], n_out: int, activation: str = "tanh", slope: float = 0.2,
-                 dropout: float = 0.075):
+                 dropout: float = 0.075, variance: bool = False):
         super().__init__()
         if activation not in ("tanh", "leaky_relu"):
             raise ValueError(f"activation {activation}: tanh or leaky_relu")
@@ -152,22 +156,49 @@ class GruNet(nn.Module):
         self.layers = nn.ModuleList(layers)
         self.dropout = nn.Dropout(dropout)
         self.dense = nn.Linear(fan_in, n_out)
+        self.var_head = nn.Linear(fan_in, n_out) if variance else None
+        if variance:  # start at the variance of the normalised outputs (1) and flat
+            nn.init.zeros_(self.var_head.weight)
+            nn.init.zeros_(self.var_head.bias)
+        self.register_buffer("var_scale", torch.ones(n_out))
+        self.register_buffer("in_min", torch.full((n_in,), -float(torch.finfo(torch.float32).max)))
+        self.register_buffer("in_max", torch.full((n_in,), float(torch.finfo(torch.float32).max)))
         self.register_buffer("in_mean", torch.zeros(n_in))
         self.register_buffer("in_std", torch.ones(n_in))
         self.register_buffer("out_mean", torch.zeros(n_out))
         self.register_buffer("out_std", torch.ones(n_out))
 
+    @property
+    def has_variance(self) -> bool:
+        return self.var_head is not None
+
     def forward_normalised(self, xn: torch.Tensor) -> torch.Tensor:
         """[B, T, n_in] normalised inputs -> [B, T, n_out] normalised outputs (hidden state starts at 0)."""
+        return self.forward_normalised_dist(xn)[0]
+
+    def forward_normalised_dist(self, xn: torch.Tensor):
+        """-> (mean, log-variance) of the normalised outputs, [B, T, n_out] each; the log-variance is
+        None without a variance head. Both heads read the same (dropped-out) last hidden state;
+        var_scale (the calibration) is not applied here."""
         h = xn
         for layer in self.layers:
             h, _ = layer(h)
-        return self.dense(self.dropout(h))
+        h = self.dropout(h)
+        return self.dense(h), (self.var_head(h) if self.var_head is not None else None)
 
     def forward(self, x_raw: torch.Tensor) -> torch.Tensor:
         """Raw inputs -> outputs in physical units, as the C++ network computes them."""
         yn = self.forward_normalised((x_raw - self.in_mean) / self.in_std)
         return yn * self.out_std + self.out_mean
+
+    def forward_dist(self, x_raw: torch.Tensor):
+        """Raw inputs -> (mean, variance) in physical units, calibrated, as the C++ network computes them
+        (the log-variance clamped to [-30, 30] as there); variance None without a variance head."""
+        yn, s = self.forward_normalised_dist((x_raw - self.in_mean) / self.in_std)
+        mean = yn * self.out_std + self.out_mean
+        if s is None:
+            return mean, None
+        return mean, torch.exp(s.clamp(-30.0, 30.0)) * self.out_std**2 * self.var_scale
 
     def layer_weights(self):
         """[(W_ih, W_hh, b_ih, b_hh)] per layer, PyTorch's r, z, n order, as numpy float32."""

@@ -11,6 +11,9 @@ small synthetic set, in about a minute on the CPU.
    both sides, thousands of steps), fixed point within 2% of the outputs' std.
 4. A reduced model (steering + wheel speeds -> vy at 100 Hz) trains and runs.
 5. The same seed reproduces the same losses.
+6. --loss beta_nll from a trained model (--init): the file gains a calibrated
+   variance head, and the C++ network's predicted std equals PyTorch's (float
+   to 1e-4 relative, fixed point to 5%).
 
     /usr/bin/python3 tools/train/smoke_test.py PATH/TO/velest-nn
 """
@@ -52,14 +55,24 @@ def compare_with_cpp(tool, tmp, model_path, result, drive, label, features):
     x = np.stack([table.column(f) for f in features], axis=1)
     model = result["model"]
     with torch.no_grad():
-        y_py = model(torch.from_numpy(x)[None].float())[0].numpy()
+        y_py, var_py = model.forward_dist(torch.from_numpy(x)[None].float())
+        y_py = y_py[0].numpy()
+    n_out = y_py.shape[1]
     info = run_cpp(tool, "info", str(model_path))
     check(model.activation in info, f"{label}: velest-nn info reads the weights file: {info.splitlines()[0]}")
     for fixed in (False, True):
         out = tmp / f"{label}_{'fixed' if fixed else 'float'}.vfeat"
         run_cpp(tool, "run", str(model_path), str(drive), str(out), *(["--fixed"] if fixed else []))
-        y_cpp = vf.read_feature_file(out).data
+        table_cpp = vf.read_feature_file(out)
+        y_cpp = table_cpp.data[:, :n_out]
         err = np.abs(y_cpp - y_py).max(axis=0)
+        if var_py is not None:
+            std_py = np.sqrt(var_py[0].numpy())
+            check(table_cpp.columns[n_out:] == ["std." + c for c in table_cpp.columns[:n_out]],
+                  f"{label}: velest-nn run writes std.<output> columns")
+            rel = np.abs(table_cpp.data[:, n_out:] / std_py - 1).max()
+            tol = 0.05 if fixed else 1e-4
+            check(rel < tol, f"{label}: {'fixed' if fixed else 'float'} std vs PyTorch: max relative {rel:.3g}")
         if fixed:
             norm = err / model.out_std.numpy()
             check(norm.max() < 0.02, f"{label}: fixed point vs PyTorch over {len(x)} steps: max {norm.max():.3g} std")
@@ -112,6 +125,18 @@ def main() -> int:
               f"reduced model records features, outputs and rate: {' / '.join(info.splitlines())}")
         compare_with_cpp(tool, tmp, tmp / "red" / "model.vnn", r3, tmp / "d100" / "synth_01.vfeat", "reduced",
                          feats.split(","))
+
+        r4 = train.train(train.parse_args(common + ["--init", str(tmp / "rnn1" / "model.vnn"), "--loss", "beta_nll",
+                                                    "--epochs", "3", "--out", str(tmp / "var")]))
+        l4 = [h[1] for h in r4["history"]]
+        check(l4[-1] < l4[0], f"rnn1 beta_nll from rnn1: training loss falls {l4[0]:.3f} -> {l4[-1]:.3f}")
+        spec4 = vf.read_weights(tmp / "var" / "model.vnn")
+        check(spec4.var_w is not None and spec4.version == 2 and (spec4.var_scale != 1).any() and
+              (spec4.input_min < spec4.input_max).all(),
+              f"beta_nll: the file has a calibrated variance head (scale {spec4.var_scale}) and input ranges")
+        info4 = run_cpp(tool, "info", str(tmp / "var" / "model.vnn"))
+        check("+Variance(64->5)" in info4, f"velest-nn info sees the variance head: {info4.splitlines()[0]}")
+        compare_with_cpp(tool, tmp, tmp / "var" / "model.vnn", r4, drive, "rnn1_var", vf.PAPER_FEATURES)
 
         again = train.train(train.parse_args(common + ["--arch", "rnn2", "--activation", "tanh", "--epochs", "2",
                                                        "--out", str(tmp / "rnn2b")]))

@@ -20,6 +20,20 @@ by time range). A fixed --seed reproduces a run (on the CPU bit for bit).
 
 Writes OUT/model.vnn (the best validation epoch), OUT/best.pt, OUT/last.pt
 (checkpoints; --resume OUT/last.pt continues) and OUT/history.csv.
+
+The network's own uncertainty: --loss nll (Gaussian negative log-likelihood)
+or --loss beta_nll (the same, each step weighted by its predicted variance to
+the power --beta, so that hard steps do not starve the mean; beta 0 is plain
+NLL) trains a second dense head that gives each output's log-variance. Early
+stopping then uses the validation NLL, and the exported file's variance is
+calibrated on the validation drives (calibrate.py: one factor per output, so
+that the share of errors within 1 and 2 standard deviations comes closest to
+68.3% and 95.4%). --init MODEL.vnn starts from a weights file (its inputs,
+outputs, shape and normalisation; a variance head is added if it has none),
+e.g. to fine-tune the committed models with a variance head; with
+--freeze-mean only the variance head trains, and the GRU layers and the mean
+head stay the starting file's bit for bit (the committed models' variance heads
+were trained so: tools/train/README.md says why).
 """
 
 from __future__ import annotations
@@ -72,9 +86,17 @@ def parse_args(argv=None):
     ap.add_argument("--augment-freeze", type=float, default=0.0,
                     help="share of training windows in which one sensor (an IMU, an inverter, the steering) "
                          "freezes at its value of a random step until the window's end")
-    ap.add_argument("--loss", choices=("rmse", "output_rmse"), default="rmse",
+    ap.add_argument("--loss", choices=("rmse", "output_rmse", "nll", "beta_nll"), default="rmse",
                     help="rmse: one RMSE over all normalised outputs; output_rmse: the mean of the outputs' RMSEs "
-                         "(each output weighs in by its own error, so vy does not drown the others)")
+                         "(each output weighs in by its own error, so vy does not drown the others); nll: Gaussian "
+                         "negative log-likelihood with a variance head; beta_nll: NLL weighted by variance^--beta")
+    ap.add_argument("--beta", type=float, default=0.5, help="beta_nll: the exponent of the variance weight")
+    ap.add_argument("--init", help="a weights file (*.vnn) to start from: its inputs, outputs, shape and "
+                                   "normalisation replace --features, --outputs, --arch, --activation")
+    ap.add_argument("--freeze-mean", action="store_true",
+                    help="with --loss nll|beta_nll: train only the variance head (GRU layers and mean head fixed)")
+    ap.add_argument("--calibrate-on", choices=("truth", "target"), default="truth",
+                    help="variance calibration against the validation drives' truth.* columns (else target.*)")
     ap.add_argument("--clip", type=float, default=1.0, help="gradient clipping: max global norm")
     ap.add_argument("--dropout", type=float, default=0.075)
     ap.add_argument("--epochs", type=int, default=200)
@@ -92,6 +114,15 @@ def parse_args(argv=None):
     a.features = vf.resolve_features(a.features)
     a.outputs = vf.resolve_outputs(a.outputs)
     a.hidden = ARCHS.get(a.arch) or [int(h) for h in a.arch.split(",")]
+    a.variance = a.loss in ("nll", "beta_nll")
+    if a.freeze_mean and not a.variance:
+        ap.error("--freeze-mean needs --loss nll or beta_nll")
+    if a.loss == "nll":
+        a.beta = 0.0
+    if a.init:
+        init = vf.read_weights(a.init)
+        a.features, a.outputs, a.hidden = list(init.inputs), list(init.outputs), list(init.hidden)
+        a.activation, a.slope = init.activation, init.leaky_slope
     if a.warmup >= a.window:
         ap.error("--warmup must be shorter than --window")
     return a
@@ -157,6 +188,12 @@ def build_dataset(a):
         "in_mean": np.nanmean(cat_x, axis=0), "in_std": np.maximum(np.nanstd(cat_x, axis=0), 1e-6),
         "out_mean": np.nanmean(cat_y, axis=0), "out_std": np.maximum(np.nanstd(cat_y, axis=0), 1e-6),
     }
+    if a.init:  # the starting weights mean something only with their own normalisation
+        init = vf.read_weights(a.init)
+        norm.update(in_mean=init.input_mean, in_std=init.input_std, out_mean=init.output_mean,
+                    out_std=init.output_std)
+    # the inputs' range in the training data: the app skips the network's update outside it
+    ranges = {"in_min": np.nanmin(cat_x, axis=0), "in_max": np.nanmax(cat_x, axis=0)}
     tw = [windows(x, y, a.window, a.stride) for x, y in train_parts]
     vw = [windows(x, y, a.window, a.stride) for x, y in val_parts]
     tx, ty = np.concatenate([w[0] for w in tw]), np.concatenate([w[1] for w in tw])
@@ -171,7 +208,7 @@ def build_dataset(a):
     val_drives = [(torch.from_numpy(np.nan_to_num(nx(x))).float(), torch.from_numpy(ny(y)).float()) for x, y in val_parts]
     return (rates.pop(), norm, torch.from_numpy(nx(tx)).float(), torch.from_numpy(ny(ty)).float(),
             torch.from_numpy(nx(vx)).float(), torch.from_numpy(ny(vy)).float(), len(train_files), len(val_files),
-            val_drives)
+            val_drives, ranges, val_files)
 
 
 # The signals that one CAN source sends: a frozen or silent source holds all of
@@ -219,13 +256,25 @@ def rmse_after_warmup(pred, target, warmup, per_output=False):
     return torch.sqrt(se.mean())
 
 
-def make_model(n_in, n_out, hidden, activation, slope, dropout) -> GruNet:
-    return GruNet(n_in, hidden, n_out, activation=activation, slope=slope, dropout=dropout)
+def gaussian_nll_after_warmup(mean, log_var, target, warmup, beta=0.0):
+    """Gaussian negative log-likelihood (normalised outputs, constant dropped) of the steps after the
+    warm-up, averaged over steps and outputs; beta > 0: each term weighted by the predicted variance
+    to the power beta, the weight held constant in the gradient (beta-NLL, Seitzer et al. 2022)."""
+    m, s, y = mean[:, warmup:], log_var[:, warmup:].clamp(-20.0, 20.0), target[:, warmup:]
+    nll = 0.5 * (s + (y - m) ** 2 * torch.exp(-s))
+    if beta > 0:
+        nll = nll * torch.exp(beta * s.detach())
+    return nll.mean()
+
+
+def make_model(n_in, n_out, hidden, activation, slope, dropout, variance=False) -> GruNet:
+    return GruNet(n_in, hidden, n_out, activation=activation, slope=slope, dropout=dropout, variance=variance)
 
 
 def model_from_checkpoint(ck) -> GruNet:
     c = ck["config"]
-    m = make_model(len(c["features"]), len(c["outputs"]), c["hidden"], c["activation"], c["slope"], c["dropout"])
+    m = make_model(len(c["features"]), len(c["outputs"]), c["hidden"], c["activation"], c["slope"], c["dropout"],
+                   c.get("variance", False))
     m.load_state_dict(ck["model"])
     m.eval()
     return m
@@ -264,24 +313,34 @@ def evaluate(model, vx, vy, warmup, batch, device):
     return math.sqrt(total / count), torch.sqrt(per_out / n_steps).numpy()
 
 
-def evaluate_drives(model, drives, warmup, device):
+def evaluate_drives(model, drives, warmup, device, nll_out=None):
     """Per-output RMSE (normalised) over whole drives, each run from a zero state to its end in one
-    sequence, the first `warmup` steps and steps without a target left out: what the app does."""
+    sequence, the first `warmup` steps and steps without a target left out: what the app does.
+    With a variance head and a list `nll_out`, appends the drives' mean Gaussian NLL to it."""
     model.eval()
     n_out = drives[0][1].shape[1]
     sse, count = torch.zeros(n_out, dtype=torch.float64), torch.zeros(n_out, dtype=torch.float64)
+    nll_sum = torch.zeros((), dtype=torch.float64)
     longest = max(len(x) for x, _ in drives)
     with torch.no_grad():  # one padded batch; padding comes after each drive's end, so it changes nothing
         xb = torch.zeros(len(drives), longest, drives[0][0].shape[1])
         for i, (x, _) in enumerate(drives):
             xb[i, : len(x)] = x
-        p = model.forward_normalised(xb.to(device)).cpu()
+        p, s = model.forward_normalised_dist(xb.to(device))
+        p = p.cpu()
+        s = s.cpu().clamp(-20.0, 20.0) if s is not None else None
         for i, (_, y) in enumerate(drives):
             e = p[i, warmup : len(y)] - y[warmup:]
             ok = torch.isfinite(e)
-            sse += torch.where(ok, e, torch.zeros(())).double().pow(2).sum(0)
+            e0 = torch.where(ok, e, torch.zeros(())).double()
+            sse += e0.pow(2).sum(0)
             count += ok.double().sum(0)
+            if s is not None:
+                si = s[i, warmup : len(y)].double()
+                nll_sum += torch.where(ok, 0.5 * (si + e0.pow(2) * torch.exp(-si)), torch.zeros((), dtype=torch.float64)).sum()
     per = torch.sqrt(sse / count.clamp_min(1)).numpy()
+    if nll_out is not None and s is not None:
+        nll_out.append(float(nll_sum / count.sum().clamp_min(1)))
     return math.sqrt(float((sse.sum() / count.sum().clamp_min(1)).item())), per
 
 
@@ -293,13 +352,21 @@ def train(a) -> dict:
                           ("cpu" if a.device == "auto" else a.device))
     if device.type == "cpu":
         torch.use_deterministic_algorithms(True)
-    rate, norm, tx, ty, vx, vy, n_train, n_val, val_drives = build_dataset(a)
-    model = make_model(len(a.features), len(a.outputs), a.hidden, a.activation, a.slope, a.dropout)
+    rate, norm, tx, ty, vx, vy, n_train, n_val, val_drives, ranges, val_files = build_dataset(a)
+    if a.init:
+        from export import model_from_spec
+        model = model_from_spec(vf.read_weights(a.init), dropout=a.dropout, variance=a.variance)
+    else:
+        model = make_model(len(a.features), len(a.outputs), a.hidden, a.activation, a.slope, a.dropout, a.variance)
     with torch.no_grad():
-        for k, v in norm.items():
-            getattr(model, k).copy_(torch.from_numpy(v.astype(np.float32)))
+        for k, v in list(norm.items()) + list(ranges.items()):
+            getattr(model, k).copy_(torch.from_numpy(np.asarray(v, dtype=np.float32)))
     model.to(device)
-    opt = torch.optim.Adam(model.parameters(), lr=a.lr)
+    if a.freeze_mean:
+        for name, prm in model.named_parameters():
+            prm.requires_grad_(name.startswith("var_head."))
+    trainable = [prm for prm in model.parameters() if prm.requires_grad]
+    opt = torch.optim.Adam(trainable, lr=a.lr)
     steps_per_epoch = math.ceil(len(tx) / a.batch)
     total_steps = steps_per_epoch * a.epochs
     groups = freeze_groups(a.features)
@@ -337,20 +404,27 @@ def train(a) -> dict:
             xb, yb = xb.to(device), yb.to(device)
             for g in opt.param_groups:
                 g["lr"] = lr_at((epoch - 1) * nb + i)
-            loss = rmse_after_warmup(model.forward_normalised(xb), yb, a.warmup, a.loss == "output_rmse")
+            if a.variance:
+                mean, log_var = model.forward_normalised_dist(xb)
+                loss = gaussian_nll_after_warmup(mean, log_var, yb, a.warmup, a.beta)
+            else:
+                loss = rmse_after_warmup(model.forward_normalised(xb), yb, a.warmup, a.loss == "output_rmse")
             opt.zero_grad(set_to_none=True)
             loss.backward()
-            torch.nn.utils.clip_grad_norm_(model.parameters(), a.clip)
+            torch.nn.utils.clip_grad_norm_(trainable, a.clip)
             opt.step()
             running += loss.item()
             prog.batch(epoch, a.epochs, i + 1, nb, running / (i + 1))
         train_loss = running / nb
-        if a.val_mode == "drives":
-            val_loss, val_per = evaluate_drives(model, val_drives, a.warmup, device)
+        val_nll = []
+        if a.val_mode == "drives" or a.variance:
+            val_loss, val_per = evaluate_drives(model, val_drives, a.warmup, device, val_nll)
         else:
             val_loss, val_per = evaluate(model, vx, vy, a.warmup, 256, device)
         if a.loss == "output_rmse":  # early stopping on the quantity trained
             val_loss = float(val_per.mean())
+        if a.variance:  # a proper scoring rule: the validation drives' Gaussian NLL
+            val_loss = val_nll[0]
         seconds = time.time() - t0
         improved = val_loss < best
         if improved:
@@ -374,6 +448,13 @@ def train(a) -> dict:
             f.write(",".join(str(v) for v in h) + "\n")
     best_ck = torch.load(out / "best.pt", map_location="cpu")
     best_model = model_from_checkpoint(best_ck)
+    if a.variance:
+        import calibrate
+        files = val_files or expand(a.data)
+        scales, report = calibrate.fit_model(best_model, a.features, files, a.outputs, a.warmup, a.calibrate_on)
+        with torch.no_grad():
+            best_model.var_scale.copy_(torch.from_numpy(scales.astype(np.float32)))
+        print(report)
     export(best_model, a.features, a.outputs, rate, out / "model.vnn")
     print(f"train: best validation {best:.4f} at epoch {best_epoch}; {len(history)} epochs, "
           f"{sum(h[3] for h in history) / 60:.1f} min; exported {out / 'model.vnn'}")

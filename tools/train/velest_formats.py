@@ -5,7 +5,9 @@
   view; test_nn_train_smoke compares the two.
 - Feature files (*.vfeat): read and written exactly as nn/include/velest/nn/feature_file.hpp
   describes (the C++ writer is the one the feature tool uses).
-- Weights files (*.vnn): written as nn/include/velest/nn/weights.hpp describes.
+- Weights files (*.vnn): written and read as nn/include/velest/nn/weights.hpp describes
+  (version 2: the variance head, its calibration and the training inputs' ranges;
+  version 1 files, which have none of these, still read).
 
 numpy only (no torch), so that tools which only read data do not need torch.
 """
@@ -26,7 +28,9 @@ FEATURES_HPP = REPO / "nn" / "include" / "velest" / "nn" / "features.hpp"
 FEATURE_MAGIC = b"VELESTFT"
 FEATURE_VERSION = 1
 WEIGHTS_MAGIC = b"VELESTNN"
-WEIGHTS_VERSION = 1
+WEIGHTS_VERSION = 2
+WEIGHTS_VERSIONS = (1, 2)  # the versions read; encode_weights writes either
+WEIGHTS_FLAG_VARIANCE = 1  # version 2 flags: bit 0, the file has a variance head
 ACTIVATIONS = {"tanh": 0, "leaky_relu": 1}
 TARGET_PREFIX = "target."
 TRUTH_PREFIX = "truth."
@@ -188,6 +192,19 @@ class WeightsSpec:
     layers: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]  # (W_ih, W_hh, b_ih, b_hh), r,z,n
     dense_w: np.ndarray
     dense_b: np.ndarray
+    # version 2: the range [min, max] of each input in the training data (raw units; None: unknown,
+    # written as -FLT_MAX / +FLT_MAX) and the variance head (None: the network has none). The head
+    # gives s = var_w h + var_b, the log-variance of the normalised output; the variance in the
+    # output's units is exp(s) * output_std^2 * var_scale (var_scale: the calibration, 1 = none).
+    input_min: np.ndarray | None = None
+    input_max: np.ndarray | None = None
+    var_w: np.ndarray | None = None
+    var_b: np.ndarray | None = None
+    var_scale: np.ndarray | None = None
+    version: int = WEIGHTS_VERSION
+
+
+FLT_MAX = float(np.finfo(np.float32).max)
 
 
 def encode_weights(s: WeightsSpec) -> bytes:
@@ -197,8 +214,13 @@ def encode_weights(s: WeightsSpec) -> bytes:
     for n in s.outputs:
         if n not in OUTPUTS:
             raise ValueError(f"output '{n}' is not a velest output")
+    if s.version not in WEIGHTS_VERSIONS:
+        raise ValueError(f"weights version {s.version}: velest writes {WEIGHTS_VERSIONS}")
+    has_var = s.var_w is not None
+    if s.version == 1 and (has_var or s.input_min is not None):
+        raise ValueError("a version 1 weights file has no variance head and no input ranges")
     out = bytearray(WEIGHTS_MAGIC)
-    out += struct.pack("<IIII", WEIGHTS_VERSION, len(s.inputs), len(s.outputs), len(s.hidden))
+    out += struct.pack("<IIII", s.version, len(s.inputs), len(s.outputs), len(s.hidden))
     out += struct.pack(f"<{len(s.hidden)}I", *s.hidden)
     out += struct.pack("<Iff", ACTIVATIONS[s.activation], s.leaky_slope, s.sample_rate_hz)
     for n in list(s.inputs) + list(s.outputs):
@@ -217,9 +239,89 @@ def encode_weights(s: WeightsSpec) -> bytes:
         out += f32(w_ih, (3 * h, fan_in)) + f32(w_hh, (3 * h, h)) + f32(b_ih, (3 * h,)) + f32(b_hh, (3 * h,))
         fan_in = h
     out += f32(s.dense_w, (no, fan_in)) + f32(s.dense_b, (no,))
+    if s.version >= 2:
+        out += struct.pack("<I", WEIGHTS_FLAG_VARIANCE if has_var else 0)
+        lo = np.full(ni, -FLT_MAX) if s.input_min is None else np.asarray(s.input_min, np.float64)
+        hi = np.full(ni, FLT_MAX) if s.input_max is None else np.asarray(s.input_max, np.float64)
+        if not (np.isfinite(lo).all() and np.isfinite(hi).all() and (lo <= hi).all()):
+            raise ValueError("input ranges: min <= max and finite, please")
+        out += f32(lo, (ni,)) + f32(hi, (ni,))
+        if has_var:
+            scale = np.ones(no) if s.var_scale is None else np.asarray(s.var_scale)
+            if not (np.isfinite(scale).all() and (scale > 0).all()):
+                raise ValueError(f"variance scale {scale}: positive and finite, please")
+            out += f32(s.var_w, (no, fan_in)) + f32(s.var_b, (no,)) + f32(scale, (no,))
     out += struct.pack("<I", zlib.crc32(out))
     return bytes(out)
 
 
 def write_weights(path, s: WeightsSpec) -> None:
     pathlib.Path(path).write_bytes(encode_weights(s))
+
+
+def decode_weights(b: bytes, where: str = "weights") -> WeightsSpec:
+    """The inverse of encode_weights (versions 1 and 2); FormatError with the reason otherwise."""
+    pos = 0
+
+    def take(n, what):
+        nonlocal pos
+        if len(b) - pos < n:
+            raise FormatError(f"{where}: truncated: ends at byte {len(b)} inside {what}")
+        chunk = b[pos : pos + n]
+        pos += n
+        return chunk
+
+    def u32(what):
+        return struct.unpack("<I", take(4, what))[0]
+
+    def floats(shape, what):
+        n = int(np.prod(shape))
+        a = np.frombuffer(take(4 * n, what), dtype="<f4").astype(np.float32).reshape(shape)
+        if not np.isfinite(a).all():
+            raise FormatError(f"{where}: {what} has a value that is not finite")
+        return a
+
+    if take(8, "magic") != WEIGHTS_MAGIC:
+        raise FormatError(f"{where}: not a velest weights file (no VELESTNN magic)")
+    version = u32("version")
+    if version not in WEIGHTS_VERSIONS:
+        raise FormatError(f"{where}: weights file version {version}, this reader reads {WEIGHTS_VERSIONS}")
+    ni, no, nl = u32("n_inputs"), u32("n_outputs"), u32("n_layers")
+    hidden = [u32("hidden sizes") for _ in range(nl)]
+    act = u32("activation")
+    slope, rate = struct.unpack("<ff", take(8, "slope and rate"))
+    names = []
+    for _ in range(ni + no):
+        n = take(1, "names")[0]
+        names.append(take(n, "names").decode())
+    acts = {v: k for k, v in ACTIVATIONS.items()}
+    if act not in acts:
+        raise FormatError(f"{where}: unknown activation {act}")
+    in_mean, in_std = floats((ni,), "input mean"), floats((ni,), "input std")
+    out_mean, out_std = floats((no,), "output mean"), floats((no,), "output std")
+    layers, fan_in = [], ni
+    for h in hidden:
+        layers.append((floats((3 * h, fan_in), "W_ih"), floats((3 * h, h), "W_hh"), floats((3 * h,), "b_ih"),
+                       floats((3 * h,), "b_hh")))
+        fan_in = h
+    dense_w, dense_b = floats((no, fan_in), "dense W"), floats((no,), "dense b")
+    spec = WeightsSpec(names[:ni], names[ni:], hidden, acts[act], float(slope), float(rate), in_mean, in_std, out_mean,
+                       out_std, layers, dense_w, dense_b, version=version)
+    if version >= 2:
+        flags = u32("flags")
+        if flags & ~WEIGHTS_FLAG_VARIANCE:
+            raise FormatError(f"{where}: unknown flags 0x{flags:x}")
+        spec.input_min, spec.input_max = floats((ni,), "input min"), floats((ni,), "input max")
+        if flags & WEIGHTS_FLAG_VARIANCE:
+            spec.var_w, spec.var_b = floats((no, fan_in), "variance W"), floats((no,), "variance b")
+            spec.var_scale = floats((no,), "variance scale")
+    (crc,) = struct.unpack("<I", take(4, "checksum"))
+    if crc != zlib.crc32(b[: pos - 4]):
+        raise FormatError(f"{where}: bad checksum")
+    if pos != len(b):
+        raise FormatError(f"{where}: {len(b) - pos} bytes after the checksum")
+    return spec
+
+
+def read_weights(path) -> WeightsSpec:
+    return decode_weights(pathlib.Path(path).read_bytes(), str(path))

@@ -3,12 +3,16 @@
 //   velest-nn info MODEL.vnn               what the weights file holds, or why it is refused (exit 1)
 //   velest-nn run MODEL.vnn IN.vfeat OUT.vfeat [--fixed]
 //        runs the model over a drive exactly as the app does (float, or the
-//        fixed-point network) and writes its outputs as columns named after them
+//        fixed-point network) and writes its outputs as columns named after them,
+//        and, for a model with a variance head, std.<output>: the predicted
+//        standard deviation of each (the square root of the calibrated variance)
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <memory>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "velest/nn/feature_file.hpp"
 #include "velest/nn/features.hpp"
@@ -56,9 +60,18 @@ int run_with(const ModelSpec& spec, const std::string& model_path, const Feature
   for (const Output o : spec.outputs) {
     out.columns.push_back({std::string{name(o)}, std::string{unit(o)}});
   }
+  const bool with_std = net->has_variance();
+  for (const Output o : spec.outputs) {
+    if (with_std) {
+      out.columns.push_back({"std." + std::string{name(o)}, std::string{unit(o)}});
+    }
+  }
+  const std::size_t n_out = spec.outputs.size();
   std::size_t refused = 0;
   std::array<float, kSignalCount> x{};
   std::array<float, kOutputCount> y{};
+  std::array<float, kOutputCount> var{};
+  std::vector<float> row(with_std ? 2 * n_out : n_out);
   for (std::size_t t = 0; t < in.rows(); ++t) {
     for (std::size_t i = 0; i < cols.size(); ++i) {
       x[i] = in.at(t, cols[i]);
@@ -66,7 +79,14 @@ int run_with(const ModelSpec& spec, const std::string& model_path, const Feature
     if (!net->forward(x, y)) {
       ++refused;
     }
-    out.append_row(std::span{y}.first(spec.outputs.size()));
+    net->variance(var);
+    for (std::size_t o = 0; o < n_out; ++o) {
+      row[o] = y[o];
+      if (with_std) {
+        row[n_out + o] = std::sqrt(var[o]);
+      }
+    }
+    out.append_row(row);
   }
   if (auto e = write_feature_file(out_path, out)) {
     std::fprintf(stderr, "velest-nn: %s\n", e->message.c_str());
@@ -114,6 +134,18 @@ int main(int argc, char** argv) {
         std::printf(" %.*s", static_cast<int>(name(o).size()), name(o).data());
       }
       std::printf("\n");
+      if (spec.has_variance) {
+        std::printf("variance head, calibration scale:");
+        for (const float v : spec.var_scale) {
+          std::printf(" %g", static_cast<double>(v));
+        }
+        std::printf("\n");
+      } else {
+        std::printf("no variance head (the network gives no uncertainty)\n");
+      }
+      const bool ranges = spec.version >= 2;
+      std::printf("format version %u; %s\n", spec.version,
+                  ranges ? "training input ranges recorded" : "no training input ranges");
       return 0;
     }
     const bool fixed = argc == 6 && std::strcmp(argv[5], "--fixed") == 0;

@@ -35,6 +35,7 @@
 
 #include "velest/nn/features.hpp"
 #include "velest/nn/simd.hpp"
+#include "velest/nn/uncertainty.hpp"
 #include "velest/nn/weights.hpp"
 #include "velest/platform/realtime.hpp"
 
@@ -230,6 +231,7 @@ struct LayerChain<In> {
   void load(const ModelSpec& /*spec*/, std::size_t /*depth*/) noexcept {}
   VELEST_RT void reset() noexcept {}
   VELEST_RT const float* step(const float* x) noexcept { return x; }
+  [[nodiscard]] const float* last_h() const noexcept { return nullptr; }
 };
 
 template <std::size_t In, std::size_t H, std::size_t... Rest>
@@ -249,6 +251,14 @@ struct LayerChain<In, H, Rest...> {
   VELEST_RT const float* step(const float* x) noexcept {
     layer.step(x);
     return rest.step(layer.h());
+  }
+  /// The last layer's hidden state.
+  [[nodiscard]] const float* last_h() const noexcept {
+    if constexpr (sizeof...(Rest) == 0) {
+      return layer.h();
+    } else {
+      return rest.last_h();
+    }
   }
 };
 
@@ -302,6 +312,8 @@ class GruNetwork {
       dense_b_[o] = spec.dense_b[o];
     }
     sample_rate_hz_ = spec.sample_rate_hz;
+    variance_.load(spec);
+    range_.load(spec);
     loaded_ = true;
     reset();
     return std::nullopt;
@@ -368,23 +380,54 @@ class GruNetwork {
     return true;
   }
 
+  /// Each output's predicted variance (file order) for the present hidden
+  /// state, i.e. of the outputs of the last forward(); NaN without a head.
+  VELEST_RT void variance(std::array<float, MaxOut>& var) const noexcept { variance_.evaluate(chain_.last_h(), var); }
+
+  /// As variance(), into `by_output` (indexed by Output); the others untouched.
+  VELEST_RT void variance_by_output(std::array<float, kOutputCount>& by_output) const noexcept {
+    std::array<float, MaxOut> v{};
+    variance(v);
+    for (std::size_t o = 0; o < n_out_; ++o) {
+      by_output[index(outputs_[o])] = v[o];
+    }
+  }
+
+  /// The first of the frame's network inputs outside its training range
+  /// widened by `margin` of the range at each end, or nullopt (all inside,
+  /// or the file records no ranges).
+  [[nodiscard]] VELEST_RT std::optional<Signal> outside_training_range(const SignalFrame& frame,
+                                                                       float margin) const noexcept {
+    std::array<float, MaxIn> raw{};
+    for (std::size_t i = 0; i < n_in_; ++i) {
+      raw[i] = frame[index(inputs_[i])];
+    }
+    const int i = range_.first_outside(raw, margin);
+    return i < 0 ? std::nullopt : std::optional<Signal>{inputs_[static_cast<std::size_t>(i)]};
+  }
+
+  [[nodiscard]] bool has_variance() const noexcept { return variance_.present(); }
+  [[nodiscard]] bool has_input_ranges() const noexcept { return range_.known(); }
   [[nodiscard]] bool loaded() const noexcept { return loaded_; }
   [[nodiscard]] std::span<const Signal> inputs() const noexcept { return {inputs_.data(), n_in_}; }
   [[nodiscard]] std::span<const Output> outputs() const noexcept { return {outputs_.data(), n_out_}; }
   [[nodiscard]] float sample_rate_hz() const noexcept { return sample_rate_hz_; }
 
  private:
-  Chain chain_;
-  std::array<detail::v8f, MaxOut * kLastHidden / detail::kLanes> dense_{};  ///< row-major [o][h]
-  std::array<float, MaxOut> dense_b_{};
+  // (members ordered for the least padding)
   std::array<detail::v8f, kInPad / detail::kLanes> mean_{}, std_{};
-  std::array<detail::v8i, kInPad / detail::kLanes> used_{};  ///< all ones for the file's inputs
-  std::array<float, MaxOut> out_mean_{}, out_std_{};
-  std::array<Signal, MaxIn> inputs_{};
-  std::array<Output, MaxOut> outputs_{};
+  std::array<detail::v8i, kInPad / detail::kLanes> used_{};                 ///< all ones for the file's inputs
+  std::array<detail::v8f, MaxOut * kLastHidden / detail::kLanes> dense_{};  ///< row-major [o][h]
+  Chain chain_;
   std::size_t n_in_ = 0, n_out_ = 0;
+  InputRange<MaxIn> range_;
+  VarianceHead<MaxOut, kLastHidden> variance_;
   float sample_rate_hz_ = 0.0F;
+  std::array<float, MaxOut> dense_b_{};
+  std::array<float, MaxOut> out_mean_{}, out_std_{};
   bool loaded_ = false;
+  std::array<Output, MaxOut> outputs_{};
+  std::array<Signal, MaxIn> inputs_{};
 };
 
 /// The paper's networks over its 13 inputs and 5 outputs (capacity: any

@@ -39,6 +39,7 @@
 #include "velest/nn/features.hpp"
 #include "velest/nn/gru.hpp"
 #include "velest/nn/simd.hpp"
+#include "velest/nn/uncertainty.hpp"
 #include "velest/nn/weights.hpp"
 #include "velest/platform/realtime.hpp"
 
@@ -339,6 +340,7 @@ struct LayerChain<In> {
   bool load(const ModelSpec& /*spec*/, std::size_t /*depth*/) noexcept { return true; }
   VELEST_RT void reset() noexcept {}
   VELEST_RT const std::int16_t* step(const std::int16_t* x) noexcept { return x; }
+  [[nodiscard]] const std::int16_t* last_h() const noexcept { return nullptr; }
 };
 
 template <std::size_t In, std::size_t H, std::size_t... Rest>
@@ -356,6 +358,14 @@ struct LayerChain<In, H, Rest...> {
   VELEST_RT const std::int16_t* step(const std::int16_t* x) noexcept {
     layer.step(x);
     return rest.step(layer.h());
+  }
+  /// The last layer's hidden state.
+  [[nodiscard]] const std::int16_t* last_h() const noexcept {
+    if constexpr (sizeof...(Rest) == 0) {
+      return layer.h();
+    } else {
+      return rest.last_h();
+    }
   }
 };
 
@@ -420,6 +430,8 @@ class FixedGruNetwork {
       out_std_[o] = spec.output_std[o];
     }
     sample_rate_hz_ = spec.sample_rate_hz;
+    variance_.load(spec);
+    range_.load(spec);
     loaded_ = true;
     reset();
     return std::nullopt;
@@ -470,6 +482,30 @@ class FixedGruNetwork {
     return true;
   }
 
+  /// As GruNetwork::variance: the variance head on the dequantised hidden state.
+  VELEST_RT void variance(std::array<float, MaxOut>& var) const noexcept {
+    variance_.evaluate(chain_.last_h(), act_frac_, var);
+  }
+  VELEST_RT void variance_by_output(std::array<float, kOutputCount>& by_output) const noexcept {
+    std::array<float, MaxOut> v{};
+    variance(v);
+    for (std::size_t o = 0; o < n_out_; ++o) {
+      by_output[index(outputs_[o])] = v[o];
+    }
+  }
+  /// As GruNetwork::outside_training_range.
+  [[nodiscard]] VELEST_RT std::optional<Signal> outside_training_range(const SignalFrame& frame,
+                                                                       float margin) const noexcept {
+    std::array<float, MaxIn> raw{};
+    for (std::size_t i = 0; i < n_in_; ++i) {
+      raw[i] = frame[index(inputs_[i])];
+    }
+    const int i = range_.first_outside(raw, margin);
+    return i < 0 ? std::nullopt : std::optional<Signal>{inputs_[static_cast<std::size_t>(i)]};
+  }
+
+  [[nodiscard]] bool has_variance() const noexcept { return variance_.present(); }
+  [[nodiscard]] bool has_input_ranges() const noexcept { return range_.known(); }
   [[nodiscard]] bool loaded() const noexcept { return loaded_; }
   [[nodiscard]] std::span<const Signal> inputs() const noexcept { return {inputs_.data(), n_in_}; }
   [[nodiscard]] std::span<const Output> outputs() const noexcept { return {outputs_.data(), n_out_}; }
@@ -477,6 +513,7 @@ class FixedGruNetwork {
 
  private:
   Chain chain_;
+  VarianceHead<MaxOut, kLastHidden> variance_;
   std::array<fixed::v16s, MaxOut * kDenseV> dense_{};  ///< row-major [o][h], zero-padded to 16
   float dense_scale_ = 0.0F;
   int act_frac_ = fixed::kTanhActFrac;
@@ -487,6 +524,7 @@ class FixedGruNetwork {
   std::size_t n_in_ = 0, n_out_ = 0;
   float sample_rate_hz_ = 0.0F;
   bool loaded_ = false;
+  InputRange<MaxIn> range_;
 };
 
 using FixedRnn1 = FixedGruNetwork<13, 5, 64>;

@@ -1,12 +1,13 @@
 #pragma once
 /// @file
 /// The weights file (`*.vnn`): what tools/train/export.py writes and the
-/// app loads at start-up. Little-endian throughout; version 1:
+/// app loads at start-up. Little-endian throughout; version 2 (version 1 is
+/// the same up to and including the dense layer, then the checksum):
 ///
 /// | field | type |
 /// |---|---|
 /// | magic | 8 bytes `VELESTNN` |
-/// | version | u32 = 1 |
+/// | version | u32 = 2 (1 still reads: no variance head, no input ranges) |
 /// | n_inputs, n_outputs, n_layers | u32 each (n_layers 1..kMaxLayers) |
 /// | hidden size of each layer | u32 x n_layers |
 /// | candidate activation | u32: 0 tanh, 1 leaky-ReLU |
@@ -15,14 +16,23 @@
 /// | input names, then output names | each: u8 length, that many bytes (features.hpp names) |
 /// | input mean, input std | f32 x n_inputs each; x_n = (x - mean) / std |
 /// | output mean, output std | f32 x n_outputs each; y = y_n * std + mean |
-/// | per layer l: W_ih [3H x I_l], W_hh [3H x H], b_ih [3H], b_hh [3H] | f32, row-major, gate blocks r, z, n (PyTorch's
-/// order) | | dense W [n_outputs x H_last], b [n_outputs] | f32 row-major | | CRC-32 of every byte before it | u32
-/// (crc32.hpp) |
+/// | per layer l: W_ih [3H x I_l], W_hh [3H x H], b_ih [3H], b_hh [3H] | f32, row-major, gate blocks r, z, n |
+/// | dense W [n_outputs x H_last], b [n_outputs] | f32 row-major |
+/// | version 2: flags | u32: bit 0 = the file has a variance head; other bits 0 |
+/// | version 2: input min, input max | f32 x n_inputs each: each input's range in the training data (raw units) |
+/// | version 2, variance head: W_var [n_outputs x H_last], b_var [n_outputs] | f32 row-major |
+/// | version 2, variance head: variance scale | f32 x n_outputs, > 0 (the calibration; 1 = none) |
+/// | CRC-32 of every byte before it | u32 (crc32.hpp) |
 ///
 /// The GRU cell (PyTorch's equations, with the candidate activation g):
 ///   r = s(W_ir x + b_ir + W_hr h + b_hr),  z = s(W_iz x + b_iz + W_hz h + b_hz)
 ///   n = g(W_in x + b_in + r * (W_hn h + b_hn)),  h' = (1 - z) * n + z * h
 /// Output dropout is a training-time layer only; the file has none.
+///
+/// The variance head (tools/train/model.py, `--loss nll|beta_nll`) reads the
+/// same last hidden state h as the dense layer: s = W_var h + b_var is the
+/// log-variance of the normalised output, so output o's variance in its own
+/// units is exp(clamp(s_o, -30, 30)) * output_std_o^2 * scale_o.
 
 #include <cstddef>
 #include <cstdint>
@@ -37,7 +47,9 @@
 namespace velest::nn {
 
 inline constexpr std::array<char, 8> kWeightsMagic{'V', 'E', 'L', 'E', 'S', 'T', 'N', 'N'};
-inline constexpr std::uint32_t kWeightsVersion = 1;
+inline constexpr std::uint32_t kWeightsVersion = 2;        ///< the version written
+inline constexpr std::uint32_t kWeightsOldestVersion = 1;  ///< the oldest version read
+inline constexpr std::uint32_t kWeightsFlagVariance = 1;   ///< version 2 flags: bit 0, a variance head
 inline constexpr std::size_t kMaxLayers = 4;
 inline constexpr std::size_t kMaxHidden = 1024;
 
@@ -91,8 +103,16 @@ struct ModelSpec {
   std::vector<GruLayerWeights> layers;
   std::vector<float> dense_w;  ///< [n_outputs x H_last]
   std::vector<float> dense_b;  ///< [n_outputs]
+  /// Each input's range in the training data (raw units); a version 1 file
+  /// has none: [lowest float, max float], which every finite input is inside.
+  std::vector<float> input_min, input_max;
+  bool has_variance = false;                ///< the file has a variance head (version 2 only)
+  std::vector<float> var_w;                 ///< [n_outputs x H_last]: log-variance of the normalised outputs
+  std::vector<float> var_b;                 ///< [n_outputs]
+  std::vector<float> var_scale;             ///< [n_outputs], > 0: calibration factor on the variance
+  std::uint32_t version = kWeightsVersion;  ///< as read; serialize_weights writes this version (1 or 2)
 
-  [[nodiscard]] std::string describe() const;  ///< "GRU(13->64)+Dense(64->5), tanh, 200 Hz"
+  [[nodiscard]] std::string describe() const;  ///< "GRU(13->64)+Dense(64->5)+Variance, tanh, 200 Hz"
 };
 
 /// Parses a weights file held in memory. `origin` names it in messages.

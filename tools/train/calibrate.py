@@ -1,0 +1,106 @@
+#!/usr/bin/python3
+"""Calibrates a weights file's variance head on whole drives, as the app runs the network.
+
+The network runs over each drive from a zero hidden state (PyTorch, the same equations as the
+C++ inference); its errors against the drives' truth.<output> (or target.<output>) columns after
+the first --warmup steps give z = error / predicted std. For each output one factor c on the
+variance is chosen (a grid of 801 factors from 1e-4 to 1e4) so that the shares of |z| within
+1 and 2 standard deviations come closest to the Gaussian 68.27% and 95.45% (sum of squared
+misses); the factor goes into the file (version 2, `variance scale`).
+
+    /usr/bin/python3 tools/train/calibrate.py MODEL.vnn 'val/*.vfeat' [--out CALIBRATED.vnn] [--against target]
+
+Without --out it only reports. Uses the file's present scale as the starting point (the factor
+found multiplies it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import sys
+
+import numpy as np
+import torch
+
+import velest_formats as vf
+
+GAUSS_1, GAUSS_2 = 0.682689, 0.954500
+
+
+def drive_errors(model, features, path, outputs, warmup, against):
+    """(errors, variances) [steps, n_out] of one drive, physical units, the model's present scale."""
+    t = vf.read_feature_file(path)
+    x = np.stack([t.column(f) for f in features], axis=1).astype(np.float32)
+    # inputs not there yet (the first samples, inside the warm-up): the training mean, as train.py's
+    # whole-drive validation does (the app holds the network's state over them instead)
+    x = np.where(np.isfinite(x), x, model.in_mean.numpy()[None, :])
+    prefix = vf.TRUTH_PREFIX if against == "truth" and t.has(vf.TRUTH_PREFIX + outputs[0]) else vf.TARGET_PREFIX
+    y = np.stack([t.column(prefix + o) for o in outputs], axis=1)
+    with torch.no_grad():
+        mean, var = model.forward_dist(torch.from_numpy(x)[None])
+    e = mean[0].numpy() - y
+    return e[warmup:], var[0].numpy()[warmup:]
+
+
+def fit_scale(z2: np.ndarray) -> tuple[float, float, float]:
+    """The variance factor c whose coverage at 1 and 2 sigma is closest to Gaussian; (c, cov1, cov2)."""
+    z2 = np.sort(z2[np.isfinite(z2)])
+    best = (float("inf"), 1.0, 0.0, 0.0)
+    for c in np.logspace(-4, 4, 801):
+        c1 = np.searchsorted(z2, c, side="right") / len(z2)
+        c2 = np.searchsorted(z2, 4 * c, side="right") / len(z2)
+        miss = (c1 - GAUSS_1) ** 2 + (c2 - GAUSS_2) ** 2
+        if miss < best[0]:
+            best = (miss, float(c), float(c1), float(c2))
+    return best[1], best[2], best[3]
+
+
+def fit_model(model, features, files, outputs, warmup=200, against="truth"):
+    """Factors (to multiply the model's var_scale with) and a report; the model is not changed."""
+    z2 = [[] for _ in outputs]
+    for f in files:
+        e, v = drive_errors(model, features, f, outputs, warmup, against)
+        for k in range(len(outputs)):
+            ok = np.isfinite(e[:, k])
+            z2[k].append(e[ok, k] ** 2 / v[ok, k])
+    lines, factors = [], []
+    for k, o in enumerate(outputs):
+        zz = np.concatenate(z2[k])
+        before1, before2 = float(np.mean(zz <= 1)), float(np.mean(zz <= 4))
+        c, c1, c2 = fit_scale(zz)
+        factors.append(c)
+        lines.append(f"calibrate: {o}: variance x {c:.3g}: within 1/2 std {100 * before1:.1f}%/{100 * before2:.1f}% "
+                     f"-> {100 * c1:.1f}%/{100 * c2:.1f}% ({len(zz)} steps of {len(files)} drives, {against})")
+    scales = model.var_scale.numpy().astype(np.float64) * np.array(factors)
+    return scales, "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("model")
+    ap.add_argument("drives", nargs="+", help="feature files (globs)")
+    ap.add_argument("--out")
+    ap.add_argument("--against", choices=("truth", "target"), default="truth")
+    ap.add_argument("--warmup", type=int, default=200)
+    a = ap.parse_args(argv)
+    torch.set_num_threads(1)
+    from export import model_from_spec
+    spec = vf.read_weights(a.model)
+    if spec.var_w is None:
+        raise SystemExit(f"calibrate: {a.model} has no variance head (train with --loss nll or beta_nll)")
+    model = model_from_spec(spec)
+    files = sorted(f for p in a.drives for f in glob.glob(p))
+    if not files:
+        raise SystemExit(f"calibrate: no files match {a.drives}")
+    scales, report = fit_model(model, spec.inputs, files, spec.outputs, a.warmup, a.against)
+    print(report)
+    if a.out:
+        spec.var_scale = scales.astype(np.float32)
+        vf.write_weights(a.out, spec)
+        print(f"calibrate: wrote {a.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
