@@ -39,6 +39,43 @@ void read_mkf(ConfigReader& r, estimation::MkfConfig& m) {
   m.staleness.steering_ns = ms(r, t, "stale_steering_ms", 1, 10000, m.staleness.steering_ns);
   m.gate_1dof = r.number_or(t, "gate_1dof", 0, 1000, m.gate_1dof);
   m.gate_2dof = r.number_or(t, "gate_2dof", 0, 1000, m.gate_2dof);
+  m.model = static_cast<estimation::MkfModel>(
+      r.choice_or(t, "model", {"paper", "single_track"}, static_cast<std::size_t>(estimation::MkfModel::kSingleTrack)));
+  estimation::MkfTyreConfig& y = m.tyre;
+  y.force_n = r.number_or(t, "tyre_force_n", 0.0, 1e5, y.force_n);
+  y.force_rel = r.number_or(t, "tyre_force_rel", 0.0, 10.0, y.force_rel);
+  y.moment_nm = r.number_or(t, "tyre_moment_nm", 0.0, 1e5, y.moment_nm);
+  y.util_max = r.number_or(t, "tyre_util_max", 0.0, 0.999, y.util_max);
+  y.vy_prior_m_s = r.number_or(t, "vy_prior_m_s", 1e-3, 1e3, y.vy_prior_m_s);
+  y.min_speed_m_s = r.number_or(t, "tyre_min_speed_m_s", 0.1, 50.0, y.min_speed_m_s);
+  y.grip_init = r.number_or(t, "grip_init", 0.05, 3.0, y.grip_init);
+  y.grip_min = r.number_or(t, "grip_min", 0.05, 3.0, y.grip_min);
+  y.grip_max = r.number_or(t, "grip_max", 0.05, 3.0, y.grip_max);
+  y.grip_walk = r.number_or(t, "grip_walk", 0.0, 10.0, y.grip_walk);
+  y.grip_slip_rel = r.number_or(t, "grip_slip_rel", 0.0, 10.0, y.grip_slip_rel);
+  y.grip_min_force_ratio = r.number_or(t, "grip_min_force_ratio", 0.0, 2.0, y.grip_min_force_ratio);
+  if (y.grip_min > y.grip_max || y.grip_init < y.grip_min || y.grip_init > y.grip_max) {
+    r.fail(t, "grip_init", "grip_min <= grip_init <= grip_max does not hold");
+  }
+  auto& v = m.validity;
+  v.max_std[0] = r.number_or(t, "valid_std_vx_m_s", 0.0, 1e3, v.max_std[0]);
+  v.max_std[1] = r.number_or(t, "valid_std_vy_m_s", 0.0, 1e3, v.max_std[1]);
+  v.max_std[2] = r.number_or(t, "valid_std_yaw_rate_rad_s", 0.0, 1e3, v.max_std[2]);
+  v.max_std[3] = r.number_or(t, "valid_std_ax_m_s2", 0.0, 1e3, v.max_std[3]);
+  v.max_std[4] = r.number_or(t, "valid_std_ay_m_s2", 0.0, 1e3, v.max_std[4]);
+  v.max_accel_m_s2 = r.number_or(t, "outage_max_accel_m_s2", 0.1, 1e3, v.max_accel_m_s2);
+}
+
+// The car's tyres and yaw inertia, for the single-track model ([tyre], every key optional).
+void read_tyre(ConfigReader& r, estimation::MkfTyreConfig& y) {
+  constexpr std::string_view t = "tyre";
+  y.mf_b = r.number_or(t, "mf_b", 0.1, 100.0, y.mf_b);
+  y.mf_c = r.number_or(t, "mf_c", 0.1, 5.0, y.mf_c);
+  y.mf_d = r.number_or(t, "mf_d", 0.05, 5.0, y.mf_d);
+  y.mf_e = r.number_or(t, "mf_e", -10.0, 1.0, y.mf_e);
+  y.nominal_load_n = r.number_or(t, "nominal_load_n", 1.0, 1e5, y.nominal_load_n);
+  y.load_sensitivity = r.number_or(t, "load_sensitivity", -1.0, 1.0, y.load_sensitivity);
+  y.yaw_inertia_kg_m2 = r.number_or(t, "yaw_inertia_kg_m2", 0.1, 1e5, y.yaw_inertia_kg_m2);
 }
 
 std::vector<int> read_cpus(ConfigReader& r) {
@@ -71,6 +108,7 @@ AppConfig read(ConfigReader& r, std::vector<std::string>& errors) {
   c.can.mapping = r.string_or("can", "mapping", "");
   c.can.rcvbuf_bytes = static_cast<int>(r.integer_or("can", "rcvbuf_kib", 16, 65536, c.can.rcvbuf_bytes / 1024) * 1024);
   read_mkf(r, c.mkf);
+  read_tyre(r, c.mkf.tyre);
 
   constexpr std::string_view e = "estimator";
   c.estimator.policy = static_cast<OutputPolicy>(r.choice_or(e, "output", {"mkf", "gru", "gru_with_mkf_fallback"}, 2));

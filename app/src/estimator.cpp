@@ -287,7 +287,7 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
   const auto send_mkf = [&] {
     out_.source = mkf_valid ? drivers::EstimatorSource::kMkf : drivers::EstimatorSource::kNone;
     out_.value = out_.mkf;
-    out_.valid.fill(mkf_valid);
+    out_.valid = m.valid;
     for (std::size_t i = 0; i < nn::kOutputCount; ++i) {
       out_.std_dev[i] = m.std_dev[i];
     }
@@ -302,7 +302,7 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
     out_.source = all ? drivers::EstimatorSource::kGru : drivers::EstimatorSource::kFused;
     for (std::size_t i = 0; i < nn::kOutputCount; ++i) {
       out_.value[i] = gru_has[i] ? out_.gru[i] : out_.mkf[i];
-      out_.valid[i] = gru_has[i] ? out_.gru_usable : mkf_valid;
+      out_.valid[i] = gru_has[i] ? out_.gru_usable : m.valid[i];
       // The network gives no uncertainty of its own (the paper's stated
       // limitation): report NaN rather than a made-up figure.
       out_.std_dev[i] = gru_has[i] ? std::numeric_limits<double>::quiet_NaN() : m.std_dev[i];

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <limits>
 
+#include "velest/estimation/tyre_model.hpp"
+
 namespace velest::estimation {
 namespace {
 
@@ -22,6 +24,25 @@ double slip_ratio_clamped(const SlipMapConfig& c, double torque_nm, double radiu
   const double limit = c.max_force_ratio * c.mf_d * fz_n * radius_m;
   const double t = std::fmin(std::fmax(torque_nm, -limit), limit);
   return slip_ratio_from_torque(c, t, radius_m, fz_n);
+}
+
+/// Chi-square quantiles at probability 0.999 for 1 to 5 degrees of freedom.
+constexpr std::array<double, kStateDim> kChi2_999{{kChi2_999_1dof, kChi2_999_2dof, 16.266, 18.467, 20.515}};
+
+/// kf_update with H selecting K of the states (indices idx[0..K)), measurement noise diagonal.
+template <int K>
+UpdateResult observe_states(State& x, Covariance& P, const std::array<int, kStateDim>& idx,
+                            const StateObservation& o) noexcept {
+  Mat<K, kStateDim> H = Mat<K, kStateDim>::Zero();
+  Vec<K> z;
+  Mat<K, K> R = Mat<K, K>::Zero();
+  for (int k = 0; k < K; ++k) {
+    const auto i = static_cast<std::size_t>(idx[static_cast<std::size_t>(k)]);
+    H(k, idx[static_cast<std::size_t>(k)]) = 1.0;
+    z(k) = o.value[i];
+    R(k, k) = o.variance[i];
+  }
+  return kf_update<kStateDim, K>(x, P, H, z, R, kChi2_999[K - 1]);
 }
 
 template <class T>
@@ -75,6 +96,11 @@ void MixedKalmanFilter::reset() noexcept {
   have_time_ = false;
   prev_r_ = 0.0;
   rdot_ = 0.0;
+  vx_wheel_ = 0.0;
+  t_wheel_ns_ = 0;
+  have_wheel_ = false;
+  set_grip(cfg_.tyre.grip_init);
+  grip_var_ = 0.3 * 0.3;
   health_ = {};
   last_imu_ = {};
   imu_repeats_ = {};
@@ -126,8 +152,17 @@ void MixedKalmanFilter::step(const ZohFrame& f) noexcept {
       }
     }
   }
+  const bool single_track = cfg_.model == MkfModel::kSingleTrack;
+  const bool any_imu = healthy(MkfSensor::kImu1) || healthy(MkfSensor::kImu2);
   if (dt > 0.0) {
-    predict(dt);
+    if (single_track && !any_imu && cal_state_ != CalibrationState::kWaiting) {
+      // No IMU: nothing measures the accelerations and the yaw rate, so integrating the held values
+      // would run away; hold the state and let its uncertainty grow.
+      P_ += process_noise(cfg_.process, dt);
+      ++stats_.holds;
+    } else {
+      predict(dt);
+    }
   }
 
   if (cal_state_ == CalibrationState::kWaiting) {
@@ -143,6 +178,12 @@ void MixedKalmanFilter::step(const ZohFrame& f) noexcept {
     }
   }
   update_wheels(f);
+  if (single_track && cal_state_ != CalibrationState::kWaiting) {
+    estimate_grip(f, dt);
+    update_tyres(f);
+    update_vy_prior(dt);
+    bound_outage(f.t_ns);
+  }
   if (cfg_.mode == MkfMode::kReference) {
     for (std::size_t i = 0; i < kNumVelocitySources; ++i) {
       update_velocity_sensor(f, i);
@@ -345,7 +386,7 @@ void MixedKalmanFilter::update_wheels(const ZohFrame& f) noexcept {
   const bool steering_ok = healthy(MkfSensor::kSteering);
   const double delta = steering_ok ? f.steering.value.delta_rad : 0.0;
   const std::array<double, kNumWheels> fz =
-      wheel_loads(cfg_.slip, geo_.lf_m(), geo_.lr_m(), geo_.track_m(), x_(kVx), x_(kAx), x_(kAy));
+      wheel_loads(slip(), geo_.lf_m(), geo_.lr_m(), geo_.track_m(), x_(kVx), x_(kAx), x_(kAy));
 
   int best = -1;
   bool any_healthy = false;
@@ -355,7 +396,7 @@ void MixedKalmanFilter::update_wheels(const ZohFrame& f) noexcept {
       continue;
     }
     any_healthy = true;
-    const double sr = slip_ratio_from_torque(cfg_.slip, f.wheel[i].value.torque_nm, geo_.wheel_radius_m[i], fz[i]);
+    const double sr = slip_ratio_from_torque(slip(), f.wheel[i].value.torque_nm, geo_.wheel_radius_m[i], fz[i]);
     info_.slip_ratio[i] = sr;
     if (!f.wheel[i].fresh() || std::isnan(sr)) {
       continue;
@@ -369,7 +410,7 @@ void MixedKalmanFilter::update_wheels(const ZohFrame& f) noexcept {
     ++stats_.update[update_index(MkfUpdate::kWheel)].skipped_unhealthy;
     return;
   }
-  if (best < 0 || best_abs > cfg_.slip.max_abs_slip) {
+  if (best < 0 || best_abs > slip().max_abs_slip) {
     ++stats_.wheel_none_usable;
     return;
   }
@@ -381,10 +422,14 @@ void MixedKalmanFilter::update_wheels(const ZohFrame& f) noexcept {
   const double torque0 = f.wheel[w].value.torque_nm;
   const double load = fz[w];
   const MkfWheelNoise& wn = cfg_.wheel;
-  const SlipMapConfig& sc = cfg_.slip;
+  const SlipMapConfig& sc = slip();
 
   info_.wheel_used = best;
   info_.wheel_velocity_cog = move_to_cog(wheel_velocity(d0, omega0, radius, info_.slip_ratio[w]), x_(kR), p);
+  if (cfg_.model == MkfModel::kSingleTrack) {
+    update_wheel_heading(f, w, d0, load);
+    return;
+  }
 
   // Non-additive noise of the wheel's sensors [omega, delta, T], propagated through the
   // measurement by the unscented transform; a rear wheel's angle is exactly 0.
@@ -421,6 +466,234 @@ void MixedKalmanFilter::update_wheels(const ZohFrame& f) noexcept {
   const UpdateResult r = ukf_update<kStateDim, 3, 2>(x_, P_, Qn, Vec<2>::Zero(), R, h, UnscentedParams{}, gate);
   wheel_gated_run_ = r.outcome == UpdateOutcome::kGated ? wheel_gated_run_ + 1 : 0;
   record(MkfUpdate::kWheel, r);
+}
+
+void MixedKalmanFilter::update_wheel_heading(const ZohFrame& f, std::size_t w, double delta, double load) noexcept {
+  // The wheel's sensors tell its speed along its heading, omega R / (SR + 1), and nothing of its slip
+  // angle: implicit measurement 0 = v_wheel . heading - omega R / (SR + 1), with the sensors' noise
+  // [omega, delta, T] propagated through it by the unscented transform.
+  const Vec2 p = geo_.wheel_m[w];
+  const double radius = geo_.wheel_radius_m[w];
+  const double omega0 = f.wheel[w].value.omega_rad_s;
+  const double torque0 = f.wheel[w].value.torque_nm;
+  const MkfWheelNoise& wn = cfg_.wheel;
+  const SlipMapConfig& sc = slip_now_;
+  const double best_abs = std::fabs(info_.slip_ratio[w]);
+  Mat<3, 3> Qn = Mat<3, 3>::Zero();
+  Qn(0, 0) = wn.omega_rad_s * wn.omega_rad_s;
+  Qn(1, 1) = is_front(w) ? wn.delta_rad * wn.delta_rad : 1e-12;
+  Qn(2, 2) = wn.torque_nm * wn.torque_nm;
+  const double e_long = wn.slip_rel_uncertainty * best_abs * std::fabs(omega0 * radius);
+  Mat<1, 1> R;
+  R << wn.long_m_s * wn.long_m_s + e_long * e_long;
+  const double sr0 = slip_ratio_clamped(sc, torque0, radius, load);
+  const double speed0 = omega0 * radius / (sr0 + 1.0);
+  const double c0 = std::cos(delta);
+  const double s0 = std::sin(delta);
+  auto h = [&](const State& xs, const Vec<3>& n) noexcept -> Vec<1> {
+    const double u = xs(kVx) - xs(kR) * p.y;
+    const double v = xs(kVy) + xs(kR) * p.x;
+    Vec<1> out;
+    if (n(0) == 0.0 && n(1) == 0.0 && n(2) == 0.0) {  // NOLINT: exact zeros from the sigma-point construction
+      out << u * c0 + v * s0 - speed0;
+      return out;
+    }
+    const double sr = slip_ratio_clamped(sc, torque0 + n(2), radius, load);
+    const double d = delta + n(1);
+    out << u * std::cos(d) + v * std::sin(d) - (omega0 + n(0)) * radius / (sr + 1.0);
+    return out;
+  };
+  double gate = cfg_.gate_1dof;
+  if (cfg_.wheel_reacquire_after > 0 && wheel_gated_run_ >= cfg_.wheel_reacquire_after) {
+    gate = 0.0;
+    ++stats_.wheel_reacquired;
+  }
+  const UpdateResult r = ukf_update<kStateDim, 3, 1>(x_, P_, Qn, Vec<1>::Zero(), R, h, UnscentedParams{}, gate);
+  wheel_gated_run_ = r.outcome == UpdateOutcome::kGated ? wheel_gated_run_ + 1 : 0;
+  record(MkfUpdate::kWheel, r);
+  if (r.applied()) {
+    vx_wheel_ = x_(kVx);
+    t_wheel_ns_ = f.t_ns;
+    have_wheel_ = true;
+  }
+}
+
+void MixedKalmanFilter::update_tyres(const ZohFrame& f) noexcept {
+  const MkfTyreConfig& tc = tyre_now_;
+  const bool any_imu = healthy(MkfSensor::kImu1) || healthy(MkfSensor::kImu2);
+  if (!any_imu || !healthy(MkfSensor::kSteering) || !(x_(kVx) > tc.min_speed_m_s)) {
+    return;
+  }
+  const double delta = f.steering.value.delta_rad;
+  std::array<double, kNumWheels> torque{};
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    torque[i] = healthy(wheel_sensor(i)) ? f.wheel[i].value.torque_nm : 0.0;
+  }
+  const std::array<double, kNumWheels> fz =
+      wheel_loads(slip_now_, geo_.lf_m(), geo_.lr_m(), geo_.track_m(), x_(kVx), x_(kAx), x_(kAy));
+  const double m = slip_now_.mass_kg;
+  const double iz = tc.yaw_inertia_kg_m2;
+  const TyreBalance b0 = tyre_balance(tc, geo_, x_(kVx), x_(kVy), x_(kR), delta, torque, fz);
+  // Friction utilisation: how close the measured acceleration is to what the tyres can give.
+  const double util = b0.peak_n > 0.0 ? std::fmin(m * std::hypot(x_(kAx), x_(kAy)) / b0.peak_n, tc.util_max)
+                                      : tc.util_max;
+  const double inflate = 1.0 / (1.0 - util * util);
+  Mat<2, 2> R = Mat<2, 2>::Zero();
+  const double sf = (tc.force_n + tc.force_rel * std::fabs(b0.fy_n)) * inflate;
+  const double sm = (tc.moment_nm + tc.force_rel * std::fabs(b0.mz_nm)) * inflate;
+  R(0, 0) = sf * sf;
+  R(1, 1) = sm * sm;
+  const double rdot = rdot_;
+  auto h = [&](const State& xs, const Vec<0>& /*n*/) noexcept -> Vec<2> {
+    const TyreBalance b = tyre_balance(tc, geo_, xs(kVx), xs(kVy), xs(kR), delta, torque, fz);
+    Vec<2> out;
+    out << m * xs(kAy) - b.fy_n, iz * rdot - b.mz_nm;
+    return out;
+  };
+  const UpdateResult r = ukf_update<kStateDim, 0, 2>(x_, P_, Mat<0, 0>{}, Vec<2>::Zero(), R, h, UnscentedParams{},
+                                                     cfg_.gate_2dof);
+  record(MkfUpdate::kTyre, r);
+}
+
+void MixedKalmanFilter::set_grip(double g) noexcept {
+  grip_ = std::fmin(std::fmax(g, cfg_.tyre.grip_min), cfg_.tyre.grip_max);
+  slip_now_ = slip_map_on_surface(cfg_.slip, grip_);
+  tyre_now_ = tyre_on_surface(cfg_.tyre, grip_);
+}
+
+void MixedKalmanFilter::estimate_grip(const ZohFrame& f, double dt) noexcept {
+  const MkfTyreConfig& tc = cfg_.tyre;
+  if (dt > 0.0) {
+    grip_var_ += tc.grip_walk * tc.grip_walk * dt;
+  }
+  if (!(x_(kVx) > tc.min_speed_m_s) || !healthy(MkfSensor::kSteering)) {
+    return;
+  }
+  const double delta = f.steering.value.delta_rad;
+  const std::array<double, kNumWheels> fz =
+      wheel_loads(slip_now_, geo_.lf_m(), geo_.lr_m(), geo_.track_m(), x_(kVx), x_(kAx), x_(kAy));
+  // Slip-slope: measured slip ratio of each wheel against its longitudinal velocity from the state.
+  std::array<double, kNumWheels> sr{};
+  std::size_t ref = kNumWheels;
+  double ref_force = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    if (!healthy(wheel_sensor(i))) {
+      return;
+    }
+    const Vec2& p = geo_.wheel_m[i];
+    const double d = is_front(i) ? delta : 0.0;
+    const double v = (x_(kVx) - x_(kR) * p.y) * std::cos(d) + (x_(kVy) + x_(kR) * p.x) * std::sin(d);
+    if (!(v > tc.min_speed_m_s)) {
+      return;
+    }
+    sr[i] = f.wheel[i].value.omega_rad_s * geo_.wheel_radius_m[i] / v - 1.0;
+    const double ratio = std::fabs(f.wheel[i].value.torque_nm / geo_.wheel_radius_m[i]) / fz[i];
+    if (ratio < ref_force) {
+      ref_force = ratio;
+      ref = i;
+    }
+  }
+  const auto sr_at = [&](std::size_t i, double g) noexcept {
+    return slip_ratio_from_torque(slip_map_on_surface(cfg_.slip, g), f.wheel[i].value.torque_nm,
+                                  geo_.wheel_radius_m[i], fz[i]);
+  };
+  const double omega_var = cfg_.wheel.omega_rad_s * cfg_.wheel.omega_rad_s;
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    if (i == ref || !f.wheel[i].fresh()) {  // each sample once; the reference may be held
+      continue;
+    }
+    const double ratio = std::fabs(f.wheel[i].value.torque_nm / geo_.wheel_radius_m[i]) / fz[i];
+    if (ratio - ref_force < tc.grip_min_force_ratio) {
+      continue;
+    }
+    constexpr double kStep = 1e-3;
+    const double h0 = sr_at(i, grip_) - sr_at(ref, grip_);
+    const double h1 = sr_at(i, grip_ + kStep) - sr_at(ref, grip_ + kStep);
+    if (!std::isfinite(h0) || !std::isfinite(h1)) {
+      continue;
+    }
+    const double H = (h1 - h0) / kStep;
+    const double v = x_(kVx);
+    const double r_meas = omega_var * (geo_.wheel_radius_m[i] * geo_.wheel_radius_m[i] +
+                                       geo_.wheel_radius_m[ref] * geo_.wheel_radius_m[ref]) /
+                              (v * v) +
+                          tc.grip_slip_rel * tc.grip_slip_rel * h0 * h0 + 1e-6;
+    const double nu = (sr[i] - sr[ref]) - h0;
+    const double S = H * H * grip_var_ + r_meas;
+    if (!(S > 0.0) || nu * nu / S > cfg_.gate_1dof) {
+      continue;
+    }
+    const double K = grip_var_ * H / S;
+    grip_var_ -= K * H * grip_var_;
+    set_grip(grip_ + K * nu);
+    ++stats_.grip_updates;
+  }
+}
+
+void MixedKalmanFilter::update_vy_prior(double dt) noexcept {
+  if (!(dt > 0.0)) {
+    return;
+  }
+  Mat<1, kStateDim> H = Mat<1, kStateDim>::Zero();
+  H(0, kVy) = 1.0;
+  const Vec<1> z = Vec<1>::Zero();
+  Mat<1, 1> R;
+  R << cfg_.tyre.vy_prior_m_s * cfg_.tyre.vy_prior_m_s / dt;
+  record(MkfUpdate::kVyPrior, kf_update<kStateDim, 1>(x_, P_, H, z, R, 0.0));
+}
+
+void MixedKalmanFilter::bound_outage(TimeNs t) noexcept {
+  bool any_wheel = false;
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    any_wheel = any_wheel || healthy(wheel_sensor(i));
+  }
+  if (any_wheel || !have_wheel_) {
+    return;
+  }
+  // No wheel speed: vx integrates the IMUs' acceleration. It cannot have changed by more than the
+  // car can accelerate since the last wheel update.
+  const double span = cfg_.validity.max_accel_m_s2 * static_cast<double>(t - t_wheel_ns_) * kNsToS;
+  const double lo = vx_wheel_ - span;
+  const double hi = vx_wheel_ + span;
+  if (x_(kVx) < lo || x_(kVx) > hi) {
+    x_(kVx) = std::fmin(std::fmax(x_(kVx), lo), hi);
+    ++stats_.outage_clamps;
+  }
+}
+
+UpdateResult MixedKalmanFilter::update_observation(const StateObservation& o) noexcept {
+  std::array<int, kStateDim> idx{};
+  int k = 0;
+  for (int i = 0; i < kStateDim; ++i) {
+    const auto u = static_cast<std::size_t>(i);
+    if (std::isfinite(o.value[u]) && std::isfinite(o.variance[u]) && o.variance[u] > 0.0) {
+      idx[static_cast<std::size_t>(k++)] = i;
+    }
+  }
+  UpdateResult r;
+  switch (k) {
+    case 1:
+      r = observe_states<1>(x_, P_, idx, o);
+      break;
+    case 2:
+      r = observe_states<2>(x_, P_, idx, o);
+      break;
+    case 3:
+      r = observe_states<3>(x_, P_, idx, o);
+      break;
+    case 4:
+      r = observe_states<4>(x_, P_, idx, o);
+      break;
+    case 5:
+      r = observe_states<5>(x_, P_, idx, o);
+      break;
+    default:
+      return r;
+  }
+  record(MkfUpdate::kNetwork, r);
+  bound_covariance();
+  publish(est_.t_ns);
+  return r;
 }
 
 void MixedKalmanFilter::update_velocity_sensor(const ZohFrame& f, std::size_t i) noexcept {
@@ -490,6 +763,20 @@ void MixedKalmanFilter::publish(TimeNs t) noexcept {
   }
   est_.initialised = have_time_;
   est_.calibration = cal_state_;
+  est_.grip = cfg_.model == MkfModel::kSingleTrack ? grip_ : 1.0;
+  bool any_wheel = false;
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    any_wheel = any_wheel || healthy(wheel_sensor(i));
+  }
+  const bool any_imu = healthy(MkfSensor::kImu1) || healthy(MkfSensor::kImu2);
+  const bool velocity_sensor = cfg_.mode == MkfMode::kReference &&
+                               (healthy(MkfSensor::kOptical) || healthy(MkfSensor::kGnss));
+  const bool vx_sensors = any_imu && (any_wheel || velocity_sensor);
+  const std::array<bool, kStateDim> alive{
+      {vx_sensors, vx_sensors && (healthy(MkfSensor::kSteering) || velocity_sensor), any_imu, any_imu, any_imu}};
+  for (std::size_t i = 0; i < static_cast<std::size_t>(kStateDim); ++i) {
+    est_.valid[i] = have_time_ && alive[i] && est_.std_dev[i] <= cfg_.validity.max_std[i];
+  }
 }
 
 }  // namespace velest::estimation

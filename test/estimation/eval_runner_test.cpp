@@ -163,6 +163,7 @@ TEST(EvalRunner, CandumpLogThroughTheCanLayerMatchesDirectFiltering) {
     ASSERT_TRUE(opt.t0_unix_s.has_value());
     EXPECT_DOUBLE_EQ(*opt.t0_unix_s, kT0);
     opt.mkf.mode = mode;
+    opt.mkf.model = ve::MkfModel::kPaper;  // the synthetic drive has no tyre forces
     opt.car.gear_ratio = kGear;
     const std::string est =
         dir + (mode == ve::MkfMode::kBaseline ? "/synthetic.baseline.csv" : "/synthetic.reference.csv");
@@ -182,6 +183,7 @@ TEST(EvalRunner, CandumpLogThroughTheCanLayerMatchesDirectFiltering) {
 
     ve::MkfConfig mc;
     mc.mode = mode;
+    mc.model = ve::MkfModel::kPaper;
     ve::MixedKalmanFilter direct(mc, ve::VehicleGeometry{});
     const std::vector<ve::MkfEstimate> e = vt::run_filter(d, direct);
     double ss_vx = 0, ss_vy = 0, ss_ay = 0;

@@ -14,9 +14,11 @@ namespace vt = velest::estimation::test;
 
 namespace {
 
-ve::MkfConfig config(ve::MkfMode mode) {
+// The paper's filter unless a test names the model: these synthetic drives have no tyre forces.
+ve::MkfConfig config(ve::MkfMode mode, ve::MkfModel model = ve::MkfModel::kPaper) {
   ve::MkfConfig c;
   c.mode = mode;
+  c.model = model;
   return c;
 }
 
@@ -239,4 +241,76 @@ TEST(Mkf, StepDoesNotAllocate) {
   }
   EXPECT_EQ(c.count(), 0U);
   EXPECT_GT(mkf.stats().steps, 1000U);
+}
+
+TEST(Mkf, AnObservationOfSomeStatesIsAGatedLinearUpdate) {
+  vt::SyntheticConfig sc;
+  sc.duration_s = 6.0;
+  const vt::SyntheticDrive d = vt::make_drive(sc);
+  std::vector<ve::ZohFrame> frames;
+  ve::MixedKalmanFilter tmp(config(ve::MkfMode::kBaseline), ve::VehicleGeometry{});
+  (void)vt::run_filter(d, tmp, &frames);
+  ve::MixedKalmanFilter mkf(config(ve::MkfMode::kBaseline, ve::MkfModel::kSingleTrack), ve::VehicleGeometry{});
+  for (const ve::ZohFrame& f : frames) {
+    mkf.step(f);
+  }
+  const ve::State x = mkf.state();
+  const ve::Covariance P = mkf.covariance();
+  const auto network = static_cast<std::size_t>(ve::MkfUpdate::kNetwork);
+
+  // Nothing observed: no update, nothing counted.
+  ve::StateObservation none;
+  none.variance.fill(std::numeric_limits<double>::quiet_NaN());
+  EXPECT_EQ(mkf.update_observation(none).outcome, ve::UpdateOutcome::kSingular);
+  EXPECT_EQ(mkf.stats().update[network].applied + mkf.stats().update[network].gated, 0U);
+
+  // vy observed 0.1 m/s above the estimate with the state's own variance: the standard KF result
+  // (half-way, variance halved), the other states moved by their correlation only.
+  ve::StateObservation o;
+  o.variance.fill(0.0);
+  o.value[ve::kVy] = x(ve::kVy) + 0.1;
+  o.variance[ve::kVy] = P(ve::kVy, ve::kVy);
+  const ve::UpdateResult r = mkf.update_observation(o);
+  ASSERT_TRUE(r.applied());
+  EXPECT_NEAR(mkf.state()(ve::kVy), x(ve::kVy) + 0.05, 1e-9);
+  EXPECT_NEAR(mkf.covariance()(ve::kVy, ve::kVy), 0.5 * P(ve::kVy, ve::kVy), 1e-12);
+  EXPECT_NEAR(mkf.state()(ve::kVx), x(ve::kVx) + 0.05 * P(ve::kVx, ve::kVy) / P(ve::kVy, ve::kVy), 1e-9);
+  EXPECT_NEAR(r.nis, 0.01 / (2.0 * P(ve::kVy, ve::kVy)), 1e-9);
+  EXPECT_DOUBLE_EQ(mkf.estimate().vy_m_s, mkf.state()(ve::kVy));  // published again
+  EXPECT_EQ(mkf.stats().update[network].applied, 1U);
+
+  // Two states far outside their uncertainty: gated by the 2-dof chi-square test, state untouched.
+  const ve::State before = mkf.state();
+  ve::StateObservation far;
+  far.value[ve::kVx] = before(ve::kVx) + 5.0;
+  far.value[ve::kVy] = before(ve::kVy) - 5.0;
+  far.variance[ve::kVx] = 0.01;
+  far.variance[ve::kVy] = 0.01;
+  const ve::UpdateResult g = mkf.update_observation(far);
+  EXPECT_EQ(g.outcome, ve::UpdateOutcome::kGated);
+  EXPECT_GT(g.nis, ve::kChi2_999_2dof);
+  EXPECT_EQ(mkf.state(), before);
+  EXPECT_EQ(mkf.stats().update[network].gated, 1U);
+}
+
+TEST(Mkf, SingleTrackStepDoesNotAllocate) {
+  ASSERT_TRUE(velest::platform::alloc_counter_linked());
+  vt::SyntheticConfig sc;
+  sc.duration_s = 8.0;
+  const vt::SyntheticDrive d = vt::make_drive(sc);
+  std::vector<ve::ZohFrame> frames;
+  ve::MixedKalmanFilter tmp(config(ve::MkfMode::kBaseline), ve::VehicleGeometry{});
+  (void)vt::run_filter(d, tmp, &frames);
+  ve::MixedKalmanFilter mkf(config(ve::MkfMode::kBaseline, ve::MkfModel::kSingleTrack), ve::VehicleGeometry{});
+  ve::StateObservation o;
+  o.variance[ve::kVy] = 0.04;
+  velest::platform::AllocationCounter c;
+  for (const ve::ZohFrame& f : frames) {
+    mkf.step(f);
+    o.value[ve::kVy] = mkf.estimate().vy_m_s;
+    (void)mkf.update_observation(o);
+  }
+  EXPECT_EQ(c.count(), 0U);
+  EXPECT_GT(mkf.stats().update[static_cast<std::size_t>(ve::MkfUpdate::kTyre)].applied, 500U);
+  EXPECT_EQ(mkf.stats().resets, 0U);
 }

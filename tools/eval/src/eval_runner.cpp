@@ -63,7 +63,8 @@ const char* csv_header() noexcept {
          "p_ay_ay,"
          "nis_imu1_yaw,nis_imu2_yaw,nis_imu1_acc,nis_imu2_acc,nis_wheel,nis_optical,nis_gnss,"
          "wheel_used,calibration,imu1_health,imu2_health,"
-         "imu1_ax_raw,imu1_ay_raw,imu1_r_raw,imu2_ax_raw,imu2_ay_raw,imu2_r_raw";
+         "imu1_ax_raw,imu1_ay_raw,imu1_r_raw,imu2_ax_raw,imu2_ay_raw,imu2_r_raw,"
+         "nis_tyre,grip,valid_vx,valid_vy,valid_yaw_rate,valid_ax,valid_ay";
 }
 
 namespace {
@@ -93,6 +94,16 @@ void write_row(std::FILE* out, es::TimeNs t_rel_ns, const es::MixedKalmanFilter&
   for (std::size_t i = 0; i < es::kNumImus; ++i) {
     const es::ImuReading& v = f.imu[i].value;
     std::fprintf(out, ",%.5g,%.5g,%.5g", v.ax_m_s2, v.ay_m_s2, v.yaw_rate_rad_s);
+  }
+  const auto tyre = static_cast<std::size_t>(es::MkfUpdate::kTyre);
+  if (s.attempted[tyre]) {
+    std::fprintf(out, ",%.5g", s.nis[tyre]);
+  } else {
+    std::fputs(",", out);
+  }
+  std::fprintf(out, ",%.4f", e.grip);
+  for (const bool v : e.valid) {
+    std::fprintf(out, ",%d", v ? 1 : 0);
   }
   std::fputc('\n', out);
 }

@@ -2,7 +2,11 @@
 // of a drive and writes the estimate of every 5 ms grid step as CSV.
 //
 //   velest-eval-run [--config app/config/fs-car.toml] [--mode baseline|reference]
-//                   [--truth drive.truth.csv] [--out est.csv] drive.log
+//                   [--model paper|single_track] [--truth drive.truth.csv] [--out est.csv] drive.log
+//
+// --model: the MKF's vehicle model. Default: the configuration's [mkf] model (single_track) in baseline
+// mode, and the paper's filter in reference mode, so that the reference targets the networks are
+// trained on stay the paper's pipeline bit for bit.
 //
 // With --truth, the grid starts at the truth file's t0, so rows line up with its 200 Hz rows.
 #include <cstdio>
@@ -15,8 +19,8 @@ namespace {
 
 int usage() {
   std::fputs(
-      "usage: velest-eval-run [--config FILE] [--mode baseline|reference] [--truth TRUTH.csv] [--out OUT.csv] "
-      "DRIVE.log\n",
+      "usage: velest-eval-run [--config FILE] [--mode baseline|reference] [--model paper|single_track]\n"
+      "                       [--truth TRUTH.csv] [--out OUT.csv] DRIVE.log\n",
       stderr);
   return 2;
 }
@@ -27,6 +31,7 @@ int main(int argc, char** argv) {
   namespace ve = velest::eval;
   std::string config = std::string(VELEST_SOURCE_DIR) + "/app/config/fs-car.toml";
   std::string mode = "baseline";
+  std::string model;
   std::string truth;
   std::string out_path = "-";
   std::string log;
@@ -44,6 +49,8 @@ int main(int argc, char** argv) {
       ok = value(config);
     } else if (a == "--mode") {
       ok = value(mode);
+    } else if (a == "--model") {
+      ok = value(model);
     } else if (a == "--truth") {
       ok = value(truth);
     } else if (a == "--out") {
@@ -57,7 +64,8 @@ int main(int argc, char** argv) {
       return usage();
     }
   }
-  if (log.empty() || (mode != "baseline" && mode != "reference")) {
+  if (log.empty() || (mode != "baseline" && mode != "reference") ||
+      (!model.empty() && model != "paper" && model != "single_track")) {
     return usage();
   }
   ve::RunOptions opt;
@@ -66,6 +74,13 @@ int main(int argc, char** argv) {
   if (const std::string err = ve::read_config(config, opt); !err.empty()) {
     std::fprintf(stderr, "velest-eval-run: %s\n", err.c_str());
     return 1;
+  }
+  if (model.empty() && mode == "reference") {
+    model = "paper";
+  }
+  if (!model.empty()) {
+    opt.mkf.model =
+        model == "paper" ? velest::estimation::MkfModel::kPaper : velest::estimation::MkfModel::kSingleTrack;
   }
   if (!truth.empty()) {
     opt.t0_unix_s = ve::read_truth_t0(truth);
@@ -92,13 +107,16 @@ int main(int argc, char** argv) {
   }
   namespace es = velest::estimation;
   const auto& w = s.mkf.update[static_cast<std::size_t>(es::MkfUpdate::kWheel)];
+  const auto& ty = s.mkf.update[static_cast<std::size_t>(es::MkfUpdate::kTyre)];
   std::fprintf(stderr,
                "velest-eval-run: %s: %llu records (%llu malformed lines, %llu decode errors, %llu unknown ids), %llu "
-               "steps; wheel updates %llu applied %llu gated; resets %llu; zoh rejected %llu\n",
+               "steps; wheel updates %llu applied %llu gated; tyre updates %llu applied %llu gated; resets %llu; zoh "
+               "rejected %llu\n",
                log.c_str(), static_cast<unsigned long long>(s.records),
                static_cast<unsigned long long>(s.malformed_lines), static_cast<unsigned long long>(s.decode_errors),
                static_cast<unsigned long long>(s.unknown_ids), static_cast<unsigned long long>(s.steps),
                static_cast<unsigned long long>(w.applied), static_cast<unsigned long long>(w.gated),
+               static_cast<unsigned long long>(ty.applied), static_cast<unsigned long long>(ty.gated),
                static_cast<unsigned long long>(s.mkf.resets),
                static_cast<unsigned long long>(s.zoh.rejected_nonfinite) +
                    static_cast<unsigned long long>(s.zoh.rejected_out_of_order));

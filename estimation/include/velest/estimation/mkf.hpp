@@ -7,6 +7,12 @@
 /// moved to the CoG). In reference mode, linear updates of the optical and
 /// GNSS velocity sensors are added.
 ///
+/// `[mkf] model` (MkfConfig::model) picks the vehicle model: kPaper is the paper's filter bit for bit;
+/// kSingleTrack (the default) measures only the speed along each wheel's heading and ties vy and the yaw
+/// rate to the IMUs' lateral and yaw accelerations through the tyres' lateral forces (tyre_model.hpp),
+/// and bounds the states through sensor outages (an explicit hold without IMUs, vx within what the
+/// accelerations allow since the last wheel update).
+///
 /// Usage, once per 5 ms grid instant:
 ///   const ZohFrame& f = zoh.tick(t);   // after pushing the samples received
 ///   mkf.step(f);
@@ -41,6 +47,9 @@ enum class MkfUpdate : std::uint8_t {
   kOptical,
   kGnss,
   kStandstill,
+  kTyre,     ///< single-track model: lateral-force and yaw-moment balance (pseudo-measurement)
+  kVyPrior,  ///< single-track model: weak vy ~ N(0, .) prior
+  kNetwork,  ///< an outside estimate of the states (the network's outputs): update_observation()
   kCount
 };
 inline constexpr std::size_t kNumMkfUpdates = static_cast<std::size_t>(MkfUpdate::kCount);
@@ -50,7 +59,10 @@ inline constexpr std::size_t kNumMkfUpdates = static_cast<std::size_t>(MkfUpdate
   switch (u) {
     case MkfUpdate::kImu1Yaw:
     case MkfUpdate::kImu2Yaw:
+    case MkfUpdate::kVyPrior:
       return 1;
+    case MkfUpdate::kNetwork:
+      return 0;  // as many as the observation has
     case MkfUpdate::kStandstill:
       return 3;
     default:
@@ -98,6 +110,9 @@ struct MkfStats {
   std::uint64_t velocity_reacquired{0};
   std::uint64_t frozen_events{0};  ///< transitions into kFrozen
   std::uint64_t stale_events{0};   ///< transitions into kStale
+  std::uint64_t outage_clamps{0};  ///< steps whose vx was held within the outage bound (kSingleTrack)
+  std::uint64_t holds{0};          ///< steps propagated as a hold: no IMU healthy (kSingleTrack)
+  std::uint64_t grip_updates{0};   ///< slip-slope updates of the grip estimate applied
 };
 
 /// What the filter did in the last step (for logging and NIS/NEES evaluation).
@@ -108,6 +123,12 @@ struct MkfStepInfo {
   int wheel_used{-1};                           ///< index of the wheel used by the UKF update, -1: none
   std::array<double, kNumWheels> slip_ratio{};  ///< SR(T) of each wheel (NaN: unknown)
   Vec<2> wheel_velocity_cog{Vec<2>::Zero()};    ///< the combined wheel velocity moved to the CoG (m/s)
+};
+
+/// An outside estimate of some of the states (the network's outputs), each with its variance.
+struct StateObservation {
+  std::array<double, kStateDim> value{};     ///< vx, vy, r, ax, ay (state order)
+  std::array<double, kStateDim> variance{};  ///< > 0 and finite: observed; otherwise not observed
 };
 
 /// Calibrated sensor biases (raw reading minus true value).
@@ -132,6 +153,11 @@ struct MkfEstimate {
   double ax_m_s2{0.0};
   double ay_m_s2{0.0};
   std::array<double, kStateDim> std_dev{};  ///< sqrt of the covariance diagonal, same order
+  /// Per state: the filter is initialised, the sensors the state depends on are alive, and its standard
+  /// deviation is below MkfValidity::max_std (r, ax, ay: an IMU; vx: an IMU and a wheel speed; vy: also
+  /// the steering angle).
+  std::array<bool, kStateDim> valid{};
+  double grip{1.0};  ///< surface grip relative to the car file's tyres (kSingleTrack; 1 for kPaper)
   bool initialised{false};
   CalibrationState calibration{CalibrationState::kWaiting};
 };
@@ -142,6 +168,11 @@ class MixedKalmanFilter {
 
   /// Advances the filter to the frame's grid instant and applies every update that has a fresh, healthy sample.
   VELEST_RT void step(const ZohFrame& frame) noexcept;
+
+  /// Linear KF update with an outside estimate of some states (H selects the observed ones), gated by the
+  /// chi-square test at probability 0.999 for their number; call after step() in the same cycle. Counted in
+  /// stats().update[kNetwork]; the estimate is published again. No state observed: kSingular, not counted.
+  VELEST_RT UpdateResult update_observation(const StateObservation& o) noexcept;
 
   /// Back to the state after construction (calibration starts again).
   void reset() noexcept;
@@ -163,6 +194,16 @@ class MixedKalmanFilter {
   VELEST_RT void predict(double dt) noexcept;
   VELEST_RT void update_imu(const ZohFrame& f, std::size_t i) noexcept;
   VELEST_RT void update_wheels(const ZohFrame& f) noexcept;
+  VELEST_RT void update_wheel_heading(const ZohFrame& f, std::size_t w, double delta, double load) noexcept;
+  VELEST_RT void update_tyres(const ZohFrame& f) noexcept;
+  VELEST_RT void update_vy_prior(double dt) noexcept;
+  VELEST_RT void estimate_grip(const ZohFrame& f, double dt) noexcept;
+  VELEST_RT void set_grip(double g) noexcept;
+  /// The SR map in use: the car file's (kPaper), or on the estimated surface (kSingleTrack).
+  [[nodiscard]] const SlipMapConfig& slip() const noexcept {
+    return cfg_.model == MkfModel::kSingleTrack ? slip_now_ : cfg_.slip;
+  }
+  VELEST_RT void bound_outage(TimeNs t) noexcept;
   VELEST_RT void update_velocity_sensor(const ZohFrame& f, std::size_t i) noexcept;
   VELEST_RT void update_standstill() noexcept;
   VELEST_RT void record(MkfUpdate u, const UpdateResult& r) noexcept;
@@ -179,6 +220,15 @@ class MixedKalmanFilter {
   bool have_time_{false};
   double prev_r_{0.0};
   double rdot_{0.0};
+  // Outage bound (kSingleTrack): vx after the last applied wheel update, and when.
+  double vx_wheel_{0.0};
+  TimeNs t_wheel_ns_{0};
+  bool have_wheel_{false};
+  // Surface grip (kSingleTrack): estimate, variance, and the tyre maps scaled to it.
+  double grip_{1.0};
+  double grip_var_{0.0};
+  SlipMapConfig slip_now_{};
+  MkfTyreConfig tyre_now_{};
 
   std::array<SensorHealth, kNumMkfSensors> health_{};
   std::array<ImuReading, kNumImus> last_imu_{};

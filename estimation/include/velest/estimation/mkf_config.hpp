@@ -17,6 +17,18 @@ enum class MkfMode : std::uint8_t {
   kReference = 1,  ///< also the optical and GNSS velocity sensors (the paper's "reference", target generation)
 };
 
+/// The filter's vehicle model (the app's `[mkf] model`).
+enum class MkfModel : std::uint8_t {
+  /// Srinivasan et al.'s filter, bit for bit: the wheel update assumes each wheel rolls along its
+  /// heading (no slip angle), so its lateral component pulls vy to the no-slip kinematic value.
+  kPaper = 0,
+  /// The wheel update measures only the speed along each wheel's heading; vy and the yaw rate are tied
+  /// to the measured lateral acceleration and yaw acceleration through the tyres' lateral forces
+  /// (four-wheel single-track model with load transfer and saturating Magic Formula tyres; see
+  /// tyre_model.hpp), with a friction-utilisation-dependent model error and a weak vy prior.
+  kSingleTrack = 1,
+};
+
 /// Process noise of the propagation model v' = a + [vy r, -vx r] + n_v, r' = n_r, a' = n_a,
 /// as white-noise spectral densities: the variance added per step is sigma^2 * dt.
 struct MkfProcessNoise {
@@ -82,8 +94,62 @@ struct MkfBiasCalibration {
   std::uint32_t min_samples{50};       ///< per IMU; fewer when the car moves off: that IMU stays uncalibrated
 };
 
+/// The lateral tyre model of MkfModel::kSingleTrack: per wheel,
+///   Fy = mu_scale D(Fz) Fz sin(C atan(B a - E (B a - atan(B a)))),  D(Fz) = D (1 + load_sensitivity (Fz - Fz0) / Fz0),
+/// at the wheel's slip angle a (positive a: positive force), reduced by the friction circle for the
+/// wheel's longitudinal force T / R. Parameters of the car's tyres on its usual surface; identify them
+/// from a team's own logs with tools/tyre_fit (which writes the [tyre] table of the car file).
+struct MkfTyreConfig {
+  double mf_b{12.56};              ///< stiffness factor B (per rad)
+  double mf_c{1.38};               ///< shape factor C
+  double mf_d{1.60};               ///< peak friction coefficient D at the nominal load
+  double mf_e{-0.58};              ///< curvature factor E
+  double nominal_load_n{500.0};    ///< Fz0 of the load sensitivity (N)
+  double load_sensitivity{-0.25};  ///< dD/D per dFz/Fz0
+  double yaw_inertia_kg_m2{110.0};  ///< I_z, for the yaw-moment balance
+  /// Model error of the lateral-force balance m ay = sum Fy, 1 sigma: force_n + force_rel * |sum Fy| (N),
+  /// divided by (1 - u^2) with u the friction utilisation |a| / (mu g) clamped to util_max: near the
+  /// grip limit the tyre curve is flat and its peak uncertain (surface), so the forces say little about
+  /// the slip angles.
+  double force_n{60.0};
+  double force_rel{0.4};
+  double util_max{0.97};
+  /// Model error of the yaw-moment balance I_z rdot = sum (p x F), 1 sigma (N m), plus the same
+  /// relative and utilisation terms.
+  double moment_nm{60.0};
+  /// Weak prior vy ~ N(0, vy_prior_m_s^2) per second (applied as a pseudo-measurement of variance
+  /// vy_prior_m_s^2 / dt): bounds vy where the tyres carry no information (standstill, saturation).
+  double vy_prior_m_s{0.5};
+  /// Below this speed (m/s) slip angles are undefined: the force updates are skipped.
+  double min_speed_m_s{3.0};
+  /// Surface grip g, estimated online (the car file's tyres are for its usual surface): both tyre maps
+  /// (the SR map and the lateral Magic Formula) use D g and B sqrt(g), so that the slip stiffness scales
+  /// with g^1.5. g is a random walk (grip_walk per sqrt(s)) in [grip_min, grip_max], measured by the
+  /// slip-slope of the driven wheels: the difference of two wheels' measured slip ratios against the
+  /// SR map's difference for their torques (relative model error grip_slip_rel), and bounded below by
+  /// the friction utilisation (the tyres gave the measured acceleration, so g is at least that much).
+  double grip_init{1.0};
+  double grip_min{0.3};
+  double grip_max{1.3};
+  double grip_walk{0.1};
+  double grip_slip_rel{0.3};
+  double grip_min_force_ratio{0.05};  ///< |Fx / Fz| below this: the wheel carries no slip-slope information
+};
+
+/// When a state is sent as valid: the sensors it depends on are alive, and its standard deviation is
+/// below the bound (same order as the state: vx, vy, r, ax, ay).
+struct MkfValidity {
+  std::array<double, 5> max_std{{0.5, 0.5, 0.05, 1.0, 1.0}};
+  /// Outage handling: while no wheel speed is healthy, vx stays within the last healthy wheel-based vx
+  /// plus/minus max_accel_m_s2 times the outage time (and is clamped to it).
+  double max_accel_m_s2{20.0};
+};
+
 struct MkfConfig {
   MkfMode mode{MkfMode::kBaseline};
+  MkfModel model{MkfModel::kSingleTrack};
+  MkfTyreConfig tyre{};
+  MkfValidity validity{};
   MkfProcessNoise process{};
   /// IMU1 (the finer one) and IMU2 (coarser, +-15 g class); includes vibration and unmodelled roll/pitch.
   std::array<MkfImuNoise, kNumImus> imu{{{0.15, 0.004}, {0.25, 0.008}}};
