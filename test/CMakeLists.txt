@@ -4,6 +4,13 @@
 #   socketcan    real kernel CAN: 'vcan' tests need a kernel with vcan, 'uml' runs them in user-mode-linux
 #   slow         more than ~30 s; excluded from the cross (qemu) runs
 #   threads      concurrent code; the tsan preset runs exactly these under ThreadSanitizer
+# Where tests find the source and build trees (test/support/test_paths.hpp); linked into every test.
+add_library(velest_test_paths STATIC support/test_paths.cpp)
+target_compile_definitions(velest_test_paths PRIVATE VELEST_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  VELEST_TEST_BINARY_DIR="${PROJECT_BINARY_DIR}")
+target_include_directories(velest_test_paths PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(velest_test_paths PRIVATE velest_warnings)
+
 foreach(dir platform drivers estimation nn sim tools app socketcan import)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})

@@ -60,14 +60,14 @@ void OutputEncoder::estimate(const Estimate& e, std::array<drivers::CanFrame, kE
   out[2] = enc_.encode(s, cycle);
 }
 
-void OutputEncoder::diagnostics(const Estimator& est, const DiagnosticsInput& in,
+void OutputEncoder::diagnostics(const Estimator& est, const DiagnosticsInput& in, std::uint64_t sequence,
                                 std::array<drivers::CanFrame, kDiagnosticsFrames>& out) noexcept {
   drivers::DiagTiming t{};
   t.exec_time_max_us = sat<std::uint16_t>(in.timing.compute_max_us);
   t.wakeup_latency_max_us = sat<std::uint16_t>(in.timing.latency_max_us);
   t.deadline_misses = sat<std::uint8_t>(static_cast<std::uint64_t>(in.timing.late_ticks) + in.timing.skipped_periods);
   t.loop_state = in.loop_state;
-  out[0] = enc_.encode(t);
+  out[0] = enc_.encode(t, sequence);
 
   const auto& mkf = est.mkf();
   const auto ok = [&mkf](MkfSensor s) { return mkf.health(s) == SensorHealth::kOk; };
@@ -82,13 +82,13 @@ void OutputEncoder::diagnostics(const Estimator& est, const DiagnosticsInput& in
   st.decode_errors = sat<std::uint16_t>(in.decode_errors);
   st.bus_errors = sat<std::uint16_t>(in.bus_errors);
   st.ring_overflows = static_cast<std::uint16_t>(std::min<std::uint64_t>(in.ring_overflows, 4095));
-  out[1] = enc_.encode(st);
+  out[1] = enc_.encode(st, sequence);
 
   drivers::DiagIdent id{};
   id.model_id = in.model_id;
   id.config_id = in.config_id;
   id.estimator = est.estimate().source;
-  out[2] = enc_.encode(id);
+  out[2] = enc_.encode(id, sequence);
 }
 
 }  // namespace velest::app

@@ -27,12 +27,18 @@ std::size_t Pipeline::cycle(estimation::TimeNs t_ns, std::array<drivers::CanFram
   for (const auto& f : est) {
     out[n++] = f;
   }
-  if (cycles_ % diagnostics_every_ == 0) {
+  // Diagnostics at the grid instants whose index is a multiple of
+  // diagnostics_every, their alive counter the index / diagnostics_every: a
+  // receiver (and the bench test) knows which instant each one reports, even
+  // when a late cycle sends it after later instants; a skipped one shows as a
+  // counter jump.
+  const auto index = static_cast<std::uint64_t>(t_ns / estimation::kGridPeriodNs);
+  if (index % diagnostics_every_ == 0) {
     // decode errors: the loop's (receive thread) plus this pipeline's own decoder's
     DiagnosticsInput d = diag_;
     d.decode_errors += decoder_.total_errors();
     std::array<drivers::CanFrame, kDiagnosticsFrames> diag{};
-    encoder_.diagnostics(estimator_, d, diag);
+    encoder_.diagnostics(estimator_, d, index / diagnostics_every_, diag);
     for (const auto& f : diag) {
       out[n++] = f;
     }

@@ -117,13 +117,14 @@ platform::LoopExit replay_loop(Clock& clock, TimeNs grid0_log, TimeNs offset, dr
   timer.start_at(grid0_log + offset);
   std::array<drivers::CanFrame, kMaxCycleFrames> out{};
   std::size_t next_at = 0;
+  bool fed_any = false;  // before the first frame there is no state to protect: --t0 may lie well before it
   auto body = [&](const platform::Tick& tick) noexcept -> bool {
     if (hist != nullptr) {
       hist->record(tick);
     }
     // A gap in the log's time, or its clock jumping back: the grid moves to
     // the next frame (log time = clock time - offset) and the pipeline starts over.
-    if (log.has_next()) {
+    if (fed_any && log.has_next()) {
       if (const TimeNs shift = guard.check(tick.deadline_ns - offset, log.next_timestamp_ns(), log.next_line());
           shift != 0) {
         offset -= shift;
@@ -143,7 +144,10 @@ platform::LoopExit replay_loop(Clock& clock, TimeNs grid0_log, TimeNs offset, dr
         return log.has_next();
       }
     }
-    log.feed_until(t, [&pipe](const drivers::CandumpRecord& r) noexcept { pipe.on_frame(r.frame, r.timestamp_ns); });
+    log.feed_until(t, [&pipe, &fed_any](const drivers::CandumpRecord& r) noexcept {
+      pipe.on_frame(r.frame, r.timestamp_ns);
+      fed_any = true;
+    });
     pipe.diagnostics().timing = telemetry.summary();
     pipe.diagnostics().loop_state = drivers::LoopState::kRunning;
     const std::size_t n = pipe.cycle(t, out);

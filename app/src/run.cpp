@@ -35,21 +35,19 @@ using estimation::TimeNs;
 
 // Kernel receive stamps are CLOCK_REALTIME; the loop sleeps on
 // CLOCK_MONOTONIC. Grid instants are put on the stamps' time base with the
-// offset measured once at start (a later step of the wall clock does not move
-// the grid; the zero-order hold's ages stay consistent).
-TimeNs realtime_minus_monotonic() noexcept {
-  timespec rt{};
-  timespec mono{};
-  clock_gettime(CLOCK_MONOTONIC, &mono);
-  clock_gettime(CLOCK_REALTIME, &rt);
-  const auto ns = [](const timespec& t) { return static_cast<TimeNs>(t.tv_sec) * 1'000'000'000 + t.tv_nsec; };
-  return ns(rt) - ns(mono);
-}
+// offset between the two, measured at start; a step of the wall clock later
+// moves the grid by whole periods (clock_step_shift, log_time.hpp).
+//
+// One reading brackets CLOCK_REALTIME between two CLOCK_MONOTONIC reads; its
+// window is how far apart they are. A thread preempted between the reads (a
+// loaded machine, a virtual one) gets a wide window and an offset wrong by up
+// to that much: a grid off by 3 ms sends every estimate "before" its instant.
+struct OffsetReading {
+  TimeNs offset_ns{0};
+  TimeNs window_ns{0};
+};
 
-// The same, or nullopt when this thread was preempted while it read the
-// clocks (the two monotonic reads bracketing the real-time one are further
-// apart than 100 us), so a preemption is never taken for a clock step.
-std::optional<TimeNs> realtime_minus_monotonic_checked() noexcept {
+OffsetReading read_offset() noexcept {
   timespec m0{};
   timespec rt{};
   timespec m1{};
@@ -57,11 +55,30 @@ std::optional<TimeNs> realtime_minus_monotonic_checked() noexcept {
   clock_gettime(CLOCK_REALTIME, &rt);
   clock_gettime(CLOCK_MONOTONIC, &m1);
   const auto ns = [](const timespec& t) { return static_cast<TimeNs>(t.tv_sec) * 1'000'000'000 + t.tv_nsec; };
-  constexpr TimeNs kMaxReadNs = 100'000;
-  if (ns(m1) - ns(m0) > kMaxReadNs) {
+  return {ns(rt) - (ns(m0) + (ns(m1) - ns(m0)) / 2), ns(m1) - ns(m0)};
+}
+
+// At start: the reading with the narrowest window of many (start-up, not the loop).
+TimeNs realtime_minus_monotonic() noexcept {
+  OffsetReading best = read_offset();
+  for (int i = 0; i < 1000 && best.window_ns > 2'000; ++i) {
+    const OffsetReading r = read_offset();
+    if (r.window_ns < best.window_ns) {
+      best = r;
+    }
+  }
+  return best.offset_ns;
+}
+
+// In the loop: one reading, or nullopt when its window is wider than 100 us,
+// so a preemption is never taken for a clock step.
+std::optional<TimeNs> realtime_minus_monotonic_checked() noexcept {
+  constexpr TimeNs kMaxWindowNs = 100'000;
+  const OffsetReading r = read_offset();
+  if (r.window_ns > kMaxWindowNs) {
     return std::nullopt;
   }
-  return ns(rt) - (ns(m0) + (ns(m1) - ns(m0)) / 2);
+  return r.offset_ns;
 }
 
 constexpr int kMaxRtPriority = 99;           // SCHED_FIFO's highest on Linux

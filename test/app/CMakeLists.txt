@@ -18,6 +18,11 @@ if(NOT CMAKE_CROSSCOMPILING)
             ${CMAKE_CURRENT_BINARY_DIR}/vcan_outage outage)
   set_tests_properties(app_vcan_outage PROPERTIES LABELS "socketcan;vcan;integration" TIMEOUT 240 RUN_SERIAL TRUE)
 endif()
+# The bench test's judgement of velest's diagnostics on synthetic captures (late cycles, a wrong flag).
+if(NOT CMAKE_CROSSCOMPILING AND EXISTS /usr/bin/python3)
+  add_test(NAME app_compare_estimates COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/compare_estimates_test.py)
+  set_tests_properties(app_compare_estimates PROPERTIES LABELS "unit" TIMEOUT 120)
+endif()
 # velest replay on hostile logs and files (a frame in the year 2100, an hour's gap, a reversed
 # log, a CAN FD log, a directory for weights): bounded output, one clear report each.
 if(NOT CMAKE_CROSSCOMPILING)

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "test_paths.hpp"
 #include "velest/app/outputs.hpp"
 #include "velest/app/pipeline.hpp"
 #include "velest/app/startup.hpp"
@@ -26,10 +27,7 @@ namespace app = velest::app;
 namespace drv = velest::drivers;
 namespace est = velest::estimation;
 
-std::string src(const std::string& rel) {
-  const char* s = std::getenv("VELEST_SOURCE_DIR");
-  return std::string{s != nullptr ? s : "."} + "/" + rel;
-}
+std::string src(const std::string& rel) { return velest::test::source_path(rel); }
 
 std::string slurp(const std::string& path) {
   std::ifstream in{path};

@@ -25,7 +25,8 @@
           effect of timing; velest run must not differ from it by more than
           replay of the real arrivals does, plus the same small allowance.
 
-      Always: at every instant a diagnostics frame reports, IMU1, the
+      Always: at every instant a diagnostics frame reports (named by its
+      alive counter, not by when it was sent), IMU1, the
       inverters and the steering must be flagged invalid when the capture
       shows them silent for longer than the MKF's staleness limit (never
       valid while silent; invalid while fresh at most 1%, for frames that
@@ -160,14 +161,29 @@ def by_grid(t_us, rows):
     return {int(t // period_us): r for t, r in zip(t_us, rows)}
 
 
+def diagnostics_every():
+    """Grid instants per diagnostics instant ([estimator] diagnostics_every of the car file the bench runs)."""
+    text = (DBC.parents[1] / "app" / "config" / "fs-car.toml").read_text()
+    return int(re.search(r"^diagnostics_every = (\d+)", text, re.M).group(1))
+
+
 def flags(path, name, signals):
-    """Time stamps (us) and the named 1-bit signals of every frame `name`."""
+    """The grid instant (us) each diagnostics frame `name` reports, and its
+    named 1-bit signals. velest sends diagnostics at the grid instants whose
+    index is a multiple of diagnostics_every, with the alive counter = index /
+    diagnostics_every: the instant is the last such one at or before the
+    frame's time stamp with that counter (a late cycle sends after later
+    instants; its send time would judge it against the wrong instant)."""
     can_id, sigs = message(name)
+    c_start, c_size = sigs["counter"][0], sigs["counter"][1]
+    every_us = int(PERIOD * 1e6) * diagnostics_every()
     out = []
     for us, cid, data, _ in records(path):
         if cid == can_id:
             raw = int.from_bytes(bytes.fromhex(data), "little")
-            out.append((us, [(raw >> sigs[s][0]) & 1 for s in signals]))
+            k = us // every_us
+            k -= (k - ((raw >> c_start) & ((1 << c_size) - 1))) % (1 << c_size)
+            out.append((k * every_us, [(raw >> sigs[s][0]) & 1 for s in signals]))
     return out
 
 
@@ -199,9 +215,9 @@ def check_health(bus):
     names = ["imu1_ok", "inverter_fl_ok", "inverter_fr_ok", "inverter_rl_ok", "inverter_rr_ok", "steering_ok"]
     period_us = int(PERIOD * 1e6)
     judged = false_valid = false_invalid = invalid_seen = 0
+    wrong = []
     first = min(a[0] for a in arrivals)
-    for us, got in flags(bus, "VELEST_DIAG_STATUS", names):
-        instant = us // period_us * period_us
+    for instant, got in flags(bus, "VELEST_DIAG_STATUS", names):
         if instant < first + 2_000_000:
             continue  # start-up: calibration, first samples
         for j, a in enumerate(arrivals):
@@ -214,12 +230,23 @@ def check_health(bus):
             false_valid += want == 0 and got[j] == 1
             false_invalid += want == 1 and got[j] == 0
             invalid_seen += want == 0
+            if want != got[j]:
+                wrong.append("%s at the %s s cycle: reported %s, last frame %.1f ms before (limit %.0f ms)"
+                             % (names[j], seconds(instant), "valid" if got[j] else "invalid", age_ms, limit_ms[j]))
     # Reporting a silent sensor valid would be unsafe: never. Reporting a
     # fresh one invalid happens when its frame reached the ring after the
     # cycle (a late receive thread; velest run counts those): at most 1%.
+    ok = judged > 0 and invalid_seen > 0 and false_valid == 0 and false_invalid <= 0.01 * judged
     print("compare: health: %d sensor states judged in the diagnostics (%d silent): %d reported valid while silent,"
-          " %d reported invalid while fresh (limits 0 and 1%%)" % (judged, invalid_seen, false_valid, false_invalid))
-    return judged > 0 and invalid_seen > 0 and false_valid == 0 and false_invalid <= 0.01 * judged
+          " %d reported invalid while fresh (limits 0 and 1%%)%s"
+          % (judged, invalid_seen, false_valid, false_invalid, "" if ok else ": FAIL"))
+    for w in wrong[:10]:
+        print("compare: health: " + w)
+    if len(wrong) > 10:
+        print("compare: health: ... and %d more" % (len(wrong) - 10))
+    if invalid_seen == 0:
+        print("compare: health: FAIL: no silent sensor in the capture to judge")
+    return ok
 
 
 def check_outage(bus):
@@ -244,40 +271,59 @@ def compare(bus, drive, replay_arrivals, replay_log, mode=""):
     run_k = by_grid(t_run, run)
     arr_k = by_grid(t_arr, arr)
     log_k = by_grid(t_log + offset + int(PERIOD * 5e5), log)  # + half a period: rounding of the offset
-    common = sorted(set(run_k) & set(arr_k) & (set(arr_k) if mode == "outage" else set(log_k)))
+    common = sorted(set(run_k) & set(arr_k))
+    with_log = [k for k in common if k in log_k]
+    # canplayer on a loaded machine plays slower than the log's time: then one
+    # offset cannot put the whole log on the bus's time, and fewer instants compare.
+    sensors = [r[0] for r in sensor_records(bus)]
+    drive_t = [r[0] for r in records(drive)]
+    pace = (drive_t[-1] - drive_t[0]) / max(1, sensors[-1] - sensors[0])
     print("compare: velest run sent %d estimates; replay of the arrivals %d, of the log %d; %d grid instants in common"
-          % (len(run_k), len(arr_k), len(log_k), len(common)))
+          " with the arrivals, %d with the log too (canplayer played the log at %.0f%% of its pace)"
+          % (len(run_k), len(arr_k), len(log_k), len(common), len(with_log), 100 * pace))
+    failed = []
     # A starved VM skips periods (velest run counts them); what it did send must match.
     if len(common) < 0.75 * len(arr_k):
-        sys.exit("compare: FAIL: velest run sent estimates on fewer than 75% of the grid instants")
+        failed.append("velest run sent estimates at %d of the %d grid instants the replay of its arrivals has"
+                      " (75%% needed; see its timing report for the periods it skipped)" % (len(common), len(arr_k)))
+    if not common:
+        sys.exit("compare: FAIL: " + "; ".join(failed))
     a = np.array([run_k[k] for k in common])
     b = np.array([arr_k[k] for k in common])
-    c = np.array([log_k.get(k, (np.nan, np.nan)) for k in common])
-    ok = True
+    a_log = np.array([run_k[k] for k in with_log]).reshape(-1, 2)
+    b_log = np.array([arr_k[k] for k in with_log]).reshape(-1, 2)
+    c_log = np.array([log_k[k] for k in with_log]).reshape(-1, 2)
     limit_same = 0.05  # measured: 1 LSB worst, 99.9% identical (UML, loaded host)
     for i, name in enumerate(("vx", "vy")):
         lsb = sigs[name + "_mps"][3]
         same = float(np.sqrt(np.mean((a[:, i] - b[:, i]) ** 2)))
         worst = float(np.max(np.abs(a[:, i] - b[:, i])))
         identical = float(np.mean(np.abs(a[:, i] - b[:, i]) < lsb / 2))
-        timing = float(np.sqrt(np.mean((b[:, i] - c[:, i]) ** 2)))
-        run_vs_log = float(np.sqrt(np.mean((a[:, i] - c[:, i]) ** 2)))
         print("compare: %s: run vs replay of the arrivals: RMS %.4f m/s, worst %.4f (%d LSB), %.1f%% identical;"
               " limit RMS %.2f" % (name, same, worst, round(worst / lsb), 100 * identical, limit_same))
+        if mode != "outage" and not same < limit_same:
+            failed.append("%s: run vs replay of the arrivals RMS %.4f m/s, limit %.2f" % (name, same, limit_same))
+        if len(with_log) == 0:
+            print("compare: %s: no instant of the log's replay on the bus's grid: not compared" % name)
+            continue
+        timing = float(np.sqrt(np.mean((b_log[:, i] - c_log[:, i]) ** 2)))
+        run_vs_log = float(np.sqrt(np.mean((a_log[:, i] - c_log[:, i]) ** 2)))
         print("compare: %s: run vs replay of the log: RMS %.4f m/s; effect of timing (arrivals vs log stamps)"
               " %.4f; limit %.4f" % (name, run_vs_log, timing, timing + limit_same))
-        if mode != "outage":
-            ok &= same < limit_same and run_vs_log < timing + limit_same
+        if mode != "outage" and not run_vs_log < timing + limit_same:
+            failed.append("%s: run vs replay of the log RMS %.4f m/s, limit %.4f (the effect of timing + %.2f)"
+                          % (name, run_vs_log, timing + limit_same, limit_same))
     if mode == "outage":
         # A starved VM also skips periods around the outage (velest run counts
         # them), so the estimates are compared above for the record only; what
         # is checked is that velest kept running and that its diagnostics said
         # which sensors were silent, when, and that they recovered.
-        ok &= check_outage(bus)
-    else:
-        ok &= check_health(bus)
-    if not ok:
-        sys.exit("compare: FAIL")
+        if not check_outage(bus):
+            failed.append("the outage or velest's diagnostics of it (above)")
+    elif not check_health(bus):
+        failed.append("velest's diagnostics of the sensors' health (above)")
+    if failed:
+        sys.exit("compare: FAIL: " + "; ".join(failed))
     print("compare: ok")
 
 

@@ -46,6 +46,15 @@ n=$(rows gap.csv)
 grep -q "1 gap and 0 jumps back" gap.err || fail "one-hour gap: not reported: $(cat gap.err)"
 grep -q "first at line [0-9]*, stamped +3599.99[0-9]* s from the cycle before it" gap.err || fail "one-hour gap: the gap's size is not reported: $(cat gap.err)"
 
+# 2b. --t0 well before the first frame (a capture's grid): not a gap, the grid starts there
+rc=0
+"$velest" replay "$log" --output mkf --weights "" --t0 "$(awk -F'[() ]' 'NR==1{printf "%.6f", $2 - 20}' "$log")" \
+  --out early.csv 2> early.err || rc=$?
+[ "$rc" -eq 0 ] || fail "--t0 20 s early: exit $rc; $(tail -n 3 early.err)"
+grep -q "gap" early.err && fail "--t0 20 s early: taken for a gap: $(cat early.err)"
+n=$(rows early.csv)
+[ "$n" -ge $((base_rows + 3999)) ] || fail "--t0 20 s early: $n rows, expected the 4,000 cycles before the first frame too"
+
 # 3. the drive backwards
 tac "$log" > reversed.log
 rc=0

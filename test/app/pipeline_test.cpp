@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "grid_csv.hpp"
+#include "test_paths.hpp"
 #include "velest/app/startup.hpp"
 #include "velest/drivers/candump.hpp"
 #include "velest/platform/alloc_counter.hpp"
@@ -25,10 +26,7 @@ namespace drv = velest::drivers;
 namespace est = velest::estimation;
 using est::TimeNs;
 
-std::string src(const std::string& rel) {
-  const char* s = std::getenv("VELEST_SOURCE_DIR");
-  return std::string{s != nullptr ? s : "."} + "/" + rel;
-}
+std::string src(const std::string& rel) { return velest::test::source_path(rel); }
 
 struct Drive {
   std::vector<drv::CandumpRecord> frames;

@@ -101,6 +101,21 @@ TEST(RingFeed, AStampBeyondMaxGapAheadIsDropped) {
   EXPECT_EQ(f.pipe->estimator().counters().resets, 0U);
 }
 
+// velest run (max_gap set): a loop that woke 70 ms late still puts a message
+// stamped 30 ms after the instant into the cycle of its own instant, as
+// velest replay of the capture does (it went in early before: future-stamped).
+TEST(RingFeed, WithMaxGapAMessageWaitsForItsCycleHoweverLateTheLoop) {
+  Fixture f;
+  app::RingFeed feed{f.ring, 2'000 * kMs};
+  f.rx(4 * kMs);
+  f.rx(5 * kMs + app::RingFeed::kMaxHoldNs + 10 * kMs);
+  EXPECT_EQ(feed.feed_until(5 * kMs, *f.pipe), 1U);
+  EXPECT_EQ(feed.held_back(), 1U);
+  EXPECT_EQ(feed.feed_until(30 * kMs, *f.pipe), 0U);
+  EXPECT_EQ(feed.feed_until(35 * kMs, *f.pipe), 1U);
+  EXPECT_EQ(f.pipe->estimator().zoh().stats().future_stamped, 0U);
+}
+
 TEST(RingFeed, AFullRingIsDrainedInOneCycle) {
   Fixture f;
   for (int i = 0; i < 64; ++i) {

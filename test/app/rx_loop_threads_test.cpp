@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "test_paths.hpp"
 #include "velest/app/ring_feed.hpp"
 #include "velest/app/startup.hpp"
 #include "velest/drivers/candump.hpp"
@@ -27,10 +28,7 @@ namespace drv = velest::drivers;
 namespace est = velest::estimation;
 using est::TimeNs;
 
-std::string sample_log() {
-  const char* s = std::getenv("VELEST_SOURCE_DIR");
-  return std::string{s != nullptr ? s : "."} + "/test/data/sim/sample.log";
-}
+std::string sample_log() { return velest::test::source_path("test/data/sim/sample.log"); }
 
 app::AppConfig config() {
   std::vector<std::string> e;

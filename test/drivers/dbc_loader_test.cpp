@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "test_paths.hpp"
 #include "velest/drivers/codec.hpp"
 #include "velest/drivers/dbc_loader.hpp"
 
@@ -14,10 +15,7 @@ using namespace velest::drivers;
 
 namespace {
 
-std::string source_dir() {
-  const char* d = std::getenv("VELEST_SOURCE_DIR");
-  return d != nullptr ? d : ".";
-}
+std::string source_dir() { return velest::test::source_path("."); }
 
 void expect_same_signal(const SignalLayout& a, const SignalLayout& b, const std::string& what) {
   EXPECT_EQ(a.present, b.present) << what;

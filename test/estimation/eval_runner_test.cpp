@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "synthetic_drive.hpp"
+#include "test_paths.hpp"
 #include "velest/drivers/candump.hpp"
 #include "velest/drivers/codec.hpp"
 
@@ -29,9 +30,7 @@ constexpr double kT0 = 1'767'225'600.0;  // 2026-01-01 00:00:00 UTC
 constexpr double kGear = 14.0;
 
 std::string out_dir() {
-  const char* b = std::getenv("VELEST_BINARY_DIR");
-  std::filesystem::path p = b != nullptr ? b : ".";
-  p /= "test-eval";
+  std::filesystem::path p = velest::test::binary_path("test-eval");
   std::filesystem::create_directories(p);
   return p.string();
 }
@@ -134,9 +133,7 @@ std::vector<std::vector<double>> read_csv(const std::string& path, std::string* 
 TEST(EvalRunner, ReadsTheCarConfiguration) {
   velest::eval::RunOptions opt;
   opt.mkf.mode = velest::estimation::MkfMode::kReference;
-  const char* src = std::getenv("VELEST_SOURCE_DIR");
-  ASSERT_NE(src, nullptr);
-  EXPECT_EQ(velest::eval::read_config(std::string(src) + "/app/config/fs-car.toml", opt), "");
+  EXPECT_EQ(velest::eval::read_config(velest::test::source_path("app/config/fs-car.toml"), opt), "");
   EXPECT_DOUBLE_EQ(opt.car.gear_ratio, 14.0);
   EXPECT_DOUBLE_EQ(opt.car.geometry.wheel_m[3].y, -0.6);
   EXPECT_DOUBLE_EQ(opt.car.geometry.imu_m[1].x, -0.35);

@@ -9,20 +9,15 @@
 #include <string>
 
 #include "importer.hpp"
+#include "test_paths.hpp"
 #include "velest/app/car.hpp"
 #include "velest/app/config_reader.hpp"
 
 namespace velest::import::testing {
 
-inline std::string src(const std::string& rel) {
-  const char* s = std::getenv("VELEST_SOURCE_DIR");
-  return std::string{s != nullptr ? s : "."} + "/" + rel;
-}
+inline std::string src(const std::string& rel) { return velest::test::source_path(rel); }
 
-inline std::string bin(const std::string& rel) {
-  const char* s = std::getenv("VELEST_BINARY_DIR");
-  return std::string{s != nullptr ? s : "."} + "/" + rel;
-}
+inline std::string bin(const std::string& rel) { return velest::test::binary_path(rel); }
 
 /// A fresh folder under the temp dir, removed at the end of the test.
 class Scratch {

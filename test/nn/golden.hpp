@@ -5,15 +5,13 @@
 #include <cstdlib>
 #include <string>
 
+#include "test_paths.hpp"
 #include "velest/nn/feature_file.hpp"
 #include "velest/nn/weights.hpp"
 
 namespace velest::nn::test {
 
-inline std::string data_path(const std::string& file) {
-  const char* src = std::getenv("VELEST_SOURCE_DIR");
-  return std::string{src != nullptr ? src : "."} + "/test/data/nn/" + file;
-}
+inline std::string data_path(const std::string& file) { return velest::test::source_path("test/data/nn/" + file); }
 
 struct Golden {
   ModelSpec spec;

@@ -7,7 +7,6 @@ velest_add_test(test_sim_sensors LABELS unit SOURCES sensors_test.cpp LIBS veles
 velest_add_test(test_sim_truth LABELS unit SOURCES truth_test.cpp LIBS velest_sim)
 if(TARGET tomlplusplus::tomlplusplus)
   velest_add_test(test_sim_car_config LABELS unit SOURCES car_config_test.cpp LIBS velest_sim tomlplusplus::tomlplusplus)
-  target_compile_definitions(test_sim_car_config PRIVATE VELEST_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 velest_add_test(test_sim_can_log LABELS integration SOURCES can_log_test.cpp LIBS velest_sim velest_drivers)
 # Generates the whole standard dataset twice (determinism, Table I composition).

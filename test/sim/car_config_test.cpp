@@ -5,16 +5,13 @@
 #include <cstdlib>
 #include <string>
 
+#include "test_paths.hpp"
 #include "velest/sim/car.hpp"
 
 namespace velest::sim {
 namespace {
 
-toml::table load() {
-  const char* src = std::getenv("VELEST_SOURCE_DIR");
-  const std::string dir = src != nullptr ? src : VELEST_TEST_SOURCE_DIR;
-  return toml::parse_file(dir + "/app/config/fs-car.toml");
-}
+toml::table load() { return toml::parse_file(velest::test::source_path("app/config/fs-car.toml")); }
 
 double at(const toml::table& t, const char* key, std::size_t i) {
   const auto* arr = t["vehicle"][key].as_array();

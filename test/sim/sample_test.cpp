@@ -11,15 +11,13 @@
 #include <string>
 #include <vector>
 
+#include "test_paths.hpp"
 #include "velest/sim/drive.hpp"
 
 namespace velest::sim {
 namespace {
 
-std::string data_dir() {
-  const char* src = std::getenv("VELEST_SOURCE_DIR");
-  return std::string(src != nullptr ? src : ".") + "/test/data/sim";
-}
+std::string data_dir() { return velest::test::source_path("test/data/sim"); }
 
 /// The spec of `velest-sim drive --out test/data/sim/sample --track autocross --track-seed 3
 /// --length 350 --duration 25 --aggression 1.1 --seed 42 --fault freeze:imu2@18`.

@@ -21,6 +21,7 @@
 #include <sstream>
 #include <string>
 
+#include "test_paths.hpp"
 #include "velest/app/app_config.hpp"
 #include "velest/app/estimator.hpp"
 #include "velest/drivers/candump.hpp"
@@ -35,15 +36,9 @@ namespace nn = velest::nn;
 using nn::Signal;
 using velest::estimation::TimeNs;
 
-std::string src(const std::string& rel) {
-  const char* s = std::getenv("VELEST_SOURCE_DIR");
-  return std::string{s != nullptr ? s : "."} + "/" + rel;
-}
+std::string src(const std::string& rel) { return velest::test::source_path(rel); }
 
-std::string bin(const std::string& rel) {
-  const char* s = std::getenv("VELEST_BINARY_DIR");
-  return std::string{s != nullptr ? s : "."} + "/" + rel;
-}
+std::string bin(const std::string& rel) { return velest::test::binary_path(rel); }
 
 class FeaturesMatchApp : public ::testing::Test {
  protected:

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// velest's own CAN frames: the estimate (three frames every cycle) and the
-/// diagnostics (three frames every `diagnostics_every` cycles), encoded with
+/// diagnostics (three frames at every `diagnostics_every`-th grid instant), encoded with
 /// the drivers' codecs from drivers/velest.dbc, alive counters included.
 
 #include <array>
@@ -36,7 +36,8 @@ class OutputEncoder {
   explicit OutputEncoder(const drivers::CanLayout& layout = drivers::default_layout()) noexcept : enc_{layout} {}
 
   VELEST_RT void estimate(const Estimate& e, std::array<drivers::CanFrame, kEstimateFrames>& out) noexcept;
-  VELEST_RT void diagnostics(const Estimator& est, const DiagnosticsInput& in,
+  /// `sequence`: the diagnostics instant's index (grid index / diagnostics_every), the frames' alive counter.
+  VELEST_RT void diagnostics(const Estimator& est, const DiagnosticsInput& in, std::uint64_t sequence,
                              std::array<drivers::CanFrame, kDiagnosticsFrames>& out) noexcept;
 
  private:

@@ -6,10 +6,13 @@
 /// between the deadline and the loop's wake-up) waits for the next cycle, so
 /// that the zero-order hold sees exactly what `velest replay` and the feature
 /// extraction for training see: samples stamped at or before each instant.
-/// One stamped more than kMaxHoldNs ahead is not held back (a clock step, not
-/// a late wake-up): it goes in now, and the zero-order hold counts it as
-/// future-stamped; one stamped more than `max_gap_ns` ahead (from before a
-/// step of the stamps' clock, or garbage) is dropped and counted.
+/// With `max_gap_ns` set (velest run), a message waits for its cycle however
+/// late the loop woke (a loop 70 ms late on a loaded machine still puts each
+/// message in the cycle `velest replay` puts it in); one stamped more than
+/// max_gap_ns ahead (from before a step of the stamps' clock, which the loop
+/// detects itself, or garbage) is dropped and counted. Without it, one stamped
+/// more than kMaxHoldNs ahead is not held back: it goes in now, and the
+/// zero-order hold counts it as future-stamped.
 /// A message stamped more than `max_gap_ns` after the one before it (the bus
 /// was silent that long) resets the pipeline before it goes in, as
 /// `velest replay` does at a gap in a log (log_time.hpp).
@@ -79,12 +82,12 @@ class RingFeed {
   // False: `s` is for a later cycle.
   VELEST_RT bool take(const drivers::RxSample& s, estimation::TimeNs t_ns, estimation::TimeNs previous_t_ns,
                       Pipeline& pipe, std::size_t& n) noexcept {
-    if (s.timestamp_ns > t_ns && s.timestamp_ns <= t_ns + kMaxHoldNs) {
-      return false;
-    }
     if (max_gap_ > 0 && s.timestamp_ns - t_ns > max_gap_) {
       ++dropped_far_ahead_;
       return true;
+    }
+    if (s.timestamp_ns > t_ns && (max_gap_ > 0 || s.timestamp_ns <= t_ns + kMaxHoldNs)) {
+      return false;
     }
     if (max_gap_ > 0 && have_last_ && s.timestamp_ns - last_stamp_ > max_gap_) {
       ++gaps_;

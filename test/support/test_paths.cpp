@@ -1,0 +1,17 @@
+#include "test_paths.hpp"
+
+#include <cstdlib>
+
+namespace velest::test {
+
+std::string source_path(const std::string& rel) {
+  const char* s = std::getenv("VELEST_SOURCE_DIR");
+  return std::string{s != nullptr ? s : VELEST_TEST_SOURCE_DIR} + "/" + rel;
+}
+
+std::string binary_path(const std::string& rel) {
+  const char* s = std::getenv("VELEST_BINARY_DIR");
+  return std::string{s != nullptr ? s : VELEST_TEST_BINARY_DIR} + "/" + rel;
+}
+
+}  // namespace velest::test
