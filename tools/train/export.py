@@ -72,7 +72,7 @@ def main(argv=None) -> int:
     ap.add_argument("out")
     a = ap.parse_args(argv)
     import torch
-    from train import model_from_checkpoint
+    from model import model_from_checkpoint
     ck = torch.load(a.checkpoint, map_location="cpu")
     model = model_from_checkpoint(ck)
     export(model, ck["config"]["features"], ck["config"]["outputs"], ck["sample_rate_hz"], a.out)

@@ -207,3 +207,17 @@ class GruNet(nn.Module):
             out.append(tuple(getattr(layer, n).detach().cpu().float().numpy()
                              for n in ("weight_ih_l0", "weight_hh_l0", "bias_ih_l0", "bias_hh_l0")))
         return out
+
+
+def make_model(n_in, n_out, hidden, activation, slope, dropout, variance=False) -> GruNet:
+    return GruNet(n_in, hidden, n_out, activation=activation, slope=slope, dropout=dropout, variance=variance)
+
+
+def model_from_checkpoint(ck) -> GruNet:
+    """The network of a training checkpoint (train.py's best epoch), in eval mode."""
+    c = ck["config"]
+    m = make_model(len(c["features"]), len(c["outputs"]), c["hidden"], c["activation"], c["slope"], c["dropout"],
+                   c.get("variance", False))
+    m.load_state_dict(ck["model"])
+    m.eval()
+    return m

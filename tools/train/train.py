@@ -59,7 +59,7 @@ import torch
 
 import velest_formats as vf
 from export import export
-from model import GruNet
+from model import make_model, model_from_checkpoint
 
 ARCHS = {"rnn1": [64], "rnn2": [32, 32]}
 
@@ -265,19 +265,6 @@ def gaussian_nll_after_warmup(mean, log_var, target, warmup, beta=0.0):
     if beta > 0:
         nll = nll * torch.exp(beta * s.detach())
     return nll.mean()
-
-
-def make_model(n_in, n_out, hidden, activation, slope, dropout, variance=False) -> GruNet:
-    return GruNet(n_in, hidden, n_out, activation=activation, slope=slope, dropout=dropout, variance=variance)
-
-
-def model_from_checkpoint(ck) -> GruNet:
-    c = ck["config"]
-    m = make_model(len(c["features"]), len(c["outputs"]), c["hidden"], c["activation"], c["slope"], c["dropout"],
-                   c.get("variance", False))
-    m.load_state_dict(ck["model"])
-    m.eval()
-    return m
 
 
 class Progress:
