@@ -11,6 +11,13 @@ if(TARGET velest_import)
     add_dependencies(test_import_roundtrip velest-features)
   endif()
 endif()
+# `velest-import --help` (or -h after a command): the usage on stdout, exit 0.
+if(NOT CMAKE_CROSSCOMPILING AND TARGET velest-import)
+  add_test(NAME test_import_help
+    COMMAND sh -c "\"$0\" --help | grep -q '^usage: velest-import csv' && \"$0\" csv -h | grep -q 'velest-import export'"
+            $<TARGET_FILE:velest-import>)
+  set_tests_properties(test_import_help PROPERTIES LABELS unit TIMEOUT 30)
+endif()
 # The worked example (tools/import/README.md) with a 3-epoch budget: import, splits, training, replay, table.
 # Release host builds only (its C++ tools are covered under the sanitizers by the tests above).
 if(NOT CMAKE_CROSSCOMPILING AND NOT VELEST_SANITIZE AND EXISTS /usr/bin/python3)

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <numbers>
 #include <sstream>
+#include <tuple>
 
 #include "import_test_util.hpp"
 #include "velest/app/frontend.hpp"
@@ -210,7 +211,45 @@ TEST(ImportCsvErrors, ValueOutsideTheDbcRangeIsNotClamped) {
   OneFile f;
   EXPECT_THAT(f.import("t,ax,ay,d\n0,7,0,0\n"),
               HasSubstr(f.file() + ":2: column \"ax\" (imu1_ax) = 68.6465 in velest units"));
-  EXPECT_THAT(f.import("t,ax,ay,d\n0,7,0,0\n"), HasSubstr("outside the range of IMU1"));
+  EXPECT_THAT(f.import("t,ax,ay,d\n0,7,0,0\n"), HasSubstr("outside the range of IMU1.ax_mps2 in drivers/velest.dbc"));
+}
+
+// A car with one IMU at the CG: its columns feed IMU1 and IMU2 both, and the
+// import decodes back to the same readings on both.
+TEST(ImportCsv, OneColumnFeedsTwoSignals) {
+  Scratch dir{"one_column_two_signals"};
+  const auto car = vi::testing::reference_car();
+  const auto m = vi::parse_mapping(
+      "[csv]\ntime_column = \"t\"\n[signals]\n"
+      "imu1_ax = { column = \"ax\", unit = \"g\" }\nimu1_ay = { column = \"ay\", unit = \"g\" }\n"
+      "imu1_yaw_rate = { column = \"r\", unit = \"deg/s\" }\n"
+      "imu2_ax = { column = \"ax\", unit = \"g\" }\nimu2_ay = { column = \"ay\", unit = \"g\" }\n"
+      "imu2_yaw_rate = { column = \"r\", unit = \"deg/s\" }\n",
+      "m.toml");
+  std::string csv = "t,ax,ay,r\n";
+  for (int k = 0; k < 10; ++k) {
+    csv += std::to_string(0.01 * k) + ",0.5,-0.25,12\n";
+  }
+  const vi::ImportedDrive d = vi::import_csv(m, car, {dir.write("log.csv", csv)}, 200.0);
+  EXPECT_EQ(d.frames.size(), 20U);  // IMU1 and IMU2 each row
+  velest::drivers::Decoder dec;
+  velest::app::SensorFrontend fe{car};
+  velest::estimation::ZeroOrderHold zoh;
+  for (const auto& fr : d.frames) {
+    const auto r = dec.decode(fr.frame);
+    ASSERT_TRUE(r.ok()) << velest::drivers::to_string(r.status);
+    (void)fe.push(r.message, fr.t_ns, zoh);
+  }
+  velest::nn::SignalFrame s{};
+  velest::app::fill_signals(zoh.tick(d.end_ns), s);
+  using velest::nn::index;
+  using velest::nn::Signal;
+  for (const auto& [ax, ay, r] : {std::tuple{Signal::imu1_ax, Signal::imu1_ay, Signal::imu1_yaw_rate},
+                                  std::tuple{Signal::imu2_ax, Signal::imu2_ay, Signal::imu2_yaw_rate}}) {
+    EXPECT_NEAR(s[index(ax)], 0.5 * 9.80665, 0.005);
+    EXPECT_NEAR(s[index(ay)], -0.25 * 9.80665, 0.005);
+    EXPECT_NEAR(s[index(r)], 12.0 * std::numbers::pi / 180.0, 0.001);
+  }
 }
 
 TEST(ImportCsvErrors, NoSampleModeStillRefusesHalfASampleAndSensorGaps) {

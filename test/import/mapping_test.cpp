@@ -64,6 +64,20 @@ TEST(ImportMapping, ReferenceUnitsAreChecked) {
               HasSubstr("team.toml:6:"));
 }
 
+// One column may feed several signals (one IMU at the CG as IMU1 and IMU2; a
+// yaw rate as an input and as the reference), each with its own unit and scale.
+TEST(ImportMapping, OneColumnMayFeedSeveralSignals) {
+  const auto m = parse_mapping(std::string{kHead} +
+                                   "imu1_yaw_rate = { column = \"R\", unit = \"deg/s\" }\n"
+                                   "imu2_yaw_rate = { column = \"R\", unit = \"deg/s\", scale = -1 }\n"
+                                   "[reference]\nyaw_rate = { column = \"R\", unit = \"deg/s\" }\n",
+                               "team.toml");
+  ASSERT_EQ(m.columns.size(), 3U);
+  for (const auto& c : m.columns) {
+    EXPECT_EQ(c.column, "R");
+  }
+}
+
 TEST(ImportMapping, BadMappingsNameTheirLine) {
   EXPECT_THAT(mapping_error(std::string{kHead} + "imu3_ax = { column = \"A\", unit = \"g\" }\n"),
               HasSubstr("team.toml:5: [signals].imu3_ax: velest has no signal of that name"));
@@ -76,9 +90,6 @@ TEST(ImportMapping, BadMappingsNameTheirLine) {
   EXPECT_THAT(
       mapping_error(std::string{kHead} + "steering_angle = { column = \"S\", unit = \"deg\", at = \"motor\" }\n"),
       HasSubstr("only for wheel speeds and torques"));
-  EXPECT_THAT(mapping_error(std::string{kHead} + "imu1_ax = { column = \"A\", unit = \"g\" }\n"
-                                                 "imu1_ay = { column = \"A\", unit = \"g\" }\n"),
-              HasSubstr("team.toml:6: column \"A\" is mapped twice (also line 5)"));
   EXPECT_THAT(mapping_error(
                   "[csv]\ntime_column = \"t\"\nrate_hz = 100\n[signals]\nimu1_ax = { column = \"A\", unit = \"g\" }\n"),
               HasSubstr("exactly one of time_column"));

@@ -164,9 +164,18 @@ void export_csv(const Mapping& m, const app::CarConfig& car, const ExportOptions
     sep();
     std::fprintf(out, "%s", m.time_column.c_str());
   }
-  for (const ColumnMap& c : m.columns) {
-    sep();
-    std::fprintf(out, "%s", c.column.c_str());
+  // A column that feeds several signals is written once, from the first of them.
+  std::vector<bool> written(m.columns.size(), true);
+  for (std::size_t i = 0; i < m.columns.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      written[i] = written[i] && m.columns[j].column != m.columns[i].column;
+    }
+  }
+  for (std::size_t i = 0; i < m.columns.size(); ++i) {
+    if (written[i]) {
+      sep();
+      std::fprintf(out, "%s", m.columns[i].column.c_str());
+    }
   }
   std::fputc('\n', out);
 
@@ -204,6 +213,9 @@ void export_csv(const Mapping& m, const app::CarConfig& car, const ExportOptions
     }
     for (std::size_t i = 0; i < m.columns.size(); ++i) {
       const ColumnMap& c = m.columns[i];
+      if (!written[i]) {
+        continue;
+      }
       sep();
       double si = kNaN;
       if (c.target == Target::kReference) {

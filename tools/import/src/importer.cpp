@@ -207,10 +207,11 @@ std::optional<RangeProblem> dbc_range_problem(const drivers::Message& msg,
     const double lo = sl.physical(sl.raw_min) - 0.5 * std::fabs(sl.factor);
     const double hi = sl.physical(sl.raw_max) + 0.5 * std::fabs(sl.factor);
     if (!(bus[k] >= lo && bus[k] <= hi)) {
-      std::array<char, 160> b{};
-      std::snprintf(b.data(), b.size(),
-                    "%g (bus units) is outside the range of %s signal %zu in drivers/velest.dbc [%g, %g]", bus[k],
-                    std::string{drivers::name_view(ml.name)}.c_str(), k, sl.physical(sl.raw_min),
+      std::array<char, 200> b{};
+      const std::string signal{drivers::signal_names(kind)[k]};
+      std::snprintf(b.data(), b.size(), "%g (bus units) is outside the range of %s.%s in drivers/velest.dbc [%g, %g]",
+                    bus[k], std::string{drivers::name_view(ml.name)}.c_str(),
+                    signal.empty() ? ("signal " + std::to_string(k)).c_str() : signal.c_str(), sl.physical(sl.raw_min),
                     sl.physical(sl.raw_max));
       return RangeProblem{k, b.data()};
     }
@@ -419,12 +420,8 @@ Mapping parse_mapping(std::string_view text, const std::string& origin) {
                 cat({"[", table, "].", key, ": a speed (", c.unit.name,
                      ") cannot be at the motor; give the motor speed as an angular rate (rpm)"}));
       }
-      for (const ColumnMap& other : m.columns) {
-        if (other.column == c.column) {
-          fail_at(origin, c.line,
-                  "column \"" + c.column + "\" is mapped twice (also line " + std::to_string(other.line) + ")");
-        }
-      }
+      // One column may feed several signals (an IMU at the CG as IMU1 and IMU2, a
+      // yaw rate as a signal and the reference), each with its own unit and scale.
       m.columns.push_back(std::move(c));
     }
   }

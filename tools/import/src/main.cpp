@@ -26,18 +26,22 @@
 
 namespace {
 
+constexpr const char* kUsage =
+    "usage: velest-import csv --mapping <team.toml> --out <dir/name> [--car <car.toml>] [--rate-hz <Hz>]\n"
+    "                         [--split <train|validation|test>] <drive.csv> [<more.csv> ...]\n"
+    "       velest-import candump --config <team-car.toml> --out <dir/name> [--rate-hz <Hz>] [--split <s>]\n"
+    "                         [--reference-mapping <ref.toml> --reference <ref.csv> ...] <drive.log>\n"
+    "       velest-import export --mapping <team.toml> --log <drive.log> [--truth <drive.truth.csv>]\n"
+    "                         --out <drive.csv> [--car <car.toml>] [--rate-hz <Hz> | --per-frame]\n"
+    "       velest-import --help\n"
+    "tools/import/README.md documents the mapping file, the commands and a worked example.\n";
+
 [[noreturn]] void usage(const std::string& why) {
-  std::fprintf(stderr,
-               "velest-import: %s\n"
-               "usage: velest-import csv --mapping <team.toml> --out <dir/name> [--car <car.toml>] [--rate-hz <Hz>]\n"
-               "                         [--split <train|validation|test>] <drive.csv> [<more.csv> ...]\n"
-               "       velest-import candump --config <team-car.toml> --out <dir/name> [--rate-hz <Hz>] [--split <s>]\n"
-               "                         [--reference-mapping <ref.toml> --reference <ref.csv> ...] <drive.log>\n"
-               "       velest-import export --mapping <team.toml> --log <drive.log> [--truth <drive.truth.csv>]\n"
-               "                         --out <drive.csv> [--car <car.toml>] [--rate-hz <Hz> | --per-frame]\n",
-               why.c_str());
+  std::fprintf(stderr, "velest-import: %s\n%s", why.c_str(), kUsage);
   std::exit(2);
 }
+
+bool is_help(const std::string& a) { return a == "--help" || a == "-h" || a == "help"; }
 
 velest::app::CarConfig load_car(const std::string& path) {
   auto reader = velest::app::ConfigReader::from_file(path);
@@ -54,11 +58,17 @@ velest::app::CarConfig load_car(const std::string& path) {
 
 int run(int argc, char** argv) {
   if (argc < 2) {
-    usage("a command is required (csv or export)");
+    usage("a command is required (csv, candump or export)");
   }
   const std::string cmd = argv[1];
+  for (int i = 1; i < argc; ++i) {
+    if (is_help(argv[i])) {
+      std::fputs(kUsage, stdout);
+      return 0;
+    }
+  }
   if (cmd != "csv" && cmd != "export" && cmd != "candump") {
-    usage("unknown command " + cmd);
+    usage("unknown command " + cmd + " (csv, candump or export)");
   }
   std::string mapping, out, car_path = velest::app::default_car_file(), split, log, truth;
   double rate_hz = cmd == "export" ? 100.0 : 200.0;
