@@ -15,6 +15,12 @@
 #      loss, batch 32, Adam from 1e-3 with a cosine decay over the epochs, validation on whole drives as
 #      the app runs them, and a tanh candidate (leaky-ReLU was worse on validation with this recipe);
 #      validation = the standard dataset's 4 validation drives;
+#   4b. each model's variance head (a Gaussian output head, weights format version 2): the GRU layers and
+#      the mean head stay as trained in step 4, bit for bit (--freeze-mean), and a log-variance dense layer
+#      over the same hidden state trains with the Gaussian negative log-likelihood (3 epochs), then its
+#      variance is calibrated on the validation drives against ground truth (tools/train/calibrate.py,
+#      one factor per output); with REPRODUCE_FROM_COMMITTED=1 steps 4 starts from the committed
+#      nn/models/rnn1.vnn and rnn2.vnn instead of training them (how the committed heads were made);
 #   5. the standard dataset's test drives replayed through `velest replay` with each model, float and
 #      fixed point;
 #   6. Table III against ground truth and the reference target, and the paper's figures.
@@ -22,7 +28,9 @@
 # nn/models/rnn1.vnn and rnn2.vnn came from
 #   tools/reproduce.sh build/release build/reproduce
 # (16 epochs; best validation of both at epoch 16). Training took 34 min (RNN-1) and 53 min (RNN-2),
-# side by side on the shared 2-core machine; the whole script 58 min wall.
+# side by side on the shared 2-core machine; the whole script 58 min wall. Their variance heads came from
+#   REPRODUCE_FROM_COMMITTED=1 tools/reproduce.sh build/release build/reproduce
+# on the models of commit e95ab5e (3 epochs each, 3.4 min for RNN-1, 2.2 min for RNN-2, one core).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build/release}
@@ -58,18 +66,34 @@ for seed in $extra_seeds; do
 done
 recipe=(--activation tanh --batch 32 --lr 1e-3 --lr-schedule cosine --lr-min 1e-5 --loss output_rmse
         --clip 1 --dropout 0.075 --window 500 --stride 100 --warmup 200 --val-mode drives --patience 10 --seed 1)
-echo "reproduce: 4/6 training rnn1 and rnn2 side by side ($epochs epochs at most, early stopping on validation;" \
-  "progress in $out/rnn1.train.log, $out/rnn2.train.log)"
-pids=()
+if [ "${REPRODUCE_FROM_COMMITTED:-0}" = 1 ]; then
+  echo "reproduce: 4/6 skipped: starting from the committed nn/models/rnn1.vnn and rnn2.vnn"
+  for arch in rnn1 rnn2; do mkdir -p "$out/$arch" && cp "nn/models/$arch.vnn" "$out/$arch/mean.vnn"; done
+else
+  echo "reproduce: 4/6 training rnn1 and rnn2 side by side ($epochs epochs at most, early stopping on validation;" \
+    "progress in $out/rnn1.train.log, $out/rnn2.train.log)"
+  pids=()
+  for arch in rnn1 rnn2; do
+    "$py" tools/train/train.py "${data[@]}" --val "$out/features/validation_*.vfeat" \
+      --arch "$arch" "${recipe[@]}" --epochs "$epochs" --out "$out/$arch.mean" --quiet >"$out/$arch.train.log" 2>&1 &
+    pids+=($!)
+  done
+  for i in 0 1; do
+    wait "${pids[$i]}" || { echo "reproduce: training failed, see $out/rnn$((i + 1)).train.log" >&2; exit 1; }
+  done
+  tail -q -n 1 "$out/rnn1.train.log" "$out/rnn2.train.log"
+  for arch in rnn1 rnn2; do mkdir -p "$out/$arch" && cp "$out/$arch.mean/model.vnn" "$out/$arch/mean.vnn"; done
+fi
+echo "reproduce: 4b/6 variance heads (GRU and mean head fixed; Gaussian NLL; calibrated on validation)"
+variance=(--loss nll --freeze-mean --batch 32 --lr 3e-3 --lr-schedule cosine --lr-min 1e-5 --clip 1 --dropout 0
+          --window 500 --stride 100 --warmup 200 --val-mode drives --epochs 3 --patience 3 --seed 1)
 for arch in rnn1 rnn2; do
-  "$py" tools/train/train.py "${data[@]}" --val "$out/features/validation_*.vfeat" \
-    --arch "$arch" "${recipe[@]}" --epochs "$epochs" --out "$out/$arch" --quiet >"$out/$arch.train.log" 2>&1 &
-  pids+=($!)
+  "$py" tools/train/train.py "${data[@]}" --val "$out/features/validation_*.vfeat" --init "$out/$arch/mean.vnn" \
+    "${variance[@]}" --out "$out/$arch.var" --quiet >"$out/$arch.variance.log" 2>&1 ||
+    { echo "reproduce: variance head failed, see $out/$arch.variance.log" >&2; exit 1; }
+  grep '^calibrate:' "$out/$arch.variance.log"
+  cp "$out/$arch.var/model.vnn" "$out/$arch/model.vnn"
 done
-for i in 0 1; do
-  wait "${pids[$i]}" || { echo "reproduce: training failed, see $out/rnn$((i + 1)).train.log" >&2; exit 1; }
-done
-tail -q -n 1 "$out/rnn1.train.log" "$out/rnn2.train.log"
 echo "reproduce: 5/6 velest replay of the test drives"
 extra=()
 for arch in rnn1 rnn2; do

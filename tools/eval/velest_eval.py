@@ -5,9 +5,14 @@ Subcommands (all read the simulator's drives: <name>.log + <name>.truth.csv):
   run      run the MKF in baseline and reference mode over drives (velest-eval-run) -> <out>/<name>.<mode>.csv
   targets  reference MKF + non-causal Gaussian moving average -> <out>/<name>.target.csv (200 Hz, the network's target)
   table    Table III layout (RMSE and % error of vx, vy, yaw rate, ay, ax) against ground truth and against the
-           reference target, Markdown + CSV, plus NEES/NIS consistency of the MKF against ground truth
+           reference target, Markdown + CSV, plus NEES/NIS consistency of the MKF against ground truth, and the
+           calibration of every estimator that gives a standard deviation (baseline and reference MKF: the
+           covariance; a velest replay CSV: its vx_std.. columns, i.e. the network's own for --output gru and
+           the fused filter's for --output fused): the share of errors against ground truth within 1 and 2
+           standard deviations (a Gaussian: 68.3% and 95.4%) -> coverage.csv
   plots    the paper's figures: vy over a lap, vy error along the track, launch, high sideslip, IMU freeze,
-           standstill bias calibration
+           standstill bias calibration; and the reliability diagram of vx and vy (expected against observed
+           coverage of the central intervals, every estimator with a standard deviation)
   baselines  simple non-learned estimators from the drive's own signals (velest-features at 200 Hz):
            <out>/<name>.kinematic.csv (vx = mean wheel speed x rolling radius, vy = kinematic single-track
            vy = vx lr tan(delta) / (lf + lr), yaw rate = IMU1 yaw rate; lf, lr, radii from the car file) and
@@ -238,6 +243,81 @@ def cmd_baselines(args, drives):
 
 
 # ----------------------------------------------------------------------------------------------- metrics
+STD_COLS = {"vx_m_s": "vx_std", "vy_m_s": "vy_std", "yaw_rate_rad_s": "yaw_rate_std", "ax_m_s2": "ax_std",
+            "ay_m_s2": "ay_std"}  # a velest replay CSV's standard deviations
+COVERAGE_STATES = [("vx", "vx_m_s"), ("vy", "vy_m_s"), ("yaw rate", "yaw_rate_rad_s"), ("ax", "ax_m_s2"),
+                   ("ay", "ay_m_s2")]
+GAUSS_1, GAUSS_2 = 0.682689, 0.954500
+
+
+def std_of(tab, col):
+    """An estimator's standard deviation of a state: a replay CSV's <state>_std, else the MKF's sqrt(P_ii);
+    None when it gives none. NaN rows: no standard deviation at that step."""
+    if STD_COLS[col] in tab:
+        return tab[STD_COLS[col]]
+    i = STATE_COLS.index(col)
+    pc = P_COLS[i][i]
+    if pc in tab:
+        return np.sqrt(np.maximum(tab[pc], 0.0))
+    return None
+
+
+def normalised_errors(drives_data, est, col, warmup_s):
+    """|error| / std against ground truth over all drives (steps with a finite, positive std), and the share
+    of evaluated steps that had one; (None, 0) when the estimator gives no std for the state."""
+    z, n_all = [], 0
+    for d in drives_data:
+        if est not in d or "truth" not in d or col not in d["truth"] or col not in d[est]:
+            continue
+        a, b = d["truth"], d[est]
+        sd = std_of(b, col)
+        if sd is None:
+            continue
+        xa, xb = aligned(a, b)
+        keep = a["t_s"][xa] >= warmup_s
+        e = b[col][xb][keep] - a[col][xa][keep]
+        s = sd[xb][keep]
+        ok = np.isfinite(e)
+        n_all += int(ok.sum())
+        ok &= np.isfinite(s) & (s > 0)
+        z.append(np.abs(e[ok]) / s[ok])
+    if not z or n_all == 0:
+        return None, 0.0
+    z = np.concatenate(z)
+    return z, len(z) / n_all
+
+
+def coverage_table(drives_data, estimators, warmup_s):
+    """{estimator: {state: (within 1 std, within 2 std, share of steps with a std)}}"""
+    out = {}
+    for est in estimators:
+        res = {}
+        for label, col in COVERAGE_STATES:
+            z, share = normalised_errors(drives_data, est, col, warmup_s)
+            if z is not None and len(z):
+                res[label] = (float(np.mean(z <= 1.0)), float(np.mean(z <= 2.0)), share)
+        if res:
+            out[est] = res
+    return out
+
+
+def coverage_lines(cov, warmup_s):
+    lines = ["## Calibration of the standard deviations against ground truth", "",
+             "Share of the errors within 1 and 2 of the estimator's own standard deviations (a calibrated "
+             "Gaussian: 68.3%% and 95.4%%); steps: the share of the evaluated steps (first %.1f s excluded) at which "
+             "the estimator gave one. Reliability diagram: plots/reliability.png." % warmup_s, "",
+             "| estimator | " + " | ".join("%s 1 std | %s 2 std" % (l, l) for l, _ in COVERAGE_STATES) +
+             " | steps |", "|---|" + "---|---|" * len(COVERAGE_STATES) + "---|"]
+    for est, res in cov.items():
+        cells = []
+        for label, _ in COVERAGE_STATES:
+            v = res.get(label)
+            cells += ["%.1f%%" % (100 * v[0]), "%.1f%%" % (100 * v[1])] if v else ["", ""]
+        share = max(v[2] for v in res.values())
+        lines.append("| %s | " % est + " | ".join(cells) + " | %.1f%% |" % (100 * share))
+    lines.append("")
+    return lines
+
 def aligned(a, b):
     """Rows of b matched to a's t_s (both on the 5 ms grid from the same t0)."""
     ia = np.round(a["t_s"] / 0.005).astype(np.int64)
@@ -379,6 +459,15 @@ def cmd_table(args, drives, extra):
         lines += ["Non-learned baselines (an empty cell: the baseline does not estimate that state):", ""]
         lines += ["- `%s`: %s" % (b, BASELINES[b]) for b in baselines]
         lines.append("")
+    cov = coverage_table(data, [e for e in estimators if e != "target"], args.warmup_s)
+    if cov:
+        lines += coverage_lines(cov, args.warmup_s)
+        with open(os.path.join(args.out, "coverage.csv"), "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["estimator", "state", "within_1std", "within_2std", "steps_with_std"])
+            for est, res in cov.items():
+                for label, v in res.items():
+                    w.writerow([est, label, "%.4f" % v[0], "%.4f" % v[1], "%.4f" % v[2]])
     checks = {mode: consistency(data, mode, args.warmup_s) for mode in MODES}
     if any(c is not None for c in checks.values()):  # not for a reference without all five states
         lines += ["## MKF consistency against ground truth", "",
@@ -566,7 +655,34 @@ def plots(args, drives, extra):
             axs[0].set(title="Standstill bias calibration (%s)" % n)
             axs[1].set(xlabel="t [s]")
             save(fig, "bias_calibration.png")
-    for fig in (fig_vy_lap, fig_launch, fig_high_sideslip, fig_imu_freeze, fig_bias_calibration):
+    def fig_reliability():
+        # expected against observed coverage of the central interval +- k std, k from the Gaussian quantiles
+        from statistics import NormalDist
+        levels = np.linspace(0.05, 0.99, 48)
+        ks = np.array([NormalDist().inv_cdf(0.5 + p / 2) for p in levels])
+        dd = [d for _, d in data]
+        ests = [e for e in ["baseline", "reference"] + [e for e, _ in extra]]
+        fig, axs = plt.subplots(1, 2, figsize=(10, 4.6))
+        drawn = False
+        for ax, (label, col) in zip(axs, COVERAGE_STATES[:2]):
+            ax.plot([0, 1], [0, 1], color="0.6", ls=":", lw=1, label="calibrated")
+            for e in ests:
+                z, _ = normalised_errors(dd, e, col, args.warmup_s)
+                if z is None or not len(z):
+                    continue
+                obs = [np.mean(z <= k) for k in ks]
+                st = dict(style.get(e, {}))
+                st.pop("ls", None)
+                ax.plot(levels, obs, **st)
+                drawn = True
+            ax.set(xlabel="expected coverage (central interval)", ylabel="observed share of errors inside",
+                   title="Reliability: %s" % label, xlim=(0, 1), ylim=(0, 1))
+            ax.legend(fontsize=7, loc="upper left")
+        if drawn:
+            save(fig, "reliability.png")
+        else:
+            plt.close(fig)
+    for fig in (fig_vy_lap, fig_launch, fig_high_sideslip, fig_imu_freeze, fig_bias_calibration, fig_reliability):
         try:
             fig()
         except KeyError as e:
