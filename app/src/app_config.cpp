@@ -1,7 +1,9 @@
 #include "velest/app/app_config.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <string>
 
 namespace velest::app {
 namespace {
@@ -111,7 +113,31 @@ AppConfig read(ConfigReader& r, std::vector<std::string>& errors) {
   read_tyre(r, c.mkf.tyre);
 
   constexpr std::string_view e = "estimator";
-  c.estimator.policy = static_cast<OutputPolicy>(r.choice_or(e, "output", {"mkf", "gru", "gru_with_mkf_fallback"}, 2));
+  c.estimator.policy =
+      static_cast<OutputPolicy>(r.choice_or(e, "output", {"mkf", "gru", "gru_with_mkf_fallback", "fused"}, 3));
+  const std::string fused = r.string_or(e, "fused_outputs", "vx,vy");
+  c.estimator.fused_outputs.fill(false);
+  for (std::size_t start = 0; start <= fused.size();) {
+    const std::size_t end = std::min(fused.find(',', start), fused.size());
+    const std::string name = fused.substr(start, end - start);
+    if (const auto o = nn::output_from_name(name)) {
+      c.estimator.fused_outputs[nn::index(*o)] = true;
+    } else {
+      r.fail(e, "fused_outputs", "\"" + name + "\" is not one of vx, vy, yaw_rate, ax, ay (comma-separated)");
+    }
+    start = end + 1;
+  }
+  for (const nn::Output o : {nn::Output::vx, nn::Output::vy, nn::Output::yaw_rate, nn::Output::ax, nn::Output::ay}) {
+    const std::string out{nn::name(o)};
+    double& bound = c.estimator.gru_max_std[nn::index(o)];
+    bound = r.number_or(e, "gru_max_std_" + out, 1e-6, 1e6, bound);
+    double& k = c.estimator.fused_variance_inflation[nn::index(o)];
+    k = r.number_or(e, "fused_variance_inflation_" + out, 1.0, 1e6, k);
+  }
+  c.estimator.fused_reacquire_after = static_cast<std::uint32_t>(
+      r.integer_or(e, "fused_reacquire_after", 0, 1000000, c.estimator.fused_reacquire_after));
+  c.estimator.gru_input_range_margin = static_cast<float>(
+      r.number_or(e, "gru_input_range_margin", -1.0, 100.0, static_cast<double>(c.estimator.gru_input_range_margin)));
   c.estimator.gru_warmup_steps =
       static_cast<std::uint32_t>(r.integer_or(e, "gru_warmup_steps", 0, 100000, c.estimator.gru_warmup_steps));
   c.estimator.gru_max_input_age_ns = ms(r, e, "gru_max_input_age_ms", 1, 10000, c.estimator.gru_max_input_age_ns);

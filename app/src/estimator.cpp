@@ -14,6 +14,8 @@ using nn::Signal;
 
 namespace {
 
+constexpr double kGate1Dof = 10.828;  ///< chi-square, 1 degree of freedom, probability 0.999
+
 // The network's inputs of a frozen IMU from the other, healthy one; true if it did.
 VELEST_RT bool substitute_from_healthy_imu(const estimation::MixedKalmanFilter& mkf, nn::SignalFrame& s) noexcept {
   using estimation::MkfSensor;
@@ -136,6 +138,7 @@ Estimator::Estimator(const CarConfig& car, const estimation::MkfConfig& mkf, con
     : config_{config}, frontend_{car}, mkf_{mkf, car.geometry}, model_{model} {
   out_.std_dev.fill(std::numeric_limits<double>::quiet_NaN());
   out_.gru.fill(std::numeric_limits<double>::quiet_NaN());
+  out_.gru_std.fill(std::numeric_limits<double>::quiet_NaN());
   constexpr float kLoopRateHz = 1e9F / static_cast<float>(estimation::kGridPeriodNs);
   const float model_rate = std::visit(
       [](const auto& net) -> float {
@@ -171,12 +174,16 @@ void Estimator::reset() noexcept {
       model_);
   signals_ = {};
   gru_out_ = {};
+  gru_var_ = {};
+  last_network_ = NetworkUpdate::kNone;
+  gated_run_ = {};
   gru_valid_steps_ = 0;
   gru_has_ = {};
   cycle_ = 0;
   out_ = Estimate{};
   out_.std_dev.fill(std::numeric_limits<double>::quiet_NaN());
   out_.gru.fill(std::numeric_limits<double>::quiet_NaN());
+  out_.gru_std.fill(std::numeric_limits<double>::quiet_NaN());
 }
 
 bool Estimator::gru_inputs_fresh(const estimation::ZohFrame& f) const noexcept {
@@ -230,6 +237,120 @@ bool Estimator::gru_inputs_fresh(const estimation::ZohFrame& f) const noexcept {
   return true;
 }
 
+NetworkUpdate Estimator::fuse_network(bool fresh) noexcept {
+  const bool has_variance = std::visit(
+      [](const auto& net) -> bool {
+        if constexpr (std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
+          return false;
+        } else {
+          return net.has_variance();
+        }
+      },
+      model_);
+  NetworkUpdate result = NetworkUpdate::kNotReady;
+  estimation::StateObservation obs{};
+  bool any = false;
+  if (out_.gru_ran && has_variance && gru_valid_steps_ > config_.gru_warmup_steps) {
+    result = fresh ? NetworkUpdate::kApplied : NetworkUpdate::kStaleInput;
+  }
+  if (result == NetworkUpdate::kApplied && config_.gru_input_range_margin >= 0.0F) {
+    const float margin = config_.gru_input_range_margin;
+    const auto outside = std::visit(
+        [this, margin](const auto& net) -> std::optional<Signal> {
+          if constexpr (std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
+            return std::nullopt;
+          } else {
+            return net.outside_training_range(signals_, margin);
+          }
+        },
+        model_);
+    if (outside) {
+      out_.gru_outside = *outside;
+      result = NetworkUpdate::kOutOfRange;
+    }
+  }
+  // Per fused state: its predicted std within its bound, and the gate: is
+  // the network's value consistent with the filter's, given the network's own
+  // predicted variance (not the inflated one, which only sets how far one
+  // update may move the state)? Chi-square at 0.999 for one degree of
+  // freedom, each state on its own, so that a network whose vx the wheels
+  // contradict can still bring its vy. With fused_reacquire_after > 0, after
+  // that many network steps in a row that the gate rejected a state, the next
+  // one goes to the filter (whose own gate, with the inflated variance, still
+  // applies): a filter that drifted while the network was out is then not
+  // locked out of it, at the price that a wrong network can capture the
+  // filter (off by default: see EstimatorConfig::fused_reacquire_after).
+  if (result == NetworkUpdate::kApplied) {
+    bool high = false;
+    bool gated = false;
+    const estimation::Covariance& P = mkf_.covariance();
+    const estimation::State& x = mkf_.state();
+    for (std::size_t i = 0; i < nn::kOutputCount; ++i) {
+      obs.value[i] = std::numeric_limits<double>::quiet_NaN();
+      obs.variance[i] = std::numeric_limits<double>::quiet_NaN();
+      if (!config_.fused_outputs[i] || !gru_has_[i]) {
+        continue;
+      }
+      const double sd = out_.gru_std[i];
+      if (!(sd <= config_.gru_max_std[i])) {  // NaN too
+        high = true;
+        continue;
+      }
+      const double var = std::max(sd * sd, 1e-12);
+      const auto j = static_cast<Eigen::Index>(i);
+      const double nu = out_.gru[i] - x(j);
+      if (!(nu * nu <= kGate1Dof * (P(j, j) + var))) {
+        if (config_.fused_reacquire_after == 0 || gated_run_[i] < config_.fused_reacquire_after) {
+          ++gated_run_[i];
+          gated = true;
+          continue;
+        }
+        ++counters_.fused_reacquired;
+      }
+      gated_run_[i] = 0;
+      obs.value[i] = out_.gru[i];
+      obs.variance[i] = var * config_.fused_variance_inflation[i];
+      any = true;
+    }
+    if (!any) {
+      result = gated ? NetworkUpdate::kGated : high ? NetworkUpdate::kHighVariance : NetworkUpdate::kNotReady;
+    } else {
+      const estimation::UpdateResult r = mkf_.update_observation(obs);
+      result = r.applied()                                      ? NetworkUpdate::kApplied
+               : r.outcome == estimation::UpdateOutcome::kGated ? NetworkUpdate::kGated
+                                                                : NetworkUpdate::kNotReady;
+    }
+    if (high) {
+      ++counters_.fused_state_high_variance;
+    }
+    if (gated) {
+      ++counters_.fused_state_gated;
+    }
+  }
+  switch (result) {
+    case NetworkUpdate::kApplied:
+      ++counters_.fused_applied;
+      break;
+    case NetworkUpdate::kGated:
+      ++counters_.fused_gated;
+      break;
+    case NetworkUpdate::kStaleInput:
+      ++counters_.fused_stale_input;
+      break;
+    case NetworkUpdate::kOutOfRange:
+      ++counters_.fused_out_of_range;
+      break;
+    case NetworkUpdate::kHighVariance:
+      ++counters_.fused_high_variance;
+      break;
+    case NetworkUpdate::kNotReady:
+    case NetworkUpdate::kNone:
+      ++counters_.fused_not_ready;
+      break;
+  }
+  return result;
+}
+
 const Estimate& Estimator::step(TimeNs t_ns) noexcept {
   ++counters_.steps;
   const estimation::ZohFrame& f = zoh_.tick(t_ns);
@@ -260,7 +381,11 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
             for (const Output o : net.outputs()) {
               gru_has[nn::index(o)] = true;
             }
-            return net.step(signals_, gru_out_);
+            if (!net.step(signals_, gru_out_)) {
+              return false;
+            }
+            net.variance_by_output(gru_var_);
+            return true;
           }
         },
         model_);
@@ -277,10 +402,19 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
   }
   if (gru_cycle) {
     for (std::size_t i = 0; i < nn::kOutputCount; ++i) {
-      out_.gru[i] = gru_has[i] ? static_cast<double>(gru_out_[i]) : std::numeric_limits<double>::quiet_NaN();
+      constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+      out_.gru[i] = gru_has[i] ? static_cast<double>(gru_out_[i]) : kNaN;
+      const double var = static_cast<double>(gru_var_[i]);
+      out_.gru_std[i] = gru_has[i] && std::isfinite(var) && var >= 0.0 ? std::sqrt(var) : kNaN;
     }
     out_.gru_usable = out_.gru_ran && fresh && gru_valid_steps_ > config_.gru_warmup_steps;
+    // The fused policy: the network's outputs enter the MKF once per network step.
+    if (config_.policy == OutputPolicy::kFused) {
+      last_network_ = has_gru() ? fuse_network(fresh) : NetworkUpdate::kNone;
+      out_.mkf = {m.vx_m_s, m.vy_m_s, m.yaw_rate_rad_s, m.ax_m_s2, m.ay_m_s2};  // republished by the update
+    }
   }
+  out_.network = config_.policy == OutputPolicy::kFused ? last_network_ : NetworkUpdate::kNone;
 
   // Selection.
   const bool mkf_valid = m.initialised;
@@ -303,9 +437,9 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
     for (std::size_t i = 0; i < nn::kOutputCount; ++i) {
       out_.value[i] = gru_has[i] ? out_.gru[i] : out_.mkf[i];
       out_.valid[i] = gru_has[i] ? out_.gru_usable : m.valid[i];
-      // The network gives no uncertainty of its own (the paper's stated
-      // limitation): report NaN rather than a made-up figure.
-      out_.std_dev[i] = gru_has[i] ? std::numeric_limits<double>::quiet_NaN() : m.std_dev[i];
+      // The network's own predicted std; NaN (sent as "unknown") for a
+      // weights file without a variance head, never a made-up figure.
+      out_.std_dev[i] = gru_has[i] ? out_.gru_std[i] : m.std_dev[i];
     }
   };
   switch (config_.policy) {
@@ -314,6 +448,13 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
       break;
     case OutputPolicy::kGru:
       send_gru();
+      break;
+    case OutputPolicy::kFused:
+      // One estimate: the MKF's, with the network's update in it when it passed.
+      send_mkf();
+      if (mkf_valid && last_network_ == NetworkUpdate::kApplied) {
+        out_.source = drivers::EstimatorSource::kFused;
+      }
       break;
     case OutputPolicy::kGruWithFallback:
       if (out_.gru_usable) {

@@ -37,10 +37,10 @@ class CsvSink {
       return false;
     }
     std::fprintf(f_, "# velest replay estimates v1\n# t0_unix_s: %.6f\n", static_cast<double>(t0) * 1e-9);
-    std::fprintf(
-        f_,
-        "t_s,source,vx_m_s,vy_m_s,yaw_rate_rad_s,ax_m_s2,ay_m_s2,valid,vx_std,vy_std,yaw_rate_std,ax_std,"
-        "ay_std,mkf_vx,mkf_vy,mkf_yaw_rate,mkf_ax,mkf_ay,gru_vx,gru_vy,gru_yaw_rate,gru_ax,gru_ay,gru_usable\n");
+    std::fprintf(f_,
+                 "t_s,source,vx_m_s,vy_m_s,yaw_rate_rad_s,ax_m_s2,ay_m_s2,valid,vx_std,vy_std,yaw_rate_std,ax_std,"
+                 "ay_std,mkf_vx,mkf_vy,mkf_yaw_rate,mkf_ax,mkf_ay,gru_vx,gru_vy,gru_yaw_rate,gru_ax,gru_ay,gru_usable,"
+                 "gru_vx_std,gru_vy_std,gru_yaw_rate_std,gru_ax_std,gru_ay_std,network\n");
     t0_ = t0;
     return true;
   }
@@ -66,7 +66,11 @@ class CsvSink {
     for (const double v : e.gru) {
       std::fprintf(f_, ",%.6f", v);
     }
-    std::fprintf(f_, ",%d\n", e.gru_usable ? 1 : 0);
+    std::fprintf(f_, ",%d", e.gru_usable ? 1 : 0);
+    for (const double v : e.gru_std) {
+      std::fprintf(f_, ",%.6f", v);
+    }
+    std::fprintf(f_, ",%u\n", static_cast<unsigned>(e.network));
   }
   bool close() {
     if (f_ == nullptr) {
@@ -258,6 +262,14 @@ int replay_command(const ReplayOptions& o) {
                  "back); %zu of them were stamped before a cycle already run and were dropped\n",
                  o.log.c_str(), cursor.out_of_order(), cursor.first_out_of_order_line(),
                  static_cast<double>(cursor.first_out_of_order_step_ns()) * 1e-9, cursor.dropped_late());
+  }
+  if (!o.quiet && s.config.estimator.policy == OutputPolicy::kFused && pipe->estimator().has_gru()) {
+    std::fprintf(stderr,
+                 "velest: fused: network updates applied %" PRIu64 ", gated %" PRIu64 ", skipped: not ready %" PRIu64
+                 ", stale input %" PRIu64 ", input outside its training range %" PRIu64 ", std above its bound %" PRIu64
+                 "\n",
+                 c.fused_applied, c.fused_gated, c.fused_not_ready, c.fused_stale_input, c.fused_out_of_range,
+                 c.fused_high_variance);
   }
   if (!o.quiet) {
     std::fprintf(stderr,

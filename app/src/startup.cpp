@@ -1,6 +1,8 @@
 #include "velest/app/startup.hpp"
 
 #include <cstdio>
+#include <type_traits>
+#include <variant>
 
 #include "velest/nn/crc32.hpp"
 #include "velest/platform/read_file.hpp"
@@ -27,12 +29,14 @@ const char* policy_name(OutputPolicy p) noexcept {
       return "gru";
     case OutputPolicy::kGruWithFallback:
       return "gru_with_mkf_fallback";
+    case OutputPolicy::kFused:
+      return "fused";
   }
   return "?";
 }
 
 std::optional<OutputPolicy> parse_policy(const std::string& s) noexcept {
-  for (const auto p : {OutputPolicy::kMkf, OutputPolicy::kGru, OutputPolicy::kGruWithFallback}) {
+  for (const auto p : {OutputPolicy::kMkf, OutputPolicy::kGru, OutputPolicy::kGruWithFallback, OutputPolicy::kFused}) {
     if (s == policy_name(p)) {
       return p;
     }
@@ -88,6 +92,18 @@ std::vector<std::string> start_up(const StartupOptions& opts, Startup& out, GruM
   out.model_id = file_crc(out.config.gru.weights).value_or(0);
   out.gru_status = "network " + out.config.gru.weights + " loaded (" +
                    (out.config.gru.precision == GruPrecision::kFixed ? "fixed point" : "float") + ")";
+  const bool has_variance = std::visit(
+      [](const auto& net) -> bool {
+        if constexpr (std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
+          return false;
+        } else {
+          return net.has_variance();
+        }
+      },
+      model);
+  if (out.config.estimator.policy == OutputPolicy::kFused && !has_variance) {
+    out.gru_status += "; it has no variance head (a version 1 weights file?), so the fused output is the MKF alone";
+  }
   return errors;
 }
 

@@ -222,14 +222,21 @@ TEST(ReducedModel, HundredHertzVxVyModelInTheTwoHundredHertzLoop) {
   EXPECT_LE(fused, kCycles - 400);
 }
 
+// The policy these tests are about (the default is now kFused).
+app::EstimatorConfig gru_with_fallback() {
+  app::EstimatorConfig c;
+  c.policy = app::OutputPolicy::kGruWithFallback;
+  return c;
+}
+
 TEST(ReducedModel, FixedPointRunsAtTheModelsRateToo) {
   Scratch dir{"fixed"};
   const std::string path = write_model(dir, "team.vnn", make_spec({Output::vy}, 100.0F));
   const auto model = std::make_unique<app::GruModel>();
   ASSERT_FALSE(app::load_gru(path, 200.0F, *model, app::GruPrecision::kFixed));
   ASSERT_TRUE(std::holds_alternative<nn::FixedRnn1>(*model));
-  const auto estimator = std::make_unique<app::Estimator>(
-      velest::import::testing::reference_car(), velest::estimation::MkfConfig{}, app::EstimatorConfig{}, *model);
+  const auto estimator = std::make_unique<app::Estimator>(velest::import::testing::reference_car(),
+                                                          velest::estimation::MkfConfig{}, gru_with_fallback(), *model);
   velest::drivers::Decoder dec;
   const Frames& f = sample();
   std::size_t next = 0;
@@ -252,8 +259,8 @@ TEST(ReducedModel, AModelWithEveryOutputStillSaysGru) {
       dir, "full.vnn", make_spec({Output::vx, Output::vy, Output::yaw_rate, Output::ax, Output::ay}, 200.0F));
   const auto model = std::make_unique<app::GruModel>();
   ASSERT_FALSE(app::load_gru(path, 200.0F, *model));
-  const auto estimator = std::make_unique<app::Estimator>(
-      velest::import::testing::reference_car(), velest::estimation::MkfConfig{}, app::EstimatorConfig{}, *model);
+  const auto estimator = std::make_unique<app::Estimator>(velest::import::testing::reference_car(),
+                                                          velest::estimation::MkfConfig{}, gru_with_fallback(), *model);
   velest::drivers::Decoder dec;
   const Frames& f = sample();
   std::size_t next = 0;

@@ -7,9 +7,21 @@
 /// the GRU (when a weights file was accepted) and the output selection.
 ///
 /// Output selection (EstimatorConfig::policy):
+/// - kFused (default): one estimate, the MKF's, into which the network's
+///   outputs (EstimatorConfig::fused_outputs: vx and vy by default) enter as
+///   a measurement with the network's own predicted variance (times
+///   fused_variance_inflation), behind the MKF's chi-square gate, every
+///   network step that passes the fallback checks: the network is usable
+///   (below), every input is inside its training range (widened by
+///   gru_input_range_margin), and no fused output's predicted std is above
+///   its gru_max_std. Otherwise, or when the gate rejects it, the filter
+///   carries on with its own model. `source` is kFused after an applied
+///   network update, kMkf otherwise; Estimate::network says why, and the
+///   counters count it. A network without a variance head is not fused.
+///   Double counting: see fused_outputs and fused_variance_inflation.
 /// - kMkf: the MKF always;
 /// - kGru: the GRU only; invalid while the GRU cannot run;
-/// - kGruWithFallback (default): the GRU when it is loaded, warmed up (its
+/// - kGruWithFallback: the GRU when it is loaded, warmed up (its
 ///   first `gru_warmup_steps` cycles after start are the paper's 1 s
 ///   set-up period) and every one of its inputs is fresh (held sample younger
 ///   than `gru_max_input_age_ns`, so a dead inverter or a frozen feed cannot
@@ -42,16 +54,54 @@
 
 namespace velest::app {
 
-enum class OutputPolicy : std::uint8_t { kMkf, kGru, kGruWithFallback };
+enum class OutputPolicy : std::uint8_t { kMkf, kGru, kGruWithFallback, kFused };
+
+/// What became of the network's outputs in the fused estimate this cycle.
+enum class NetworkUpdate : std::uint8_t {
+  kNone = 0,      ///< not the fused policy, or no network
+  kApplied,       ///< entered the MKF
+  kGated,         ///< rejected by the chi-square gate (network output vs the filter's state)
+  kNotReady,      ///< warming up, refused a non-finite input, or no variance head
+  kStaleInput,    ///< a network input older than gru_max_input_age_ns
+  kOutOfRange,    ///< an input outside its training range (Estimate::gru_outside names it)
+  kHighVariance,  ///< a fused output's predicted std above its gru_max_std
+};
 
 struct EstimatorConfig {
-  OutputPolicy policy{OutputPolicy::kGruWithFallback};
+  OutputPolicy policy{OutputPolicy::kFused};
   std::uint32_t gru_warmup_steps{200};
   estimation::TimeNs gru_max_input_age_ns{50'000'000};
   /// While the MKF finds one IMU frozen (repeating identical readings) and the
   /// other healthy, the network's inputs of the frozen one get the healthy
   /// one's readings (a frozen IMU otherwise feeds it a constant it never saw).
   bool gru_substitute_frozen_imu{true};
+  /// kFused: the network outputs that enter the MKF (Output order). Default
+  /// vx and vy only: the network's yaw rate and accelerations are, to within
+  /// a few percent, a filtered copy of the IMU readings the MKF already
+  /// updates on; fusing them would count the same IMU samples twice.
+  std::array<bool, nn::kOutputCount> fused_outputs{true, true, false, false, false};
+  /// kFused: the network's predicted variance is multiplied by this (per
+  /// output, Output order) before it enters the MKF. The network's error is strongly correlated from one step
+  /// to the next (a slow drift, seconds long), while the filter takes each
+  /// update as independent: 200 updates a second would shrink its covariance
+  /// far below the network's own error. The factor counts roughly one
+  /// correlation time's worth of updates as one independent measurement; its
+  /// value was chosen on the validation drives (tools/train/README.md).
+  std::array<double, nn::kOutputCount> fused_variance_inflation{2.0, 10.0, 10.0, 10.0, 10.0};
+  /// kFused: the gate tests each fused output against the filter's state with
+  /// the network's own (not inflated) variance; after this many network steps
+  /// in a row that it rejected a state, the next one is passed to the filter
+  /// (0: never). Off by default: on the tuning drives it changed nothing,
+  /// while a network 4 m/s off in vx captured the filter through it (fused vx
+  /// RMSE 1.56 m/s on the sample drive, against 0.13 without).
+  std::uint32_t fused_reacquire_after{0};
+  /// Fallback: a fused output whose predicted std exceeds this bound (Output
+  /// order, the outputs' units) is not fused that step (the others still are).
+  std::array<double, nn::kOutputCount> gru_max_std{2.0, 1.0, 0.2, 2.0, 2.0};
+  /// Fallback: an input outside [min - m, max + m] of its training range
+  /// (m = margin x the range, the weights file records the range) stops the
+  /// network's update; negative: no range check.
+  float gru_input_range_margin{0.1F};
 };
 
 /// The states velest publishes, in nn::Output order (vx, vy, yaw rate, ax, ay).
@@ -65,8 +115,13 @@ struct Estimate {
   /// Both estimators, whatever was selected (for logs and evaluation).
   std::array<double, nn::kOutputCount> mkf{};
   std::array<double, nn::kOutputCount> gru{};
-  bool gru_ran{false};     ///< the network stepped this cycle
-  bool gru_usable{false};  ///< warmed up and every input fresh
+  /// The network's predicted 1-sigma (NaN: no variance head, or not estimated).
+  std::array<double, nn::kOutputCount> gru_std{};
+  bool gru_ran{false};                          ///< the network stepped this cycle
+  bool gru_usable{false};                       ///< warmed up and every input fresh
+  NetworkUpdate network{NetworkUpdate::kNone};  ///< kFused: what became of the network's outputs
+  /// kOutOfRange: the first input outside its training range.
+  nn::Signal gru_outside{nn::Signal::imu1_ax};
 };
 
 struct EstimatorCounters {
@@ -77,6 +132,16 @@ struct EstimatorCounters {
   std::uint64_t fallback_to_mkf{0};      ///< kGruWithFallback cycles that sent the MKF
   std::uint64_t gru_imu_substituted{0};  ///< network steps with a frozen IMU's inputs from the other IMU
   std::uint64_t resets{0};               ///< reset() calls (log gaps, clock jumps)
+  // kFused, per network step: what became of its outputs
+  std::uint64_t fused_applied{0};              ///< entered the MKF (at least one fused state)
+  std::uint64_t fused_gated{0};                ///< every fused state rejected by the chi-square gate
+  std::uint64_t fused_state_gated{0};          ///< steps with at least one fused state rejected by the gate
+  std::uint64_t fused_state_high_variance{0};  ///< steps with at least one fused state's std above its bound
+  std::uint64_t fused_reacquired{0};           ///< a state let through after fused_reacquire_after rejections in a row
+  std::uint64_t fused_not_ready{0};            ///< warming up, non-finite input, or no variance head
+  std::uint64_t fused_stale_input{0};          ///< skipped: an input older than the limit
+  std::uint64_t fused_out_of_range{0};         ///< skipped: an input outside its training range
+  std::uint64_t fused_high_variance{0};        ///< skipped: every fused state's predicted std above its bound
 };
 
 /// The networks this build can run (shapes are compile-time, see nn/gru.hpp
@@ -147,7 +212,12 @@ class Estimator {
   estimation::MixedKalmanFilter mkf_;
   GruModel& model_;
   nn::SignalFrame signals_{};
+  VELEST_RT NetworkUpdate fuse_network(bool fresh) noexcept;
+
   std::array<float, nn::kOutputCount> gru_out_{};
+  std::array<float, nn::kOutputCount> gru_var_{};
+  NetworkUpdate last_network_{NetworkUpdate::kNone};
+  std::array<std::uint32_t, nn::kOutputCount> gated_run_{};  ///< per state: network steps in a row the gate rejected
   std::uint32_t gru_valid_steps_{0};
   std::uint32_t gru_decimation_{1};               ///< loop cycles per network step
   std::array<bool, nn::kOutputCount> gru_has_{};  ///< the states the network estimates

@@ -1,0 +1,357 @@
+// The fused output (issue 14): the network's vx and vy enter the MKF as a
+// measurement with their predicted variance, behind the chi-square gate, and
+// each fallback trigger (stale input, input outside the training range,
+// predicted std above its bound, a network without a variance head) skips the
+// update and shows in Estimate::network, the counters and the frames. Runs
+// the sample drive (test/data/sim/sample.log) with the committed RNN-1.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "grid_csv.hpp"
+#include "velest/app/pipeline.hpp"
+#include "velest/app/startup.hpp"
+#include "velest/drivers/candump.hpp"
+#include "velest/nn/weights.hpp"
+#include "velest/platform/alloc_counter.hpp"
+
+namespace {
+
+namespace app = velest::app;
+namespace drv = velest::drivers;
+namespace est = velest::estimation;
+namespace nn = velest::nn;
+using est::TimeNs;
+
+std::string src(const std::string& rel) {
+  const char* s = std::getenv("VELEST_SOURCE_DIR");
+  return std::string{s != nullptr ? s : "."} + "/" + rel;
+}
+
+struct Drive {
+  std::vector<drv::CandumpRecord> frames;
+  velest::tools::GridCsv truth;
+  TimeNs t0{0};
+};
+
+const Drive& sample() {
+  static const Drive d = [] {
+    Drive out;
+    drv::CandumpReader r;
+    EXPECT_TRUE(r.open(src("test/data/sim/sample.log").c_str()));
+    drv::CandumpRecord rec{};
+    while (r.next(rec)) {
+      out.frames.push_back(rec);
+    }
+    out.truth = velest::tools::read_grid_csv(src("test/data/sim/sample.truth.csv"));
+    out.t0 = static_cast<TimeNs>(std::llround(*out.truth.comment_number("t0_unix_s") * 1e6)) * 1000;
+    return out;
+  }();
+  return d;
+}
+
+using Drop = std::function<bool(const drv::CandumpRecord&, double t_s)>;  // true: drop the frame
+using Tune = std::function<void(app::EstimatorConfig&)>;
+
+struct FusionRun {
+  std::vector<app::Estimate> est;  // one per truth row
+  std::vector<drv::EstimatorSource> std_frame_source;
+  std::vector<float> std_frame_vy;
+  app::EstimatorCounters counters;
+  std::uint64_t allocations{0};
+};
+
+FusionRun run(app::GruModel& model, app::OutputPolicy policy, const Tune& tune = {}, const Drop& drop = {}) {
+  const Drive& d = sample();
+  std::vector<std::string> errors;
+  app::AppConfig cfg = app::load_app_config(app::default_car_file(), errors);
+  EXPECT_TRUE(errors.empty());
+  cfg.estimator.policy = policy;
+  if (tune) {
+    tune(cfg.estimator);
+  }
+  auto pipe = std::make_unique<app::Pipeline>(cfg, model, 0, 0);
+  FusionRun r;
+  r.est.reserve(d.truth.rows());
+  r.std_frame_source.reserve(d.truth.rows());
+  r.std_frame_vy.reserve(d.truth.rows());
+  std::array<drv::CanFrame, app::kMaxCycleFrames> out{};
+  drv::Decoder dec;
+  std::size_t next = 0;
+  velest::platform::AllocationCounter allocs;
+  std::uint64_t excluded = 0;
+  for (std::size_t k = 0; k < d.truth.rows(); ++k) {
+    const TimeNs t = d.t0 + static_cast<TimeNs>(k) * est::kGridPeriodNs;
+    while (next < d.frames.size() && d.frames[next].timestamp_ns <= t) {
+      const drv::CandumpRecord& rec = d.frames[next++];
+      if (!drop || !drop(rec, static_cast<double>(rec.timestamp_ns - d.t0) * 1e-9)) {
+        pipe->on_frame(rec.frame, rec.timestamp_ns);
+      }
+    }
+    (void)pipe->cycle(t, out);
+    const std::uint64_t before = allocs.count();  // test bookkeeping is kept out of the count
+    r.est.push_back(pipe->estimator().estimate());
+    const auto s = dec.decode(out[2]);
+    const auto* sf = s.get<drv::EstimateStd>();
+    r.std_frame_source.push_back(sf != nullptr ? sf->source : drv::EstimatorSource::kNone);
+    r.std_frame_vy.push_back(sf != nullptr ? sf->vy_std_mps : -1.0F);
+    excluded += allocs.count() - before;
+  }
+  r.allocations = allocs.count() - excluded;
+  r.counters = pipe->estimator().counters();
+  return r;
+}
+
+double rmse(const FusionRun& r, const char* truth_col, std::size_t out_index, double from_s = 2.0) {
+  const auto& t = sample().truth;
+  const auto& col = t.columns[*t.column(truth_col)];
+  double sum = 0.0;
+  std::size_t n = 0;
+  for (std::size_t k = static_cast<std::size_t>(from_s / 0.005); k < r.est.size(); ++k) {
+    const double e = r.est[k].value[out_index] - col[k];
+    sum += e * e;
+    ++n;
+  }
+  return std::sqrt(sum / static_cast<double>(n));
+}
+
+std::size_t count(const FusionRun& r, app::NetworkUpdate u, double from_s = 0.0, double to_s = 1e9) {
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < r.est.size(); ++k) {
+    const double t = static_cast<double>(k) * 0.005;
+    n += (t >= from_s && t < to_s && r.est[k].network == u) ? 1U : 0U;
+  }
+  return n;
+}
+
+void load(app::GruModel& model, const nn::ModelSpec& spec, const std::string& file) {
+  const auto bytes = nn::serialize_weights(spec);
+  const std::string path = ::testing::TempDir() + file;
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  ASSERT_NE(f, nullptr);
+  ASSERT_EQ(std::fwrite(bytes.data(), 1, bytes.size(), f), bytes.size());
+  std::fclose(f);
+  const auto err = app::load_gru(path, 200.0F, model);
+  ASSERT_FALSE(err) << *err;
+}
+
+nn::ModelSpec bundled() {
+  nn::ModelSpec spec;
+  const auto e = nn::load_weights_file(src("nn/models/rnn1.vnn"), spec);
+  EXPECT_FALSE(e) << e->message;
+  EXPECT_TRUE(spec.has_variance) << "the committed RNN-1 carries a variance head";
+  return spec;
+}
+
+// The fused run's estimate is the MKF's, exactly, whenever no network update entered.
+void expect_same_estimates(const FusionRun& a, const FusionRun& b) {
+  ASSERT_EQ(a.est.size(), b.est.size());
+  for (std::size_t k = 0; k < a.est.size(); ++k) {
+    ASSERT_EQ(a.est[k].value, b.est[k].value) << "at " << static_cast<double>(k) * 0.005 << " s";
+    ASSERT_EQ(a.est[k].std_dev, b.est[k].std_dev);
+  }
+}
+
+}  // namespace
+
+TEST(Fusion, TheDefaultPolicyIsFused) {
+  std::vector<std::string> errors;
+  const app::AppConfig cfg = app::load_app_config(app::default_car_file(), errors);
+  ASSERT_TRUE(errors.empty());
+  EXPECT_EQ(cfg.estimator.policy, app::OutputPolicy::kFused);
+  EXPECT_EQ(app::EstimatorConfig{}.policy, app::OutputPolicy::kFused);
+}
+
+TEST(Fusion, FusedBeatsTheMkfAndSendsItsOwnStd) {
+  app::GruModel model;
+  load(model, bundled(), "fused_rnn1.vnn");
+  app::GruModel none;
+  const FusionRun mkf = run(none, app::OutputPolicy::kMkf);
+  const FusionRun gru = run(model, app::OutputPolicy::kGru);
+  const FusionRun fused = run(model, app::OutputPolicy::kFused);
+  const double vy_f = rmse(fused, "vy_m_s", 1);
+  const double vy_g = rmse(gru, "vy_m_s", 1);
+  const double vy_m = rmse(mkf, "vy_m_s", 1);
+  std::printf("sample vy RMSE: fused %.3f, gru %.3f, mkf %.3f; vx: fused %.3f, gru %.3f, mkf %.3f\n", vy_f, vy_g, vy_m,
+              rmse(fused, "vx_m_s", 0), rmse(gru, "vx_m_s", 0), rmse(mkf, "vx_m_s", 0));
+  std::printf("network updates: applied %llu, gated %llu, not ready %llu\n",
+              static_cast<unsigned long long>(fused.counters.fused_applied),
+              static_cast<unsigned long long>(fused.counters.fused_gated),
+              static_cast<unsigned long long>(fused.counters.fused_not_ready));
+  EXPECT_LT(vy_f, 0.8 * vy_m);
+  EXPECT_LT(vy_f, 1.1 * vy_g);
+  EXPECT_LT(rmse(fused, "vx_m_s", 0), std::min(rmse(gru, "vx_m_s", 0), rmse(mkf, "vx_m_s", 0)));
+  if (velest::platform::alloc_counter_linked()) {
+    EXPECT_EQ(fused.allocations, 0U) << "the fused cyclic path allocated";
+  }
+  // After the warm-up the network's update enters nearly every step, and the
+  // frames say FUSED and carry the fused filter's std (not "unknown").
+  const std::size_t from = 400;
+  std::size_t fused_cycles = 0;
+  for (std::size_t k = from; k < fused.est.size(); ++k) {
+    const app::Estimate& e = fused.est[k];
+    if (e.network == app::NetworkUpdate::kApplied) {
+      ++fused_cycles;
+      ASSERT_EQ(e.source, drv::EstimatorSource::kFused);
+      ASSERT_EQ(fused.std_frame_source[k], drv::EstimatorSource::kFused);
+      ASSERT_TRUE(std::isfinite(e.std_dev[1]));
+      ASSERT_NEAR(fused.std_frame_vy[k], e.std_dev[1], 0.006);  // 0.01 m/s resolution
+      ASSERT_TRUE(std::isfinite(e.gru_std[1]) && e.gru_std[1] > 0.0);
+    }
+  }
+  EXPECT_GT(static_cast<double>(fused_cycles), 0.9 * static_cast<double>(fused.est.size() - from));
+  EXPECT_EQ(fused.counters.fused_applied, fused_cycles + count(fused, app::NetworkUpdate::kApplied, 0.0, 2.0));
+  // --output gru now sends the network's own std too
+  EXPECT_TRUE(std::isfinite(gru.est.back().std_dev[1]));
+  EXPECT_EQ(gru.est.back().std_dev[1], gru.est.back().gru_std[1]);
+}
+
+TEST(Fusion, ANetworkWithoutAVarianceHeadIsNotFused) {
+  nn::ModelSpec v1 = bundled();
+  v1.version = 1;
+  v1.has_variance = false;
+  app::GruModel model;
+  load(model, v1, "fused_v1.vnn");
+  app::GruModel none;
+  const FusionRun mkf = run(none, app::OutputPolicy::kMkf);
+  const FusionRun fused = run(model, app::OutputPolicy::kFused);
+  expect_same_estimates(fused, mkf);
+  EXPECT_EQ(fused.counters.fused_applied, 0U);
+  EXPECT_EQ(count(fused, app::NetworkUpdate::kNotReady), fused.est.size());
+  EXPECT_EQ(fused.est.back().source, drv::EstimatorSource::kMkf);
+}
+
+TEST(Fusion, APredictedStdAboveItsBoundSkipsTheUpdate) {
+  app::GruModel model;
+  load(model, bundled(), "fused_std.vnn");
+  app::GruModel none;
+  const FusionRun mkf = run(none, app::OutputPolicy::kMkf);
+  // vy's bound below anything the network predicts: vx alone enters
+  const FusionRun vx_only =
+      run(model, app::OutputPolicy::kFused, [](app::EstimatorConfig& c) { c.gru_max_std[1] = 1e-4; });
+  EXPECT_GT(vx_only.counters.fused_applied, 4000U);
+  EXPECT_EQ(vx_only.counters.fused_state_high_variance, vx_only.counters.fused_applied);
+  const FusionRun vx_fused = run(model, app::OutputPolicy::kFused, [](app::EstimatorConfig& c) {
+    c.fused_outputs = {true, false, false, false, false};
+  });
+  expect_same_estimates(vx_only, vx_fused);
+  // both bounds below it: nothing enters, the output is the MKF's, bit for bit
+  const FusionRun fused = run(model, app::OutputPolicy::kFused, [](app::EstimatorConfig& c) {
+    c.gru_max_std[0] = 1e-4;
+    c.gru_max_std[1] = 1e-4;
+  });
+  expect_same_estimates(fused, mkf);
+  EXPECT_EQ(fused.counters.fused_applied, 0U);
+  EXPECT_GT(fused.counters.fused_high_variance, 4000U);
+  EXPECT_EQ(fused.counters.fused_high_variance, count(fused, app::NetworkUpdate::kHighVariance));
+  EXPECT_EQ(fused.est.back().source, drv::EstimatorSource::kMkf);
+  EXPECT_EQ(fused.std_frame_source.back(), drv::EstimatorSource::kMkf);
+}
+
+TEST(Fusion, AnInputOutsideItsTrainingRangeSkipsTheUpdate) {
+  // The steering angle's recorded range narrowed to +-0.02 rad: the update is
+  // skipped whenever the wheel is turned further, and applied otherwise.
+  nn::ModelSpec spec = bundled();
+  std::size_t steer = spec.inputs.size();
+  for (std::size_t i = 0; i < spec.inputs.size(); ++i) {
+    if (spec.inputs[i] == nn::Signal::steering_angle) {
+      steer = i;
+    }
+  }
+  ASSERT_LT(steer, spec.inputs.size());
+  spec.input_min[steer] = -0.02F;
+  spec.input_max[steer] = 0.02F;
+  app::GruModel model;
+  load(model, spec, "fused_range.vnn");
+  const FusionRun fused =
+      run(model, app::OutputPolicy::kFused, [](app::EstimatorConfig& c) { c.gru_input_range_margin = 0; });
+  const auto& truth = sample().truth;
+  const auto& delta = truth.columns[*truth.column("steer_rad")];
+  std::size_t outside = 0;
+  std::size_t applied = 0;
+  for (std::size_t k = 400; k < fused.est.size(); ++k) {
+    const app::Estimate& e = fused.est[k];
+    if (e.network == app::NetworkUpdate::kOutOfRange) {
+      ++outside;
+      ASSERT_EQ(e.gru_outside, nn::Signal::steering_angle);
+      ASSERT_NE(e.source, drv::EstimatorSource::kFused);
+      ASSERT_GT(std::fabs(delta[k]), 0.015) << "at " << static_cast<double>(k) * 0.005 << " s";
+    } else if (e.network == app::NetworkUpdate::kApplied) {
+      ++applied;
+      ASSERT_LT(std::fabs(delta[k]), 0.025);
+    }
+  }
+  std::printf("outside the steering range: %zu steps skipped, %zu applied\n", outside, applied);
+  EXPECT_GT(outside, 500U);
+  EXPECT_GT(applied, 100U);
+  EXPECT_EQ(fused.counters.fused_out_of_range, count(fused, app::NetworkUpdate::kOutOfRange));
+  // without the range check the same network is fused throughout
+  const FusionRun unchecked =
+      run(model, app::OutputPolicy::kFused, [](app::EstimatorConfig& c) { c.gru_input_range_margin = -1.0F; });
+  EXPECT_EQ(unchecked.counters.fused_out_of_range, 0U);
+}
+
+TEST(Fusion, AStaleInputSkipsTheUpdateUntilItIsFreshAgain) {
+  app::GruModel model;
+  load(model, bundled(), "fused_stale.vnn");
+  const auto rl = drv::Inverter::kIds[2];
+  const FusionRun fused = run(model, app::OutputPolicy::kFused, {}, [rl](const drv::CandumpRecord& r, double t) {
+    return r.frame.arbitration_id() == rl && t > 10.0 && t < 12.0;
+  });
+  // 50 ms after the last frame the inverter's inputs are stale
+  EXPECT_GE(count(fused, app::NetworkUpdate::kStaleInput, 10.2, 11.9), 335U);  // all 340 cycles
+  EXPECT_EQ(count(fused, app::NetworkUpdate::kApplied, 10.2, 11.9), 0U);
+  EXPECT_GT(count(fused, app::NetworkUpdate::kApplied, 12.5, 17.0), static_cast<std::size_t>(0.9 * 4.5 / 0.005));
+  EXPECT_EQ(fused.counters.fused_stale_input, count(fused, app::NetworkUpdate::kStaleInput));
+  for (std::size_t k = static_cast<std::size_t>(10.2 / 0.005); k < static_cast<std::size_t>(11.9 / 0.005); ++k) {
+    ASSERT_EQ(fused.est[k].source, drv::EstimatorSource::kMkf);
+  }
+}
+
+TEST(Fusion, TheGateRejectsANetworkTheDynamicsContradict) {
+  // A network whose vx is 4 m/s off (its dense bias shifted), with a confident
+  // std: the wheels and IMUs contradict it, the chi-square gate rejects its vx
+  // and the fused vx stays the MKF's, not the network's; its vy still enters.
+  nn::ModelSpec spec = bundled();
+  spec.dense_b[0] += 4.0F / spec.output_std[0];
+  app::GruModel model;
+  load(model, spec, "fused_biased.vnn");
+  app::GruModel none;
+  const FusionRun mkf = run(none, app::OutputPolicy::kMkf);
+  const FusionRun gru = run(model, app::OutputPolicy::kGru);
+  const FusionRun fused = run(model, app::OutputPolicy::kFused);
+  std::printf("biased network: vx RMSE gru %.3f, fused %.3f, mkf %.3f; gated %llu, applied %llu\n",
+              rmse(gru, "vx_m_s", 0), rmse(fused, "vx_m_s", 0), rmse(mkf, "vx_m_s", 0),
+              static_cast<unsigned long long>(fused.counters.fused_gated),
+              static_cast<unsigned long long>(fused.counters.fused_applied));
+  EXPECT_GT(rmse(gru, "vx_m_s", 0), 3.0);
+  EXPECT_LT(rmse(fused, "vx_m_s", 0), 0.1 * rmse(gru, "vx_m_s", 0));
+  EXPECT_LT(rmse(fused, "vy_m_s", 1), 0.8 * rmse(mkf, "vy_m_s", 1));
+  // every step after the warm-up has vx rejected
+  const std::uint64_t after_warmup = fused.counters.fused_applied + fused.counters.fused_gated;
+  EXPECT_GT(static_cast<double>(fused.counters.fused_state_gated), 0.98 * static_cast<double>(after_warmup));
+  EXPECT_EQ(fused.counters.fused_reacquired, 0U);
+  // with re-acquisition the filter tries the network's vx once a second: a
+  // network this wrong then pulls the estimate off (why it is off by default)
+  const FusionRun reacquiring =
+      run(model, app::OutputPolicy::kFused, [](app::EstimatorConfig& c) { c.fused_reacquire_after = 200; });
+  EXPECT_GT(reacquiring.counters.fused_reacquired, 0U);
+  EXPECT_GT(rmse(reacquiring, "vx_m_s", 0), 1.5 * rmse(fused, "vx_m_s", 0));
+  // and with vy biased as well, whole updates are rejected
+  spec.dense_b[1] += 6.0F / spec.output_std[1];
+  app::GruModel both;
+  load(both, spec, "fused_biased2.vnn");
+  const FusionRun rejected = run(both, app::OutputPolicy::kFused);
+  std::printf("vx and vy biased: gated %llu, applied %llu\n",
+              static_cast<unsigned long long>(rejected.counters.fused_gated),
+              static_cast<unsigned long long>(rejected.counters.fused_applied));
+  EXPECT_GT(rejected.counters.fused_gated, 10 * rejected.counters.fused_applied);
+  EXPECT_EQ(rejected.counters.fused_gated, count(rejected, app::NetworkUpdate::kGated));
+}
