@@ -122,7 +122,8 @@ void MixedKalmanFilter::reset() noexcept {
 void MixedKalmanFilter::init_state() noexcept {
   x_.setZero();
   P_.setZero();
-  P_(kVx, kVx) = cfg_.init_vel_m_s * cfg_.init_vel_m_s;
+  const double v0 = cfg_.model == MkfModel::kSingleTrack ? cfg_.validity.init_vel_m_s : cfg_.init_vel_m_s;
+  P_(kVx, kVx) = v0 * v0;
   P_(kVy, kVy) = P_(kVx, kVx);
   P_(kR, kR) = cfg_.init_yaw_rate_rad_s * cfg_.init_yaw_rate_rad_s;
   P_(kAx, kAx) = cfg_.init_accel_m_s2 * cfg_.init_accel_m_s2;
@@ -158,7 +159,10 @@ void MixedKalmanFilter::step(const ZohFrame& f) noexcept {
     if (single_track && !any_imu && cal_state_ != CalibrationState::kWaiting) {
       // No IMU: nothing measures the accelerations and the yaw rate, so integrating the held values
       // would run away; hold the state and let its uncertainty grow.
-      P_ += process_noise(cfg_.process, dt);
+      // The velocity can change by as much as the car can accelerate.
+      MkfProcessNoise hold = cfg_.process;
+      hold.vel_m_s2 = cfg_.validity.max_accel_m_s2;
+      P_ += process_noise(hold, dt);
       ++stats_.holds;
     } else {
       predict(dt);
@@ -483,9 +487,9 @@ void MixedKalmanFilter::update_wheel_heading(const ZohFrame& f, std::size_t w, d
   Qn(0, 0) = wn.omega_rad_s * wn.omega_rad_s;
   Qn(1, 1) = is_front(w) ? wn.delta_rad * wn.delta_rad : 1e-12;
   Qn(2, 2) = wn.torque_nm * wn.torque_nm;
-  const double e_long = wn.slip_rel_uncertainty * best_abs * std::fabs(omega0 * radius);
+  const double e_long = wn.heading_slip_rel * best_abs * std::fabs(omega0 * radius);
   Mat<1, 1> R;
-  R << wn.long_m_s * wn.long_m_s + e_long * e_long;
+  R << wn.heading_m_s * wn.heading_m_s + e_long * e_long;
   const double sr0 = slip_ratio_clamped(sc, torque0, radius, load);
   const double speed0 = omega0 * radius / (sr0 + 1.0);
   const double c0 = std::cos(delta);
@@ -521,7 +525,13 @@ void MixedKalmanFilter::update_wheel_heading(const ZohFrame& f, std::size_t w, d
 void MixedKalmanFilter::update_tyres(const ZohFrame& f) noexcept {
   const MkfTyreConfig& tc = tyre_now_;
   const bool any_imu = healthy(MkfSensor::kImu1) || healthy(MkfSensor::kImu2);
-  if (!any_imu || !healthy(MkfSensor::kSteering) || !(x_(kVx) > tc.min_speed_m_s)) {
+  bool any_wheel = false;
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    any_wheel = any_wheel || healthy(wheel_sensor(i));
+  }
+  // The slip angles depend on vx: without a wheel speed the force balance would steer vx by the tyre
+  // model alone. Without IMUs nothing measures the accelerations the forces are compared with.
+  if (!any_imu || !any_wheel || !healthy(MkfSensor::kSteering) || !(x_(kVx) > tc.min_speed_m_s)) {
     return;
   }
   const double delta = f.steering.value.delta_rad;
@@ -650,6 +660,10 @@ void MixedKalmanFilter::bound_outage(TimeNs t) noexcept {
   if (any_wheel || !have_wheel_) {
     return;
   }
+  // When a wheel speed returns, its first update re-acquires vx ungated: the state has been integrating.
+  if (cfg_.wheel_reacquire_after > 0) {
+    wheel_gated_run_ = cfg_.wheel_reacquire_after;
+  }
   // No wheel speed: vx integrates the IMUs' acceleration. It cannot have changed by more than the
   // car can accelerate since the last wheel update.
   const double span = cfg_.validity.max_accel_m_s2 * static_cast<double>(t - t_wheel_ns_) * kNsToS;
@@ -775,7 +789,7 @@ void MixedKalmanFilter::publish(TimeNs t) noexcept {
   const std::array<bool, kStateDim> alive{
       {vx_sensors, vx_sensors && (healthy(MkfSensor::kSteering) || velocity_sensor), any_imu, any_imu, any_imu}};
   for (std::size_t i = 0; i < static_cast<std::size_t>(kStateDim); ++i) {
-    est_.valid[i] = have_time_ && alive[i] && est_.std_dev[i] <= cfg_.validity.max_std[i];
+    est_.valid[i] = have_time_ && alive[i] && est_.std_dev[i] < cfg_.validity.max_std[i];
   }
 }
 

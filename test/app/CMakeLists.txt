@@ -36,3 +36,12 @@ endif()
 velest_add_test(test_ring_feed LABELS unit SOURCES ring_feed_test.cpp LIBS velest_app velest_alloc_counter)
 velest_add_test(test_rx_loop_threads LABELS "integration;threads" SOURCES rx_loop_threads_test.cpp LIBS velest_app)
 velest_add_test(test_log_time LABELS unit SOURCES log_time_test.cpp LIBS velest_app)
+# The default MKF through all inverters silent for 5 s, every stream silent for 5 s and an hour's gap in
+# the log (velest-sim drives, velest replay --output mkf): no state flagged valid with an error above 3
+# of its standard deviations, every state valid again within 1 s of the sensors' return. The simulator's
+# drives are the x86-64 reference (test/sim/CMakeLists.txt), so this runs on the host only.
+if(NOT CMAKE_CROSSCOMPILING AND TARGET velest-sim AND EXISTS /usr/bin/python3)
+  add_test(NAME app_mkf_faults COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mkf_faults_test.py
+    $<TARGET_FILE:velest-sim> $<TARGET_FILE:velest> ${CMAKE_CURRENT_BINARY_DIR}/mkf_faults)
+  set_tests_properties(app_mkf_faults PROPERTIES LABELS "integration" TIMEOUT 300)
+endif()

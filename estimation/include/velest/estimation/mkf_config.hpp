@@ -57,6 +57,11 @@ struct MkfWheelNoise {
   /// of slip_angle_per_ay * |ay| * |vx| (1 sigma), the slip angle growing with the lateral acceleration
   /// (rad per m/s^2; about 6 degrees at 15 m/s^2).
   double slip_angle_per_ay{0.007};
+  /// MkfModel::kSingleTrack: additive model error of the speed along the wheel's heading (m/s), in place of
+  /// long_m_s: the SR map's error is slow (surface, load), so the filter must not average it away.
+  double heading_m_s{0.4};
+  /// MkfModel::kSingleTrack: slip_rel_uncertainty of the heading update (the grip is estimated, not known).
+  double heading_slip_rel{2.0};
 };
 
 /// The torque-to-slip-ratio map SR(T): the inverse of a pure longitudinal Magic
@@ -143,6 +148,10 @@ struct MkfValidity {
   /// Outage handling: while no wheel speed is healthy, vx stays within the last healthy wheel-based vx
   /// plus/minus max_accel_m_s2 times the outage time (and is clamped to it).
   double max_accel_m_s2{20.0};
+  /// MkfModel::kSingleTrack: initial standard deviation of vx and vy (m/s). The filter may start (or start
+  /// over after a gap in the log) on a moving car: the first wheel update sets vx, and no state is sent as
+  /// valid before its uncertainty has come down.
+  double init_vel_m_s{30.0};
 };
 
 struct MkfConfig {
