@@ -12,6 +12,7 @@ endif()
 option(VELEST_BUILD_TESTS "Build the test suite" ON)
 option(VELEST_BUILD_BENCHMARKS "Build the Google Benchmark programs (needs libbenchmark-dev for the target)" ON)
 option(VELEST_WERROR "Treat warnings as errors in velest's own code" ON)
+option(VELEST_FUZZ "Build the libFuzzer targets (clang; the fuzz preset, .ci/fuzz.sh)" OFF)
 set(VELEST_SANITIZE "" CACHE STRING "Sanitizers for the whole build: '', 'address,undefined' or 'thread'")
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)

@@ -23,6 +23,13 @@ endif()
 add_library(velest_numerics INTERFACE)
 target_compile_options(velest_numerics INTERFACE -fno-fast-math -ffp-contract=off)
 
+# libFuzzer builds (the fuzz preset): every object instrumented for coverage
+# and checked by ASan + UBSan; only the fuzz targets link libFuzzer's main.
+if(VELEST_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Whole-build sanitizers (set by the asan/tsan presets).
 if(VELEST_SANITIZE)
   add_compile_options(-fsanitize=${VELEST_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)

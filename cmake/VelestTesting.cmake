@@ -22,3 +22,21 @@ function(velest_add_test name)
   set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
     ENVIRONMENT "VELEST_SOURCE_DIR=${PROJECT_SOURCE_DIR};VELEST_BINARY_DIR=${PROJECT_BINARY_DIR}")
 endfunction()
+
+# velest_add_fuzzer(<name> SOURCES <src>... [LIBS <lib>...]): a libFuzzer
+# target (VELEST_FUZZ builds only), part of the `fuzzers` target. Its seed
+# corpus is committed next to the source, in fuzz/corpus/<name>/; .ci/fuzz.sh
+# runs every target on a copy of it.
+if(VELEST_FUZZ AND NOT TARGET fuzzers)
+  add_custom_target(fuzzers)
+endif()
+function(velest_add_fuzzer name)
+  if(NOT VELEST_FUZZ)
+    return()
+  endif()
+  cmake_parse_arguments(F "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${F_SOURCES})
+  target_link_libraries(${name} PRIVATE ${F_LIBS})
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  add_dependencies(fuzzers ${name})
+endfunction()

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "velest/platform/read_file.hpp"
+
 namespace velest::app {
 namespace {
 
@@ -57,6 +59,95 @@ std::optional<double> as_number(const toml::node& n) {
 
 }  // namespace
 
+std::optional<std::string> toml_text_problem(std::string_view text) {
+  enum class State : std::uint8_t { kCode, kComment, kBasic, kLiteral, kMlBasic, kMlLiteral };
+  State st = State::kCode;
+  std::size_t line = 1;
+  std::size_t col = 0;
+  bool after_line_escape = false;  // multi-line basic string: "\" at the end of a line, whitespace being trimmed
+  const auto at = [&](const char* what) { return std::to_string(line) + ":" + std::to_string(col) + ": " + what; };
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    const auto u = static_cast<unsigned char>(c);
+    ++col;
+    const auto starts = [&](std::string_view s) { return text.substr(i, s.size()) == s; };
+    if (c == '\n') {
+      ++line;
+      col = 0;
+      if (st == State::kComment) {
+        st = State::kCode;
+      }
+      continue;
+    }
+    switch (st) {
+      case State::kCode:
+        if (u >= 0x80) {
+          return at("a non-ASCII character outside a string or a comment (TOML allows it only there)");
+        }
+        if (c == '#') {
+          st = State::kComment;
+        } else if (starts("\"\"\"")) {
+          st = State::kMlBasic;
+          i += 2;
+        } else if (starts("'''")) {
+          st = State::kMlLiteral;
+          i += 2;
+        } else if (c == '"') {
+          st = State::kBasic;
+        } else if (c == '\'') {
+          st = State::kLiteral;
+        }
+        break;
+      case State::kComment:
+        break;
+      case State::kBasic:
+        if (c == '\\') {
+          ++i;  // the escaped character (a quote or a backslash) does not end the string
+        } else if (c == '"') {
+          st = State::kCode;
+        }
+        break;
+      case State::kLiteral:
+        if (c == '\'') {
+          st = State::kCode;
+        }
+        break;
+      case State::kMlBasic:
+        if (after_line_escape) {
+          if (c == ' ' || c == '\t' || c == '\r') {
+            break;
+          }
+          if (u >= 0x80) {
+            return at("a non-ASCII character right after a line-ending backslash in a multi-line string");
+          }
+          after_line_escape = false;
+        }
+        if (c == '\\') {
+          std::size_t j = i + 1;
+          while (j < text.size() && (text[j] == ' ' || text[j] == '\t' || text[j] == '\r')) {
+            ++j;
+          }
+          if (j < text.size() && text[j] == '\n') {
+            after_line_escape = true;
+          } else {
+            ++i;
+          }
+        } else if (starts("\"\"\"")) {
+          st = State::kCode;
+          i += 2;
+        }
+        break;
+      case State::kMlLiteral:
+        if (starts("'''")) {
+          st = State::kCode;
+          i += 2;
+        }
+        break;
+    }
+  }
+  return std::nullopt;
+}
+
 ConfigReader::ConfigReader(std::unique_ptr<toml::table> root, std::string origin, std::vector<std::string> errors)
     : root_{std::move(root)}, origin_{std::move(origin)}, errors_{std::move(errors)} {}
 ConfigReader::ConfigReader(ConfigReader&&) noexcept = default;
@@ -64,20 +155,17 @@ ConfigReader& ConfigReader::operator=(ConfigReader&&) noexcept = default;
 ConfigReader::~ConfigReader() = default;
 
 ConfigReader ConfigReader::from_file(const std::string& path) {
-  try {
-    return ConfigReader{std::make_unique<toml::table>(toml::parse_file(path)), path, {}};
-  } catch (const toml::parse_error& e) {
-    std::ostringstream os;
-    os << path;
-    if (e.source().begin.line != 0) {
-      os << ':' << e.source().begin.line << ':' << e.source().begin.column;
-    }
-    os << ": " << e.description();
-    return ConfigReader{nullptr, path, {os.str()}};
+  std::vector<std::uint8_t> bytes;
+  if (const auto err = platform::read_file(path, bytes)) {
+    return ConfigReader{nullptr, path, {path + ": " + *err}};
   }
+  return from_string({reinterpret_cast<const char*>(bytes.data()), bytes.size()}, path);
 }
 
 ConfigReader ConfigReader::from_string(std::string_view text, std::string origin) {
+  if (const auto problem = toml_text_problem(text)) {
+    return ConfigReader{nullptr, origin, {origin + ":" + *problem}};
+  }
   try {
     return ConfigReader{std::make_unique<toml::table>(toml::parse(text, origin)), origin, {}};
   } catch (const toml::parse_error& e) {

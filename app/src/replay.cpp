@@ -90,26 +90,7 @@ class CsvSink {
 
 // One replay over any clock: frames stamped up to each deadline (mapped to
 // log time by `offset`) go in, the cycle runs, its frames go out.
-// --cycles-at: the grid instants to run, sorted, read at start-up.
-std::optional<std::vector<TimeNs>> read_instants(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "r");
-  if (f == nullptr) {
-    return std::nullopt;
-  }
-  std::vector<TimeNs> out;
-  double s = 0.0;
-  while (std::fscanf(f, "%lf", &s) == 1) {  // to the microsecond, as --t0 and candump's stamps
-    out.push_back(static_cast<TimeNs>(std::llround(s * 1e6)) * 1000);
-  }
-  const bool ok = std::feof(f) != 0;
-  std::fclose(f);
-  if (!ok) {
-    return std::nullopt;
-  }
-  std::sort(out.begin(), out.end());
-  return out;
-}
-
+// --cycles-at: the grid instants to run, sorted, read at start-up (parse_instants).
 template <class Clock>
 platform::LoopExit replay_loop(Clock& clock, TimeNs grid0_log, TimeNs offset, drivers::CandumpCursor& log,
                                LogTimeGuard& guard, Pipeline& pipe, CsvSink& csv, drivers::CandumpWriter* frames,
@@ -215,10 +196,11 @@ int replay_command(const ReplayOptions& o) {
   platform::MonotonicClock mono;
   std::optional<std::vector<TimeNs>> cycles_at;
   if (!o.cycles_at.empty()) {
-    cycles_at = read_instants(o.cycles_at);
+    std::string error;
+    cycles_at = read_instants(o.cycles_at, error);
     if (!cycles_at) {
-      std::fprintf(stderr, "velest: %s: cannot read the grid instants (one per line, seconds since the epoch)\n",
-                   o.cycles_at.c_str());
+      std::fprintf(stderr, "velest: %s: %s (--cycles-at: grid instants, one per line)\n", o.cycles_at.c_str(),
+                   error.c_str());
       return 1;
     }
   }

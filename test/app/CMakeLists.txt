@@ -45,3 +45,7 @@ if(NOT CMAKE_CROSSCOMPILING AND TARGET velest-sim AND EXISTS /usr/bin/python3)
     $<TARGET_FILE:velest-sim> $<TARGET_FILE:velest> ${CMAKE_CURRENT_BINARY_DIR}/mkf_faults)
   set_tests_properties(app_mkf_faults PROPERTIES LABELS "integration" TIMEOUT 300)
 endif()
+
+# libFuzzer targets: the TOML configuration and replay's --cycles-at file (the fuzz preset, .ci/fuzz.sh).
+velest_add_fuzzer(fuzz_config SOURCES fuzz/fuzz_config.cpp LIBS velest_app)
+velest_add_fuzzer(fuzz_cycles_at SOURCES fuzz/fuzz_cycles_at.cpp LIBS velest_app)

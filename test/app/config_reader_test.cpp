@@ -66,6 +66,27 @@ TEST(ConfigReader, SyntaxErrorHasLineAndColumn) {
   EXPECT_THAT(r.errors().front(), HasSubstr("bad.toml:2:"));
 }
 
+// toml++ 3.3 reaches __builtin_unreachable on some non-ASCII characters
+// between tokens (found by fuzzing); TOML allows them only in strings and
+// comments, so such text is refused before toml++ sees it.
+TEST(ConfigReader, NonAsciiOutsideStringsIsRefusedBeforeTomlxxSeesIt) {
+  auto r = ConfigReader::from_string("[vehicle]\n gear_ratio = 14 \xcf\x81\n", "car.toml");
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(r.errors().front(), HasSubstr("car.toml:2:18: a non-ASCII character outside a string or a comment"));
+  EXPECT_TRUE(ConfigReader::from_string("# Lenkwinkel in \xc2\xb0\n[can]\ninterface = \"can\xc2\xb0\"\n"
+                                        "dbc = '\xce\xbc.dbc'\nmapping = \"\"\"\na\xc2\xb0\"\"\"\n",
+                                        "ok.toml")
+                  .ok());
+  EXPECT_FALSE(ConfigReader::from_string("[can]\nmapping = \"\"\"\\\n  \xc2\xb0\"\"\"\n", "ml.toml").ok());
+  EXPECT_TRUE(velest::app::toml_text_problem("a = 1\xc2\xa0\n").has_value());  // a no-break space
+}
+
+TEST(ConfigReader, ADirectoryIsOneClearError) {
+  auto r = ConfigReader::from_file(testing::TempDir());
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(r.errors().front(), HasSubstr("is a directory, not a file"));
+}
+
 TEST(ConfigReader, MissingFileIsOneClearError) {
   auto r = ConfigReader::from_file("/nonexistent/car.toml");
   ASSERT_FALSE(r.ok());

@@ -5,6 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+#include <vector>
+
 namespace {
 
 namespace app = velest::app;
@@ -55,6 +58,22 @@ TEST(LogTime, ClockStepsMoveTheOffsetByWholePeriodsAndJitterDoesNot) {
   EXPECT_EQ(app::clock_step_shift(off, off + 3600 * kS + 1 * kMs, kP), 3600 * kS);
   EXPECT_EQ(app::clock_step_shift(off, off - 3600 * kS - 3 * kMs, kP), -3600 * kS - kP);
   EXPECT_EQ(app::clock_step_shift(off, off + 7 * kMs, kP), kP);
+}
+
+// velest replay --cycles-at: one instant per line; anything else is an error
+// naming the line (was: fscanf("%lf"), so "nan" or 1e300 went into llround()).
+TEST(LogTime, InstantsAreParsedStrictlyAndSorted) {
+  std::string error;
+  const auto ok = app::parse_instants("# run capture\n1780308000.010000\n\n1780308000.005000\r\n", error);
+  ASSERT_TRUE(ok) << error;
+  EXPECT_EQ(*ok, (std::vector<TimeNs>{1'780'308'000'005'000'000, 1'780'308'000'010'000'000}));
+  for (const char* bad : {"1.0\nnan\n", "1.0\n-5\n", "1e300\n", "1.0 x\n", "inf\n", "99999999999\n"}) {
+    EXPECT_FALSE(app::parse_instants(bad, error)) << bad;
+  }
+  EXPECT_FALSE(app::parse_instants("1.0\n2.0\nnan\n", error));
+  EXPECT_EQ(error.rfind("line 3: \"nan\" is not a time", 0), 0U) << error;
+  EXPECT_FALSE(app::read_instants("/nonexistent/cycles.txt", error));
+  EXPECT_NE(error.find("cannot open"), std::string::npos) << error;
 }
 
 }  // namespace

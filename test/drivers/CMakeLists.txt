@@ -27,3 +27,8 @@ velest_add_test(test_drivers_replay LABELS unit
 velest_add_test(test_drivers_dbc_loader LABELS unit
   SOURCES dbc_loader_test.cpp
   LIBS velest_drivers)
+
+# libFuzzer targets (the fuzz preset; .ci/fuzz.sh runs them on fuzz/corpus/<name>/).
+velest_add_fuzzer(fuzz_candump SOURCES fuzz/fuzz_candump.cpp LIBS velest_drivers)
+velest_add_fuzzer(fuzz_decode SOURCES fuzz/fuzz_decode.cpp LIBS velest_drivers)
+velest_add_fuzzer(fuzz_dbc SOURCES fuzz/fuzz_dbc.cpp LIBS velest_drivers)

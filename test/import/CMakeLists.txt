@@ -31,3 +31,10 @@ if(NOT CMAKE_CROSSCOMPILING AND EXISTS /usr/bin/python3 AND TARGET velest-import
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/pipeline_targets.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/pipeline_targets)
   set_tests_properties(test_import_pipeline_targets PROPERTIES LABELS integration TIMEOUT 120)
 endif()
+
+# libFuzzer targets: the mapping file, the CSV reader and the unit table (the fuzz preset, .ci/fuzz.sh).
+if(TARGET velest_import)
+  velest_add_fuzzer(fuzz_import_mapping SOURCES fuzz/fuzz_import_mapping.cpp LIBS velest_import)
+  velest_add_fuzzer(fuzz_import_csv SOURCES fuzz/fuzz_import_csv.cpp LIBS velest_import velest_test_paths)
+  velest_add_fuzzer(fuzz_import_units SOURCES fuzz/fuzz_import_units.cpp LIBS velest_import)
+endif()

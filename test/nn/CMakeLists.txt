@@ -19,3 +19,7 @@ if(NOT CMAKE_CROSSCOMPILING AND TARGET velest-nn AND EXISTS /usr/bin/python3)
   add_test(NAME test_nn_train_imports COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/train/test_imports.py)
   set_tests_properties(test_nn_train_imports PROPERTIES LABELS "unit" TIMEOUT 60)
 endif()
+
+# libFuzzer targets: the .vnn loader and the .vfeat decoder (the fuzz preset, .ci/fuzz.sh).
+velest_add_fuzzer(fuzz_weights SOURCES fuzz/fuzz_weights.cpp LIBS velest_nn)
+velest_add_fuzzer(fuzz_feature_file SOURCES fuzz/fuzz_feature_file.cpp LIBS velest_nn)

@@ -20,3 +20,6 @@ if(NOT CMAKE_CROSSCOMPILING)
   velest_add_test(test_sim_calibration LABELS unit SOURCES calibration_test.cpp LIBS velest_sim)
   velest_add_test(test_sim_sample LABELS unit SOURCES sample_test.cpp LIBS velest_sim)
 endif()
+
+# libFuzzer target: the simulator's track CSV (the fuzz preset, .ci/fuzz.sh).
+velest_add_fuzzer(fuzz_track_csv SOURCES fuzz/fuzz_track_csv.cpp LIBS velest_sim velest_test_paths)

@@ -309,6 +309,9 @@ void check_dimension(const ColumnMap& c, std::string_view velest_unit, bool spee
 }  // namespace
 
 Mapping parse_mapping(std::string_view text, const std::string& origin) {
+  if (const auto problem = app::toml_text_problem(text)) {
+    throw ImportError(origin + ":" + *problem);
+  }
   toml::table root;
   try {
     root = toml::parse(text, origin);

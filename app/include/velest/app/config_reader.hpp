@@ -24,6 +24,16 @@ class table;
 
 namespace velest::app {
 
+/// Text that TOML 1.0 refuses and toml++ 3.3 (Debian 12's) must not see: a
+/// non-ASCII character outside a string or a comment (a Greek letter in a bare
+/// key, a no-break space between tokens), or right after a line-ending
+/// backslash in a multi-line string. toml++ classifies such characters with a
+/// table that reaches __builtin_unreachable for U+00A1..U+0499 (found by
+/// fuzzing: undefined behaviour). Returns "<line>:<column>: <what>", or
+/// nullopt for text that may be parsed. Every TOML file velest reads goes
+/// through this first (ConfigReader, velest-import's mapping).
+[[nodiscard]] std::optional<std::string> toml_text_problem(std::string_view text);
+
 class ConfigReader {
  public:
   /// Parses `path`. On a syntax error, ok() is false and errors() holds it.

@@ -16,6 +16,10 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
 
 #include "velest/estimation/samples.hpp"
 #include "velest/platform/realtime.hpp"
@@ -92,5 +96,14 @@ VELEST_RT [[nodiscard]] constexpr estimation::TimeNs clock_step_shift(estimation
   const estimation::TimeNs half = period_ns / 2;
   return (d >= 0 ? (d + half) / period_ns : -((-d + half) / period_ns)) * period_ns;
 }
+
+/// `velest replay --cycles-at`: grid instants, one per line in seconds since
+/// the epoch (to the microsecond, as candump's stamps), blank lines and `#`
+/// comments skipped; returned sorted. A line that is not such a number (NaN,
+/// negative, beyond the year 2255, trailing text) is an error naming it:
+/// `error` gets "line <n>: <why>". Start-up only (allocates).
+[[nodiscard]] std::optional<std::vector<estimation::TimeNs>> parse_instants(std::string_view text, std::string& error);
+/// The same from a file (`error` also says when it cannot be read).
+[[nodiscard]] std::optional<std::vector<estimation::TimeNs>> read_instants(const std::string& path, std::string& error);
 
 }  // namespace velest::app
