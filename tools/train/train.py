@@ -104,6 +104,9 @@ def parse_args(argv=None):
                     help="validation loss over the windows (as the training loss) or over whole drives, "
                          "each one sequence from its start to its end (as the app runs the network)")
     ap.add_argument("--patience", type=int, default=20, help="early stopping: epochs without a better validation")
+    ap.add_argument("--max-minutes", type=float, default=0.0,
+                    help="wall-time limit of the training (0: none): no epoch is started that the last one's "
+                         "duration says would end past it (at least one runs); the best epoch so far is exported")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--device", default="auto", help="auto | cpu | cuda")
@@ -125,6 +128,8 @@ def parse_args(argv=None):
         a.activation, a.slope = init.activation, init.leaky_slope
     if a.warmup >= a.window:
         ap.error("--warmup must be shorter than --window")
+    if not a.max_minutes >= 0:
+        ap.error("--max-minutes must be 0 (no limit) or positive")
     return a
 
 
@@ -377,7 +382,15 @@ def train(a) -> dict:
           f"({len(vx)} windows), {rate:g} Hz; {a.features} -> {a.outputs} ({a.target}); GRU {a.hidden} "
           f"{a.activation}; {device}", flush=True)
     prog = Progress(a.quiet)
+    started = time.monotonic()
     for epoch in range(start, a.epochs + 1):
+        if a.max_minutes > 0 and history[start - 1:]:
+            elapsed = time.monotonic() - started
+            if elapsed + history[-1][3] > 60 * a.max_minutes:
+                print(f"train: wall-time limit: --max-minutes {a.max_minutes:g} reached after epoch {epoch - 1} "
+                      f"({elapsed / 60:.2f} min; the next epoch would end past it); exporting the best epoch",
+                      flush=True)
+                break
         t0 = time.time()
         model.train()
         perm = torch.randperm(len(tx), generator=gen)
