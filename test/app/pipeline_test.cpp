@@ -335,6 +335,10 @@ std::vector<app::Estimate> cycles_between(app::Pipeline& pipe, TimeNs from, Time
 }
 }  // namespace
 
+namespace {
+void expect_reset_is_a_new_pipeline(app::OutputPolicy policy, app::GruModel& model);
+}  // namespace
+
 // After a gap (velest replay, velest run) the pipeline starts over: after
 // reset() it estimates exactly what a new pipeline does from the same frames,
 // network included (hidden state, warm-up), bit for bit.
@@ -342,8 +346,16 @@ TEST(Pipeline, ResetStartsOverExactlyAsANewPipeline) {
   app::GruModel model;
   const auto err = app::load_gru(src("nn/models/rnn1.vnn"), 200.0F, model);
   ASSERT_FALSE(err) << *err;
+  for (const auto policy : {app::OutputPolicy::kGruWithFallback, app::OutputPolicy::kFused}) {
+    SCOPED_TRACE(static_cast<int>(policy));
+    expect_reset_is_a_new_pipeline(policy, model);
+  }
+}
+
+namespace {
+void expect_reset_is_a_new_pipeline(app::OutputPolicy policy, app::GruModel& model) {
   app::AppConfig cfg = reference_config();
-  cfg.estimator.policy = app::OutputPolicy::kGruWithFallback;
+  cfg.estimator.policy = policy;
   const TimeNs t0 = sample().t0;
   const TimeNs cut = t0 + 10'000'000'000;
   const TimeNs end = t0 + 20'000'000'000;
@@ -375,6 +387,9 @@ TEST(Pipeline, ResetStartsOverExactlyAsANewPipeline) {
     }
     gru_sent += a.source == drv::EstimatorSource::kGru ? 1U : 0U;
   }
-  EXPECT_GT(gru_sent, 0U) << "the network never took over after its warm-up";
-  EXPECT_NE(from_new.front().source, drv::EstimatorSource::kGru) << "a reset network must warm up again";
+  if (policy == app::OutputPolicy::kGruWithFallback) {
+    EXPECT_GT(gru_sent, 0U) << "the network never took over after its warm-up";
+    EXPECT_NE(from_new.front().source, drv::EstimatorSource::kGru) << "a reset network must warm up again";
+  }
 }
+}  // namespace

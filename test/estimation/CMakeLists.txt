@@ -19,3 +19,8 @@ if(TARGET velest-eval-run AND NOT CMAKE_CROSSCOMPILING AND EXISTS /usr/bin/pytho
   set_tests_properties(test_eval_runner PROPERTIES FIXTURES_SETUP eval_synthetic)
   set_tests_properties(test_eval_script PROPERTIES LABELS integration FIXTURES_REQUIRED eval_synthetic TIMEOUT 120)
 endif()
+# velest_eval.py on time-range splits: one manifest per split config (--manifest), the warm-up at each range's start.
+if(NOT CMAKE_CROSSCOMPILING AND EXISTS /usr/bin/python3)
+  add_test(NAME test_eval_ranges COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/eval_ranges_test.py)
+  set_tests_properties(test_eval_ranges PROPERTIES LABELS unit TIMEOUT 60)
+endif()

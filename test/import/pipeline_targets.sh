@@ -61,6 +61,9 @@ test = ["test_drive"]
 TOML
 "$py" "$src/tools/import/splits.py" dataset.toml --drives drives --out features \
   --features-tool "$build/tools/features/velest-features"
+# each split config has its own manifest beside the drives (two configs may share the folder)
+cmp -s drives/manifest.dataset.csv drives/manifest.csv ||
+  { echo "pipeline_targets: FAIL: splits.py wrote no drives/manifest.dataset.csv"; exit 1; }
 "$py" - "$src" "$sample.truth.csv" features/test_test_drive.vfeat <<'PY'
 import sys
 import numpy as np

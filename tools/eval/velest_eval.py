@@ -21,7 +21,8 @@ Subcommands (all read the simulator's drives: <name>.log + <name>.truth.csv):
 
 % error = 100 * RMSE / max|comparison signal| over the evaluated rows (the paper's normalised error;
 its Table III matches RMSE / ~15 m/s for vx and ay and RMSE / ~1.5 for vy and yaw rate).
-The first --warmup-s seconds of every drive are excluded (the paper ignores the first 200 RNN outputs).
+The first --warmup-s seconds of every drive, and of every time range a split takes from a drive, are
+excluded (the paper ignores the first 200 RNN outputs).
 """
 import argparse
 import csv
@@ -95,7 +96,10 @@ def drives_of(args):
     out = []
     args.ranges = {}  # drive -> [(start_s, end_s)]: a split that is a time range of the drive (tools/import/splits.py)
     if args.dataset:
-        manifest = os.path.join(args.dataset, "manifest.csv")
+        manifest = os.path.join(args.dataset, getattr(args, "manifest", None) or "manifest.csv")
+        if getattr(args, "manifest", None) and not os.path.exists(manifest):
+            sys.exit("velest_eval: %s: no such manifest (tools/import/splits.py writes manifest.<config>.csv)"
+                     % manifest)
         if os.path.exists(manifest):
             m, _ = read_table(manifest)
             starts = m.get("start_s", np.zeros(len(m["drive"])))
@@ -336,12 +340,14 @@ def load_drive(args, name, truth_path, extra):
         if os.path.exists(path):
             d[mode], _ = read_table(path)
     ranges = getattr(args, "ranges", {}).get(name)
-    if ranges:  # this split is only part of the drive: every series keeps the rows in its time ranges
+    if ranges:  # this split is only part of the drive: every series keeps the rows in its time ranges,
+        # less the warm-up at each range's start (as at a drive's start: t_s >= warmup_s below)
+        warmup = getattr(args, "warmup_s", 0.0)
         for k, tab in d.items():
             t = tab["t_s"]
             keep = np.zeros(len(t), dtype=bool)
             for s0, e0 in ranges:
-                keep |= (t >= s0 - 1e-9) & (t < e0 - 1e-9)
+                keep |= (t >= s0 + warmup - 1e-9) & (t < e0 - 1e-9)
             d[k] = {c: v[keep] for c, v in tab.items()}
     return d
 
@@ -697,6 +703,8 @@ def main():
     ap.add_argument("logs", nargs="*", help="drive logs <name>.log (next to <name>.truth.csv)")
     ap.add_argument("--dataset", help="dataset folder (manifest.csv from velest-sim, or <split>/ subfolders)")
     ap.add_argument("--split", default="test", help="train/test/validation/all (default test)")
+    ap.add_argument("--manifest", help="the dataset's manifest of drives and splits (default manifest.csv; "
+                                       "tools/import/splits.py writes manifest.<config>.csv per split config)")
     ap.add_argument("--out", default="build/eval", help="output folder (default build/eval)")
     ap.add_argument("--runner", default="build/release/tools/eval/velest-eval-run")
     ap.add_argument("--config", help="car configuration (default: the runner's, app/config/fs-car.toml)")

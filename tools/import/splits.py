@@ -20,8 +20,10 @@ DATASET.toml (tools/import/README.md):
 Every entry becomes OUT/<split>_<name>[_<start>-<end>].vfeat, made by velest-features (the app's own
 decode + zero-order hold) at rate_hz and cut to the range. A signal that a drive's <drive>.meta.toml
 does not list under `signals` (the import did not map it; its frame carries 0 there) is set to NaN, so
-training a model on it fails loudly instead of learning from zeros. DIR/manifest.csv (drive,split) is
-written too, so that `velest_eval.py --dataset DIR --split test` finds the test drives.
+training a model on it fails loudly instead of learning from zeros. DIR/manifest.<config>.csv
+(drive, split, time range; <config> is DATASET.toml's name) and DIR/manifest.csv (the same, of the
+last config written) are written too, so that `velest_eval.py --dataset DIR --split test
+[--manifest manifest.<config>.csv]` finds the test drives; two split configs can share DIR.
 """
 import argparse
 import os
@@ -161,11 +163,15 @@ def main(argv=None):
                                                        t.columns, t.units, meta, data[rows]))
             print("splits: %s: %d rows (%.1f s) at %g Hz" % (out, len(rows), len(rows) / rate, rate))
             manifest.append((name, split, start, end))
-    with open(os.path.join(a.drives, "manifest.csv"), "w") as f:
-        f.write("drive,split,start_s,end_s\n")  # the evaluation scores each split on its time ranges only
-        for name, split, start, end in manifest:
-            f.write("%s,%s,%g,%s\n" % (name, split, start, "" if end is None else "%g" % end))
-    print("splits: wrote %s" % os.path.join(a.drives, "manifest.csv"))
+    # One manifest per split config (several configs can share a folder of drives), and manifest.csv,
+    # the last one written, for velest_eval.py without --manifest.
+    own = os.path.join(a.drives, "manifest.%s.csv" % pathlib.Path(a.config).stem)
+    for path in (own, os.path.join(a.drives, "manifest.csv")):
+        with open(path, "w") as f:
+            f.write("drive,split,start_s,end_s\n")  # the evaluation scores each split on its time ranges only
+            for name, split, start, end in manifest:
+                f.write("%s,%s,%g,%s\n" % (name, split, start, "" if end is None else "%g" % end))
+    print("splits: wrote %s (velest_eval.py --manifest %s) and manifest.csv" % (own, os.path.basename(own)))
     return 0
 
 
