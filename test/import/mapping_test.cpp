@@ -78,6 +78,23 @@ TEST(ImportMapping, OneColumnMayFeedSeveralSignals) {
   }
 }
 
+// A steering-wheel angle column: steering_ratio turns it into velest's front
+// road-wheel angle (positive left), and back on export.
+TEST(ImportMapping, SteeringWheelAngleThroughTheSteeringRatio) {
+  const auto m = parse_mapping(
+      std::string{kHead} + "steering_angle = { column = \"SWA\", unit = \"deg\", steering_ratio = 15 }\n", "team.toml");
+  ASSERT_EQ(m.columns.size(), 1U);
+  const auto car = velest::import::testing::reference_car();
+  const double rad = velest::import::to_velest(m.columns[0], car, 150.0);
+  EXPECT_NEAR(rad, 10.0 * std::numbers::pi / 180.0, 1e-12);  // 150 deg at the wheel = 10 deg at the road wheels
+  EXPECT_NEAR(velest::import::from_velest(m.columns[0], car, rad), 150.0, 1e-9);
+  EXPECT_THAT(mapping_error(std::string{kHead} + "imu1_ax = { column = \"A\", unit = \"g\", steering_ratio = 15 }\n"),
+              HasSubstr("team.toml:5: [signals].imu1_ax: steering_ratio is only for steering_angle"));
+  EXPECT_THAT(
+      mapping_error(std::string{kHead} + "steering_angle = { column = \"S\", unit = \"deg\", steering_ratio = 0.5 }\n"),
+      HasSubstr("steering_ratio: steering-wheel degrees per road-wheel degree, 1 to 100"));
+}
+
 TEST(ImportMapping, BadMappingsNameTheirLine) {
   EXPECT_THAT(mapping_error(std::string{kHead} + "imu3_ax = { column = \"A\", unit = \"g\" }\n"),
               HasSubstr("team.toml:5: [signals].imu3_ax: velest has no signal of that name"));

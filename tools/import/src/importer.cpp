@@ -278,8 +278,14 @@ ColumnMap parse_column(const std::string& table, const std::string& key, const t
         fail_at(origin, line_of(v), cat({where, ".at must be \"wheel\" or \"motor\", not \"", at, "\""}));
       }
       c.at_motor = at == "motor";
+    } else if (kk == "steering_ratio") {
+      c.steering_ratio = need_number(v, origin, where + ".steering_ratio");
+      if (!(c.steering_ratio >= 1.0 && c.steering_ratio <= 100.0)) {
+        fail_at(origin, line_of(v),
+                where + ".steering_ratio: steering-wheel degrees per road-wheel degree, 1 to 100 (a car: 10 to 20)");
+      }
     } else {
-      fail_at(origin, line_of(v), cat({where, ": unknown key \"", kk, "\" (column, unit, scale, at)"}));
+      fail_at(origin, line_of(v), cat({where, ": unknown key \"", kk, "\" (column, unit, scale, at, steering_ratio)"}));
     }
   }
   if (!have_column) {
@@ -418,6 +424,10 @@ Mapping parse_mapping(std::string_view text, const std::string& origin) {
         c.output = *o;
         check_dimension(c, nn::unit(*o), false, table, origin);
       }
+      if (c.steering_ratio > 0.0 && !(c.target == Target::kSignal && c.signal == nn::Signal::steering_angle)) {
+        fail_at(origin, c.line,
+                "[" + table + "]." + key + ": steering_ratio is only for steering_angle (a steering-wheel angle)");
+      }
       if (c.at_motor && c.unit.dimension == Dimension::kSpeed) {
         fail_at(origin, c.line,
                 cat({"[", table, "].", key, ": a speed (", c.unit.name,
@@ -465,11 +475,17 @@ double to_velest(const ColumnMap& c, const app::CarConfig& car, double cell) noe
   if (c.at_motor) {
     v = is_torque(c.signal) ? v * car.gear_ratio : v / car.gear_ratio;
   }
+  if (c.steering_ratio > 0.0) {
+    v /= c.steering_ratio;  // steering wheel -> front road wheels
+  }
   return v;
 }
 
 double from_velest(const ColumnMap& c, const app::CarConfig& car, double si) noexcept {
   double v = si;
+  if (c.steering_ratio > 0.0) {
+    v *= c.steering_ratio;
+  }
   if (c.at_motor) {
     v = is_torque(c.signal) ? v / car.gear_ratio : v * car.gear_ratio;
   }

@@ -46,7 +46,10 @@ struct ColumnMap {
   Unit unit{};
   double scale{1.0};     ///< SI value = cell * unit.to_si * scale (e.g. -1 for an axis pointing right)
   bool at_motor{false};  ///< wheel speed or torque measured at the motor: through [vehicle] gear_ratio
-  std::size_t line{0};   ///< line in the mapping file
+  /// steering_angle only: the column is the steering-wheel angle, this many degrees of it per degree of
+  /// the front road wheels (velest's steering_angle is the front road-wheel angle, positive left); 0: none
+  double steering_ratio{0.0};
+  std::size_t line{0};  ///< line in the mapping file
   Target target{Target::kSignal};
   nn::Signal signal{};
   nn::Output output{};
