@@ -39,6 +39,7 @@ echo "demo: 3/3 evaluation against ground truth (first 1 s of the drive excluded
   --estimator velest_mkf=velest_mkf "${extra[@]}" >/dev/null
 echo
 sed -n '/## against ground truth/,/^## against the reference/p' "$out/table.md" | sed '$d'
-echo "demo: baseline/reference = the paper's MKF without/with the optical and GNSS velocity sensors (tools/eval);"
+echo "demo: baseline = velest's MKF (single-track model), paper = the paper's baseline MKF, reference = the paper's"
+echo "      MKF with the optical and GNSS velocity sensors (tools/eval);"
 echo "      velest_mkf/velest_rnn1 = what velest sends on CAN with --output mkf / --output gru."
 echo "demo: full table: $out/table.md; plots: $out/plots/; velest's output frames: $drive.velest_frames.log"

@@ -80,6 +80,9 @@ void read_tyre(ConfigReader& r, estimation::MkfTyreConfig& y) {
   y.nominal_load_n = r.number_or(t, "nominal_load_n", 1.0, 1e5, y.nominal_load_n);
   y.load_sensitivity = r.number_or(t, "load_sensitivity", -1.0, 1.0, y.load_sensitivity);
   y.yaw_inertia_kg_m2 = r.number_or(t, "yaw_inertia_kg_m2", 0.1, 1e5, y.yaw_inertia_kg_m2);
+  y.long_mf_b = r.number_or(t, "long_mf_b", 0.1, 100, y.long_mf_b);
+  y.long_mf_c = r.number_or(t, "long_mf_c", 0.1, 10, y.long_mf_c);
+  y.long_mf_d = r.number_or(t, "long_mf_d", 0.1, 5, y.long_mf_d);
 }
 
 std::vector<int> read_cpus(ConfigReader& r) {

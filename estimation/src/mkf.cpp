@@ -182,10 +182,12 @@ void MixedKalmanFilter::step(const ZohFrame& f) noexcept {
     }
   }
   update_wheels(f);
-  if (single_track && cal_state_ != CalibrationState::kWaiting) {
-    estimate_grip(f, dt);
-    update_tyres(f);
-    update_vy_prior(dt);
+  if (single_track) {
+    if (cal_state_ != CalibrationState::kWaiting) {
+      estimate_grip(f, dt);
+      update_tyres(f);
+    }
+    update_vy_prior(dt);  // also at standstill, where nothing else tells vy
     bound_outage(f.t_ns);
   }
   if (cfg_.mode == MkfMode::kReference) {
@@ -524,7 +526,9 @@ void MixedKalmanFilter::update_wheel_heading(const ZohFrame& f, std::size_t w, d
 
 void MixedKalmanFilter::update_tyres(const ZohFrame& f) noexcept {
   const MkfTyreConfig& tc = tyre_now_;
-  const bool any_imu = healthy(MkfSensor::kImu1) || healthy(MkfSensor::kImu2);
+  // The balance compares the forces with the accelerations an IMU measured in this step: with only held
+  // IMU samples, the yaw-moment balance (through rdot) would feed back on the yaw rate.
+  const bool any_imu = (healthy(MkfSensor::kImu1) && f.imu[0].fresh()) || (healthy(MkfSensor::kImu2) && f.imu[1].fresh());
   bool any_wheel = false;
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     any_wheel = any_wheel || healthy(wheel_sensor(i));
@@ -567,7 +571,7 @@ void MixedKalmanFilter::update_tyres(const ZohFrame& f) noexcept {
 
 void MixedKalmanFilter::set_grip(double g) noexcept {
   grip_ = std::fmin(std::fmax(g, cfg_.tyre.grip_min), cfg_.tyre.grip_max);
-  slip_now_ = slip_map_on_surface(cfg_.slip, grip_);
+  slip_now_ = slip_map_on_surface(single_track_slip_map(cfg_), grip_);
   tyre_now_ = tyre_on_surface(cfg_.tyre, grip_);
 }
 
@@ -604,7 +608,7 @@ void MixedKalmanFilter::estimate_grip(const ZohFrame& f, double dt) noexcept {
     }
   }
   const auto sr_at = [&](std::size_t i, double g) noexcept {
-    return slip_ratio_from_torque(slip_map_on_surface(cfg_.slip, g), f.wheel[i].value.torque_nm,
+    return slip_ratio_from_torque(slip_map_on_surface(single_track_slip_map(cfg_), g), f.wheel[i].value.torque_nm,
                                   geo_.wheel_radius_m[i], fz[i]);
   };
   const double omega_var = cfg_.wheel.omega_rad_s * cfg_.wheel.omega_rad_s;

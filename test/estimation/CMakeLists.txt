@@ -24,3 +24,9 @@ if(NOT CMAKE_CROSSCOMPILING AND EXISTS /usr/bin/python3)
   add_test(NAME test_eval_ranges COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/eval_ranges_test.py)
   set_tests_properties(test_eval_ranges PROPERTIES LABELS unit TIMEOUT 60)
 endif()
+# [mkf] model = "paper" stays the paper's filter bit for bit (host only: the golden is x86-64 libm's).
+if(TARGET velest-eval-run AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME test_paper_mkf COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/paper_mkf_test.sh
+    $<TARGET_FILE:velest-eval-run> ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test-paper-mkf)
+  set_tests_properties(test_paper_mkf PROPERTIES LABELS "integration" TIMEOUT 120)
+endif()

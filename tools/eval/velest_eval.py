@@ -44,7 +44,15 @@ P_COLS = [["p_vx_vx", "p_vx_vy", "p_vx_r", "p_vx_ax", "p_vx_ay"],
 NIS = [("IMU1 yaw rate", "nis_imu1_yaw", 1), ("IMU2 yaw rate", "nis_imu2_yaw", 1), ("IMU1 accel", "nis_imu1_acc", 2),
        ("IMU2 accel", "nis_imu2_acc", 2), ("wheel UKF", "nis_wheel", 2), ("optical", "nis_optical", 2),
        ("GNSS", "nis_gnss", 2)]
-MODES = ["baseline", "reference"]
+MODES = ["baseline", "paper", "reference"]
+# velest-eval-run's arguments per mode: baseline = the app's default MKF (the single-track model), paper =
+# Srinivasan et al.'s baseline MKF bit for bit ([mkf] model = "paper"), reference = the paper's MKF with
+# the optical and GNSS sensors (the target pipeline's, unchanged).
+RUNNER_ARGS = {"baseline": ["--mode", "baseline"], "paper": ["--mode", "baseline", "--model", "paper"],
+               "reference": ["--mode", "reference"]}
+MODE_NOTE = ("`baseline`: velest's default MKF ([mkf] model = \"single_track\"); `paper`: the paper's baseline MKF "
+             "([mkf] model = \"paper\"), the paper's Table III baseline; `reference`: the paper's MKF with the "
+             "optical and GNSS velocity sensors.")
 
 
 # ----------------------------------------------------------------------------------------------- files
@@ -136,7 +144,7 @@ def cmd_run(args, drives):
             if mode == "reference" and sensors is not None and not sensors:
                 continue  # an imported drive without optical/GNSS: the reference MKF would be the baseline
             dst = os.path.join(args.out, "%s.%s.csv" % (name, mode))
-            cmd = [args.runner, "--mode", mode, "--truth", truth, "--out", dst, log]
+            cmd = [args.runner] + RUNNER_ARGS[mode] + ["--truth", truth, "--out", dst, log]
             if args.config:
                 cmd[1:1] = ["--config", args.config]
             r = subprocess.run(cmd, capture_output=True, text=True)
@@ -434,7 +442,8 @@ def cmd_table(args, drives, extra):
     estimators = MODES + [e for e, _ in extra]
     lines = ["# velest evaluation: Table III layout", "",
              "Drives (%d, split `%s`): %s" % (len(drives), args.split, ", ".join(n for n, _, _ in drives)), "",
-             "RMSE and %% error (100 RMSE / max|comparison|), first %.1f s of each drive excluded." % args.warmup_s, ""]
+             "RMSE and %% error (100 RMSE / max|comparison|), first %.1f s of each drive excluded." % args.warmup_s, "",
+             MODE_NOTE, ""]
     if getattr(args, "ranges", None):
         lines[-1:-1] = ["Time ranges of this split (the rest of those drives is another split's): " + ", ".join(
             "%s %s" % (n, " ".join("%g-%s s" % (s0, "end" if np.isinf(e0) else "%g" % e0) for s0, e0 in r))
@@ -530,7 +539,8 @@ def plots(args, drives, extra):
     style = {"truth": dict(color="k", lw=1.6, label="imported reference" if imported else "ground truth"),
              "target": dict(color="tab:green", lw=1.0, ls="--", label="reference target"),
              "reference": dict(color="tab:blue", lw=1.0, label="reference MKF"),
-             "baseline": dict(color="tab:red", lw=1.0, label="baseline MKF")}
+             "baseline": dict(color="tab:red", lw=1.0, label="velest MKF (single-track)"),
+             "paper": dict(color="darkgoldenrod", lw=1.0, label="paper MKF")}
     # the extra estimators get colours the fixed series do not use
     free = ["tab:orange", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan", "tab:gray"]
     for i, (e, _) in enumerate(extra):

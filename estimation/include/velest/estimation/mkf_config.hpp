@@ -112,6 +112,11 @@ struct MkfTyreConfig {
   double nominal_load_n{500.0};    ///< Fz0 of the load sensitivity (N)
   double load_sensitivity{-0.25};  ///< dD/D per dFz/Fz0
   double yaw_inertia_kg_m2{110.0};  ///< I_z, for the yaw-moment balance
+  /// The SR map of the single-track model (SlipMapConfig's mf_b, mf_c, mf_d, which the paper's filter
+  /// keeps as it was tuned): the longitudinal Magic Formula of the same tyres.
+  double long_mf_b{12.0};
+  double long_mf_c{1.65};
+  double long_mf_d{1.5};
   /// Model error of the lateral-force balance m ay = sum Fy, 1 sigma: force_n + force_rel * |sum Fy| (N),
   /// divided by (1 - u^2) with u the friction utilisation |a| / (mu g) clamped to util_max: near the
   /// grip limit the tyre curve is flat and its peak uncertain (surface), so the forces say little about

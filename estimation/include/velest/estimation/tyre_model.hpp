@@ -40,6 +40,14 @@ VELEST_RT inline MkfTyreConfig tyre_on_surface(const MkfTyreConfig& t, double gr
   s.mf_b = t.mf_b * std::sqrt(grip);
   return s;
 }
+/// The SR map of the single-track model: the paper filter's map with the tyre's longitudinal Magic Formula.
+VELEST_RT inline SlipMapConfig single_track_slip_map(const MkfConfig& c) noexcept {
+  SlipMapConfig s = c.slip;
+  s.mf_b = c.tyre.long_mf_b;
+  s.mf_c = c.tyre.long_mf_c;
+  s.mf_d = c.tyre.long_mf_d;
+  return s;
+}
 VELEST_RT inline SlipMapConfig slip_map_on_surface(const SlipMapConfig& c, double grip) noexcept {
   SlipMapConfig s = c;
   s.mf_d = c.mf_d * grip;
