@@ -23,7 +23,7 @@ fi
 cycle="$build/app/bench_cycle"
 if command -v valgrind >/dev/null && [ -x "$cycle" ]; then
   n=5000
-  for which in mkf float fixed; do
+  for which in mkf float fixed fused fused_fixed; do
     ir=$(valgrind --tool=callgrind --callgrind-out-file=/dev/null --toggle-collect='*count_cycles*' \
       "$cycle" --count-cycles=$which $n 2>&1 | sed -n 's/.*Collected : //p')
     echo "cycle ($which): $((ir / n)) instructions per 5 ms cycle (callgrind, $n cycles of the sample drive)"

@@ -18,9 +18,12 @@
 #   4b. each model's variance head (a Gaussian output head, weights format version 2): the GRU layers and
 #      the mean head stay as trained in step 4, bit for bit (--freeze-mean), and a log-variance dense layer
 #      over the same hidden state trains with the Gaussian negative log-likelihood (3 epochs), then its
-#      variance is calibrated on the validation drives against ground truth (tools/train/calibrate.py,
-#      one factor per output); with REPRODUCE_FROM_COMMITTED=1 steps 4 starts from the committed
-#      nn/models/rnn1.vnn and rnn2.vnn instead of training them (how the committed heads were made);
+#      variance is calibrated against ground truth (tools/train/calibrate.py, one factor per output) on
+#      the 4 validation drives and 8 tuning drives (velest-sim drive, seeds 8001-8008, autocross at
+#      aggression 1.0-1.3 on every surface: the validation drives alone, at 1.0-1.1, left the network's
+#      vy overconfident on harder drives); with REPRODUCE_FROM_COMMITTED=1 step 4 starts from the
+#      committed nn/models/rnn1.vnn and rnn2.vnn instead of training them (how the committed heads
+#      were made);
 #   5. the standard dataset's test drives replayed through `velest replay` with each model, float and
 #      fixed point;
 #   6. Table III against ground truth and the reference target, and the paper's figures.
@@ -84,15 +87,26 @@ else
   tail -q -n 1 "$out/rnn1.train.log" "$out/rnn2.train.log"
   for arch in rnn1 rnn2; do mkdir -p "$out/$arch" && cp "$out/$arch.mean/model.vnn" "$out/$arch/mean.vnn"; done
 fi
-echo "reproduce: 4b/6 variance heads (GRU and mean head fixed; Gaussian NLL; calibrated on validation)"
+echo "reproduce: 4b/6 variance heads (GRU and mean head fixed; Gaussian NLL; calibrated on validation + tuning drives)"
+tune="$out/tuning"
+mkdir -p "$tune"
+surfaces=(flat gravel bumpy wet flat gravel bumpy flat)
+aggressions=(1.0 1.05 1.1 1.15 1.2 1.25 1.3 1.1)
+for i in 0 1 2 3 4 5 6 7; do
+  s=$((8001 + i))
+  "$build/tools/sim/velest-sim" drive --out "$tune/t$s" --track autocross --track-seed "$s" --surface "${surfaces[$i]}" \
+    --duration 80 --aggression "${aggressions[$i]}" --seed "$s" --fault frame_loss:all@0-end:0.0005 >/dev/null
+  "$build/tools/features/velest-features" --log "$tune/t$s.log" --truth "$tune/t$s.truth.csv" --out "$tune/t$s.vfeat" \
+    2>/dev/null
+done
 variance=(--loss nll --freeze-mean --batch 32 --lr 3e-3 --lr-schedule cosine --lr-min 1e-5 --clip 1 --dropout 0
           --window 500 --stride 100 --warmup 200 --val-mode drives --epochs 3 --patience 3 --seed 1)
 for arch in rnn1 rnn2; do
   "$py" tools/train/train.py "${data[@]}" --val "$out/features/validation_*.vfeat" --init "$out/$arch/mean.vnn" \
     "${variance[@]}" --out "$out/$arch.var" --quiet >"$out/$arch.variance.log" 2>&1 ||
     { echo "reproduce: variance head failed, see $out/$arch.variance.log" >&2; exit 1; }
-  grep '^calibrate:' "$out/$arch.variance.log"
-  cp "$out/$arch.var/model.vnn" "$out/$arch/model.vnn"
+  "$py" tools/train/calibrate.py "$out/$arch.var/model.vnn" "$out/features/validation_*.vfeat" "$tune/*.vfeat" \
+    --out "$out/$arch/model.vnn"
 done
 echo "reproduce: 5/6 velest replay of the test drives"
 extra=()

@@ -6,7 +6,9 @@
 // messages into the ring (2 ns each) stays inside the timing.
 //   bench_cycle [--benchmark_filter=...]    (run from the source tree, or set VELEST_SOURCE_DIR)
 // Instructions per cycle, without the benchmark library (repeatable):
-//   valgrind --tool=callgrind --toggle-collect='*count_cycles*' bench_cycle --count-cycles=<mkf|float|fixed> 5000
+//   valgrind --tool=callgrind --toggle-collect='*count_cycles*' bench_cycle --count-cycles=<which> 5000
+//   which: mkf, float, fixed, fused, fused_fixed
+//   (float, fixed: gru_with_mkf_fallback; fused, fused_fixed: the default output, the network in the MKF)
 //   (Ir / 5000; tools/bench.sh prints it)
 #include <benchmark/benchmark.h>
 
@@ -127,6 +129,8 @@ void run_cycles(benchmark::State& state, const char* policy, const char* precisi
 void BM_Cycle_Mkf(benchmark::State& s) { run_cycles(s, "mkf", "float"); }
 void BM_Cycle_MkfGruFloat(benchmark::State& s) { run_cycles(s, "gru_with_mkf_fallback", "float"); }
 void BM_Cycle_MkfGruFixed(benchmark::State& s) { run_cycles(s, "gru_with_mkf_fallback", "fixed"); }
+void BM_Cycle_FusedFloat(benchmark::State& s) { run_cycles(s, "fused", "float"); }
+void BM_Cycle_FusedFixed(benchmark::State& s) { run_cycles(s, "fused", "fixed"); }
 
 // Exactly n cycles (at most the drive's 5000), for callgrind's --toggle-collect.
 [[gnu::noinline]] std::size_t count_cycles(Loop& loop, std::size_t n) {
@@ -142,15 +146,19 @@ void BM_Cycle_MkfGruFixed(benchmark::State& s) { run_cycles(s, "gru_with_mkf_fal
 BENCHMARK(BM_Cycle_Mkf);
 BENCHMARK(BM_Cycle_MkfGruFloat);
 BENCHMARK(BM_Cycle_MkfGruFixed);
+BENCHMARK(BM_Cycle_FusedFloat);
+BENCHMARK(BM_Cycle_FusedFixed);
 
 int main(int argc, char** argv) {
   if (argc == 3 && std::string_view{argv[1]}.starts_with("--count-cycles=")) {
     const std::string_view which = std::string_view{argv[1]}.substr(15);
-    const char* policy = which == "mkf" ? "mkf" : "gru_with_mkf_fallback";
-    const char* precision = which == "fixed" ? "fixed" : "float";
+    const bool fused = which == "fused" || which == "fused_fixed";
+    const char* policy = which == "mkf" ? "mkf" : fused ? "fused" : "gru_with_mkf_fallback";
+    const char* precision = which == "fixed" || which == "fused_fixed" ? "fixed" : "float";
     auto loop = std::make_unique<Loop>();
-    if ((which != "mkf" && which != "float" && which != "fixed") || !loop->start(policy, precision)) {
-      std::fprintf(stderr, "bench_cycle: --count-cycles=mkf|float|fixed <n>\n");
+    const bool known = which == "mkf" || which == "float" || which == "fixed" || fused;
+    if (!known || !loop->start(policy, precision)) {
+      std::fprintf(stderr, "bench_cycle: --count-cycles=mkf|float|fixed|fused|fused_fixed <n>\n");
       return 2;
     }
     const auto n = static_cast<std::size_t>(std::strtoul(argv[2], nullptr, 10));

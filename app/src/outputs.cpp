@@ -89,6 +89,14 @@ void OutputEncoder::diagnostics(const Estimator& est, const DiagnosticsInput& in
   id.config_id = in.config_id;
   id.estimator = est.estimate().source;
   out[2] = enc_.encode(id, sequence);
+
+  const EstimatorCounters& c = est.counters();
+  drivers::DiagNetwork net{};
+  net.gated = sat<std::uint16_t>(c.fused_state_gated);
+  net.out_of_range = sat<std::uint16_t>(c.fused_out_of_range);
+  net.high_variance = sat<std::uint16_t>(c.fused_state_high_variance);
+  net.state = est.estimate().network;
+  out[3] = enc_.encode(net, sequence);
 }
 
 }  // namespace velest::app

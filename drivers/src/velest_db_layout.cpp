@@ -8,7 +8,7 @@ namespace {
 
 constexpr CanLayout make_default_layout() noexcept {
   CanLayout l{};
-  l.message_count = 15;
+  l.message_count = 16;
   {  // IMU1
     MessageLayout& m = l.messages[0];
     m.name = fixed_name("IMU1");
@@ -245,6 +245,22 @@ constexpr CanLayout make_default_layout() noexcept {
     m.signals[0] = SignalLayout{0, 4294967295, 1.0, 0.0, 0, 32, ByteOrder::kIntel, false, true};  // model_id
     m.signals[1] = SignalLayout{0, 65535, 1.0, 0.0, 32, 16, ByteOrder::kIntel, false, true};  // config_id
     m.signals[2] = SignalLayout{0, 3, 1.0, 0.0, 48, 4, ByteOrder::kIntel, false, true};  // estimator
+  }
+  {  // VELEST_DIAG_NETWORK
+    MessageLayout& m = l.messages[15];
+    m.name = fixed_name("VELEST_DIAG_NETWORK");
+    m.id = 0x413;
+    m.kind = MessageKind::kDiagNetwork;
+    m.instance = 0;
+    m.dlc = 8;
+    m.cycle_ms = 100;
+    m.signal_count = 4;
+    m.counter = SignalLayout{0, 15, 1.0, 0.0, 52, 4, ByteOrder::kIntel, false, true};
+    m.crc = SignalLayout{0, 255, 1.0, 0.0, 56, 8, ByteOrder::kIntel, false, true};
+    m.signals[0] = SignalLayout{0, 65535, 1.0, 0.0, 0, 16, ByteOrder::kIntel, false, true};  // gated
+    m.signals[1] = SignalLayout{0, 65535, 1.0, 0.0, 16, 16, ByteOrder::kIntel, false, true};  // out_of_range
+    m.signals[2] = SignalLayout{0, 65535, 1.0, 0.0, 32, 16, ByteOrder::kIntel, false, true};  // high_variance
+    m.signals[3] = SignalLayout{0, 6, 1.0, 0.0, 48, 4, ByteOrder::kIntel, false, true};  // state
   }
   return l;
 }

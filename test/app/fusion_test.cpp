@@ -66,6 +66,7 @@ struct FusionRun {
   std::vector<float> std_frame_vy;
   app::EstimatorCounters counters;
   std::uint64_t allocations{0};
+  std::vector<drv::DiagNetwork> diag;  // VELEST_DIAG_NETWORK of each diagnostics cycle
 };
 
 FusionRun run(app::GruModel& model, app::OutputPolicy policy, const Tune& tune = {}, const Drop& drop = {}) {
@@ -95,8 +96,14 @@ FusionRun run(app::GruModel& model, app::OutputPolicy policy, const Tune& tune =
         pipe->on_frame(rec.frame, rec.timestamp_ns);
       }
     }
-    (void)pipe->cycle(t, out);
+    const std::size_t n = pipe->cycle(t, out);
     const std::uint64_t before = allocs.count();  // test bookkeeping is kept out of the count
+    if (n == app::kMaxCycleFrames) {
+      const auto dn = dec.decode(out[app::kEstimateFrames + 3]);
+      if (const auto* m = dn.get<drv::DiagNetwork>()) {
+        r.diag.push_back(*m);
+      }
+    }
     r.est.push_back(pipe->estimator().estimate());
     const auto s = dec.decode(out[2]);
     const auto* sf = s.get<drv::EstimateStd>();
@@ -251,6 +258,9 @@ TEST(Fusion, APredictedStdAboveItsBoundSkipsTheUpdate) {
   EXPECT_EQ(fused.counters.fused_applied, 0U);
   EXPECT_GT(fused.counters.fused_high_variance, 4000U);
   EXPECT_EQ(fused.counters.fused_high_variance, count(fused, app::NetworkUpdate::kHighVariance));
+  ASSERT_FALSE(fused.diag.empty());
+  EXPECT_EQ(fused.diag.back().state, drv::NetworkState::kHighVariance);
+  EXPECT_GT(fused.diag.back().high_variance, 4000U);
   EXPECT_EQ(fused.est.back().source, drv::EstimatorSource::kMkf);
   EXPECT_EQ(fused.std_frame_source.back(), drv::EstimatorSource::kMkf);
 }
@@ -292,6 +302,8 @@ TEST(Fusion, AnInputOutsideItsTrainingRangeSkipsTheUpdate) {
   EXPECT_GT(outside, 500U);
   EXPECT_GT(applied, 100U);
   EXPECT_EQ(fused.counters.fused_out_of_range, count(fused, app::NetworkUpdate::kOutOfRange));
+  ASSERT_FALSE(fused.diag.empty());
+  EXPECT_GT(fused.diag.back().out_of_range, 400U);  // VELEST_DIAG_NETWORK counts them
   // without the range check the same network is fused throughout
   const FusionRun unchecked =
       run(model, app::OutputPolicy::kFused, [](app::EstimatorConfig& c) { c.gru_input_range_margin = -1.0F; });
@@ -356,4 +368,11 @@ TEST(Fusion, TheGateRejectsANetworkTheDynamicsContradict) {
               static_cast<unsigned long long>(rejected.counters.fused_applied));
   EXPECT_GT(rejected.counters.fused_gated, 10 * rejected.counters.fused_applied);
   EXPECT_EQ(rejected.counters.fused_gated, count(rejected, app::NetworkUpdate::kGated));
+  // the diagnostics frame counts the gated steps and says GATED
+  ASSERT_FALSE(rejected.diag.empty());
+  EXPECT_NEAR(static_cast<double>(rejected.diag.size()), static_cast<double>(sample().truth.rows()) / 20.0, 1.0);
+  EXPECT_EQ(rejected.diag.back().state, drv::NetworkState::kGated);
+  EXPECT_GT(rejected.diag.back().gated, 4000U);
+  EXPECT_LE(rejected.diag.back().gated, rejected.counters.fused_state_gated);
+  EXPECT_EQ(fused.diag.back().out_of_range, 0U);
 }

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The fused output against --output gru and --output mkf on a set of drives, as the car gets them:
-# each drive replayed through `velest replay` three times, then velest_eval's table (RMSE against ground
-# truth, coverage of the standard deviations, vy = 0 beside them) and fusion_drives.py's per-drive table.
+# each drive replayed through `velest replay` three times, the baseline and reference MKF run by
+# velest-eval-run, then velest_eval's table (RMSE against ground truth, coverage of the standard
+# deviations, vy = 0 beside them) and fusion_drives.py's per-drive table.
 #   tools/eval/fusion_eval.sh OUT_DIR [--weights W.vnn] [--precision fixed] -- DRIVE.log ...
 # (each DRIVE.log next to DRIVE.truth.csv, as velest-sim writes them)
 set -euo pipefail
@@ -20,6 +21,7 @@ for log in "$@"; do
       --out "$out/$d.$mode.csv"
   done
 done
+/usr/bin/python3 tools/eval/velest_eval.py run "$@" --out "$out" --runner "$build/tools/eval/velest-eval-run" >/dev/null
 /usr/bin/python3 tools/eval/velest_eval.py baselines "$@" --out "$out" \
   --features-tool "$build/tools/features/velest-features" >/dev/null
 /usr/bin/python3 tools/eval/velest_eval.py table "$@" --out "$out" --estimator fused=fused --estimator gru=gru \

@@ -56,16 +56,15 @@ namespace velest::app {
 
 enum class OutputPolicy : std::uint8_t { kMkf, kGru, kGruWithFallback, kFused };
 
-/// What became of the network's outputs in the fused estimate this cycle.
-enum class NetworkUpdate : std::uint8_t {
-  kNone = 0,      ///< not the fused policy, or no network
-  kApplied,       ///< entered the MKF
-  kGated,         ///< rejected by the chi-square gate (network output vs the filter's state)
-  kNotReady,      ///< warming up, refused a non-finite input, or no variance head
-  kStaleInput,    ///< a network input older than gru_max_input_age_ns
-  kOutOfRange,    ///< an input outside its training range (Estimate::gru_outside names it)
-  kHighVariance,  ///< a fused output's predicted std above its gru_max_std
-};
+/// What became of the network's outputs in the fused estimate this cycle:
+/// kNone (not the fused policy, or no network), kApplied (entered the MKF),
+/// kGated (the chi-square gate rejected every fused state), kNotReady
+/// (warming up, a non-finite input, or no variance head), kStaleInput (an
+/// input older than gru_max_input_age_ns), kOutOfRange (an input outside its
+/// training range; Estimate::gru_outside names it), kHighVariance (every
+/// fused state's predicted std above its gru_max_std). The diagnostics frame
+/// VELEST_DIAG_NETWORK sends it: one enum, generated from drivers/velest.dbc.
+using NetworkUpdate = drivers::NetworkState;
 
 struct EstimatorConfig {
   OutputPolicy policy{OutputPolicy::kFused};
@@ -87,7 +86,7 @@ struct EstimatorConfig {
   /// far below the network's own error. The factor counts roughly one
   /// correlation time's worth of updates as one independent measurement; its
   /// value was chosen on the validation drives (tools/train/README.md).
-  std::array<double, nn::kOutputCount> fused_variance_inflation{2.0, 10.0, 10.0, 10.0, 10.0};
+  std::array<double, nn::kOutputCount> fused_variance_inflation{2.0, 5.0, 5.0, 5.0, 5.0};
   /// kFused: the gate tests each fused output against the filter's state with
   /// the network's own (not inflated) variance; after this many network steps
   /// in a row that it rejected a state, the next one is passed to the filter

@@ -28,7 +28,7 @@ struct DiagnosticsInput {
 };
 
 inline constexpr std::size_t kEstimateFrames = 3;
-inline constexpr std::size_t kDiagnosticsFrames = 3;
+inline constexpr std::size_t kDiagnosticsFrames = 4;
 
 class OutputEncoder {
  public:

@@ -33,7 +33,7 @@ class Pipeline {
   }
 
   /// The cycle at grid instant `t_ns`. Writes this cycle's frames to `out`
-  /// and returns how many (3, or 6 at a diagnostics instant: every
+  /// and returns how many (3, or 7 at a diagnostics instant: every
   /// diagnostics_every-th instant of the grid, 10 Hz by default).
   VELEST_RT std::size_t cycle(estimation::TimeNs t_ns, std::array<drivers::CanFrame, kMaxCycleFrames>& out) noexcept;
 

@@ -39,6 +39,16 @@ enum class LoopState : std::uint8_t {
   kFault = 3,
 };
 
+enum class NetworkState : std::uint8_t {
+  kNone = 0,
+  kApplied = 1,
+  kGated = 2,
+  kNotReady = 3,
+  kStaleInput = 4,
+  kOutOfRange = 5,
+  kHighVariance = 6,
+};
+
 /// One entry per message struct (a struct may cover several frames: `instance`).
 enum class MessageKind : std::uint8_t {
   kImu1,
@@ -53,8 +63,9 @@ enum class MessageKind : std::uint8_t {
   kDiagTiming,
   kDiagStatus,
   kDiagIdent,
+  kDiagNetwork,
 };
-inline constexpr std::size_t kMessageKindCount = 12;
+inline constexpr std::size_t kMessageKindCount = 13;
 /// Most signals (counter and CRC excluded) of any message struct.
 inline constexpr std::size_t kMaxSignals = 10;
 /// Physical values of one message's signals in canonical order (the struct's field order).
@@ -256,8 +267,24 @@ struct DiagIdent {
   friend constexpr bool operator==(const DiagIdent&, const DiagIdent&) = default;
 };
 
+/// velest diagnostics: the network in the fused estimate ([estimator] output = fused), 10 Hz. Counts are network steps since start, saturating at the field's maximum.
+/// Frame VELEST_DIAG_NETWORK, ID 0x413.
+struct DiagNetwork {
+  static constexpr MessageKind kKind = MessageKind::kDiagNetwork;
+  static constexpr std::uint32_t kId = 0x413;
+  static constexpr std::uint8_t kInstances = 1;
+  static constexpr std::uint32_t kCycleMs = 100;
+  static constexpr std::size_t kSignals = 4;
+  static constexpr bool kSentByVelest = true;  ///< DBC sender VELEST
+  std::uint16_t gated{};  ///< Network steps at which the chi-square gate rejected at least one fused state (its value contradicted the filter's state given its predicted std). (0..65535)
+  std::uint16_t out_of_range{};  ///< Network steps skipped because an input was outside the range the training data had (recorded in the weights file). (0..65535)
+  std::uint16_t high_variance{};  ///< Network steps at which at least one fused state's predicted std was above its bound ([estimator] gru_max_std_*) and was left out. (0..65535)
+  NetworkState state{};  ///< What became of the network's outputs at its last step. (0..6)
+  friend constexpr bool operator==(const DiagNetwork&, const DiagNetwork&) = default;
+};
+
 /// A decoded message, or std::monostate when there is none.
-using Message = std::variant<std::monostate, Imu1, Imu2, Inverter, Steering, OpticalVelocity, GnssVelocity, EstimateVelocity, EstimateAcceleration, EstimateStd, DiagTiming, DiagStatus, DiagIdent>;
+using Message = std::variant<std::monostate, Imu1, Imu2, Inverter, Steering, OpticalVelocity, GnssVelocity, EstimateVelocity, EstimateAcceleration, EstimateStd, DiagTiming, DiagStatus, DiagIdent, DiagNetwork>;
 
 /// Canonical signal names of each kind (the DBC signal names, in struct order).
 inline constexpr std::array<std::array<std::string_view, kMaxSignals>, kMessageKindCount> kSignalNames{{
@@ -273,13 +300,14 @@ inline constexpr std::array<std::array<std::string_view, kMaxSignals>, kMessageK
     {"exec_time_max_us", "wakeup_latency_max_us", "deadline_misses", "loop_state"},  // DiagTiming
     {"imu1_ok", "imu2_ok", "inverter_fl_ok", "inverter_fr_ok", "inverter_rl_ok", "inverter_rr_ok", "steering_ok", "decode_errors", "bus_errors", "ring_overflows"},  // DiagStatus
     {"model_id", "config_id", "estimator"},  // DiagIdent
+    {"gated", "out_of_range", "high_variance", "state"},  // DiagNetwork
 }};
-inline constexpr std::array<std::size_t, kMessageKindCount> kSignalCounts{3, 3, 2, 1, 3, 5, 6, 5, 6, 4, 10, 3};
-inline constexpr std::array<std::string_view, kMessageKindCount> kKindNames{"Imu1", "Imu2", "Inverter", "Steering", "OpticalVelocity", "GnssVelocity", "EstimateVelocity", "EstimateAcceleration", "EstimateStd", "DiagTiming", "DiagStatus", "DiagIdent"};
+inline constexpr std::array<std::size_t, kMessageKindCount> kSignalCounts{3, 3, 2, 1, 3, 5, 6, 5, 6, 4, 10, 3, 4};
+inline constexpr std::array<std::string_view, kMessageKindCount> kKindNames{"Imu1", "Imu2", "Inverter", "Steering", "OpticalVelocity", "GnssVelocity", "EstimateVelocity", "EstimateAcceleration", "EstimateStd", "DiagTiming", "DiagStatus", "DiagIdent", "DiagNetwork"};
 
 /// Frames per kind (the `instance` range).
-inline constexpr std::array<std::uint8_t, kMessageKindCount> kInstanceCounts{1, 1, 4, 1, 1, 1, 1, 1, 1, 1, 1, 1};
-inline constexpr std::array<bool, kMessageKindCount> kSentByVelest{false, false, false, false, false, false, true, true, true, true, true, true};
+inline constexpr std::array<std::uint8_t, kMessageKindCount> kInstanceCounts{1, 1, 4, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1};
+inline constexpr std::array<bool, kMessageKindCount> kSentByVelest{false, false, false, false, false, false, true, true, true, true, true, true, true};
 
 /// True for velest's own outputs (DBC sender VELEST), false for what velest receives.
 [[nodiscard]] constexpr bool sent_by_velest(MessageKind kind) noexcept {
@@ -450,6 +478,18 @@ constexpr void from_values(const SignalValues& v, DiagIdent& m) noexcept {
   m.config_id = static_cast<std::uint16_t>(v[1]);
   m.estimator = static_cast<EstimatorSource>(static_cast<std::uint8_t>(v[2]));
 }
+constexpr void to_values(const DiagNetwork& m, SignalValues& v) noexcept {
+  v[0] = static_cast<double>(m.gated);
+  v[1] = static_cast<double>(m.out_of_range);
+  v[2] = static_cast<double>(m.high_variance);
+  v[3] = static_cast<double>(m.state);
+}
+constexpr void from_values(const SignalValues& v, DiagNetwork& m) noexcept {
+  m.gated = static_cast<std::uint16_t>(v[0]);
+  m.out_of_range = static_cast<std::uint16_t>(v[1]);
+  m.high_variance = static_cast<std::uint16_t>(v[2]);
+  m.state = static_cast<NetworkState>(static_cast<std::uint8_t>(v[3]));
+}
 
 /// The message struct of `kind` built from physical values (values must be in range).
 [[nodiscard]] constexpr Message message_from_values(MessageKind kind, std::uint8_t instance,
@@ -523,6 +563,12 @@ constexpr void from_values(const SignalValues& v, DiagIdent& m) noexcept {
     }
     case MessageKind::kDiagIdent: {
       DiagIdent m;
+      (void)instance;
+      from_values(v, m);
+      return m;
+    }
+    case MessageKind::kDiagNetwork: {
+      DiagNetwork m;
       (void)instance;
       from_values(v, m);
       return m;
