@@ -283,6 +283,7 @@ NetworkUpdate Estimator::fuse_network(bool fresh) noexcept {
   if (result == NetworkUpdate::kApplied) {
     bool high = false;
     bool gated = false;
+    bool unverifiable = false;
     const estimation::Covariance& P = mkf_.covariance();
     const estimation::State& x = mkf_.state();
     for (std::size_t i = 0; i < nn::kOutputCount; ++i) {
@@ -296,8 +297,16 @@ NetworkUpdate Estimator::fuse_network(bool fresh) noexcept {
         high = true;
         continue;
       }
-      const double var = std::max(sd * sd, 1e-12);
       const auto j = static_cast<Eigen::Index>(i);
+      // A filter that knows next to nothing of the state yet (its std above
+      // fused_filter_max_std, e.g. vy before the car moves) cannot check the
+      // network: the first update would set the state and the gate would
+      // accept whatever follows. Such a state waits until the filter knows it.
+      if (!(P(j, j) <= config_.fused_filter_max_std[i] * config_.fused_filter_max_std[i])) {
+        unverifiable = true;
+        continue;
+      }
+      const double var = std::max(sd * sd, 1e-12);
       const double nu = out_.gru[i] - x(j);
       if (!(nu * nu <= kGate1Dof * (P(j, j) + var))) {
         if (config_.fused_reacquire_after == 0 || gated_run_[i] < config_.fused_reacquire_after) {
@@ -325,6 +334,9 @@ NetworkUpdate Estimator::fuse_network(bool fresh) noexcept {
     }
     if (gated) {
       ++counters_.fused_state_gated;
+    }
+    if (unverifiable) {
+      ++counters_.fused_state_unverifiable;
     }
   }
   switch (result) {

@@ -91,12 +91,18 @@ struct EstimatorConfig {
   /// the network's own (not inflated) variance; after this many network steps
   /// in a row that it rejected a state, the next one is passed to the filter
   /// (0: never). Off by default: on the tuning drives it changed nothing,
-  /// while a network 4 m/s off in vx captured the filter through it (fused vx
-  /// RMSE 1.56 m/s on the sample drive, against 0.13 without).
+  /// while with the paper MKF a network 4 m/s off in vx captured the filter
+  /// through it (fused vx RMSE 1.56 m/s on the sample drive, 0.22 without).
   std::uint32_t fused_reacquire_after{0};
   /// Fallback: a fused output whose predicted std exceeds this bound (Output
   /// order, the outputs' units) is not fused that step (the others still are).
   std::array<double, nn::kOutputCount> gru_max_std{2.0, 1.0, 0.2, 2.0, 2.0};
+  /// kFused: a state enters only while the filter's own std of it is at most
+  /// this (Output order): a filter that does not know the state yet cannot
+  /// gate the network (the first update would set it, and the gate would
+  /// accept whatever followed: a network 6 m/s off in vy captured the filter
+  /// at standstill, where the MKF's vy std is 16 m/s).
+  std::array<double, nn::kOutputCount> fused_filter_max_std{1.0, 1.0, 0.2, 2.0, 2.0};
   /// Fallback: an input outside [min - m, max + m] of its training range
   /// (m = margin x the range, the weights file records the range) stops the
   /// network's update; negative: no range check.
@@ -136,6 +142,7 @@ struct EstimatorCounters {
   std::uint64_t fused_gated{0};                ///< every fused state rejected by the chi-square gate
   std::uint64_t fused_state_gated{0};          ///< steps with at least one fused state rejected by the gate
   std::uint64_t fused_state_high_variance{0};  ///< steps with at least one fused state's std above its bound
+  std::uint64_t fused_state_unverifiable{0};   ///< steps with a fused state left out: the filter's std above its bound
   std::uint64_t fused_reacquired{0};           ///< a state let through after fused_reacquire_after rejections in a row
   std::uint64_t fused_not_ready{0};            ///< warming up, non-finite input, or no variance head
   std::uint64_t fused_stale_input{0};          ///< skipped: an input older than the limit
