@@ -29,3 +29,13 @@ if command -v valgrind >/dev/null && [ -x "$cycle" ]; then
     echo "cycle ($which): $((ir / n)) instructions per 5 ms cycle (callgrind, $n cycles of the sample drive)"
   done
 fi
+# MKF step instructions, the paper's model against the default single-track one (estimation/bench/bench_mkf.cpp).
+mkf="$build/estimation/bench_mkf"
+if command -v valgrind >/dev/null && [ -x "$mkf" ]; then
+  n=4096
+  for model in paper single_track; do
+    ir=$(valgrind --tool=callgrind --callgrind-out-file=/dev/null --toggle-collect='*count_steps*' \
+      "$mkf" --count-steps=$model $n 2>&1 | sed -n 's/.*Collected : //p')
+    echo "mkf step ($model): $((ir / n)) instructions per step (callgrind, $n steps at the sensors' rates)"
+  done
+fi

@@ -1,12 +1,18 @@
 // bench_mkf: cost of one 5 ms MKF step (predict + updates) on a synthetic
 // steady-state cornering drive. "AllUpdates" makes every sensor fresh in every
 // step (both IMUs, the wheel UKF, and in reference mode optical + GNSS): the
-// worst case of the cyclic path. "Rates" uses the real sensor rates.
+// worst case of the cyclic path. "Rates" uses the real sensor rates. "Paper" is [mkf] model = "paper",
+// the others the default single-track model. Instructions per step:
+//   valgrind --tool=callgrind --toggle-collect='*count_steps*' bench_mkf --count-steps=<paper|single_track> 4096
+// (the "Rates" drive, baseline mode; tools/bench.sh divides by the steps).
 #include <benchmark/benchmark.h>
 
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <string_view>
 #include <vector>
 
 #include "velest/estimation/mkf.hpp"
@@ -60,9 +66,11 @@ std::vector<ve::ZohFrame> make_frames(bool every_sensor_fresh) {
   return frames;
 }
 
-void run(benchmark::State& state, ve::MkfMode mode, bool every_sensor_fresh) {
+void run(benchmark::State& state, ve::MkfMode mode, bool every_sensor_fresh,
+         ve::MkfModel model = ve::MkfModel::kSingleTrack) {
   ve::MkfConfig cfg;
   cfg.mode = mode;
+  cfg.model = model;
   cfg.bias.enabled = false;
   ve::MixedKalmanFilter mkf(cfg, ve::VehicleGeometry{});
   const std::vector<ve::ZohFrame> frames = make_frames(every_sensor_fresh);
@@ -85,6 +93,12 @@ void BM_MkfStep_Baseline_AllUpdates(benchmark::State& s) { run(s, ve::MkfMode::k
 void BM_MkfStep_Reference_AllUpdates(benchmark::State& s) { run(s, ve::MkfMode::kReference, true); }
 void BM_MkfStep_Baseline_Rates(benchmark::State& s) { run(s, ve::MkfMode::kBaseline, false); }
 void BM_MkfStep_Reference_Rates(benchmark::State& s) { run(s, ve::MkfMode::kReference, false); }
+void BM_MkfStep_Paper_Baseline_AllUpdates(benchmark::State& s) {
+  run(s, ve::MkfMode::kBaseline, true, ve::MkfModel::kPaper);
+}
+void BM_MkfStep_Paper_Baseline_Rates(benchmark::State& s) {
+  run(s, ve::MkfMode::kBaseline, false, ve::MkfModel::kPaper);
+}
 
 void BM_ZohPushTick(benchmark::State& state) {
   ve::ZeroOrderHold zoh;
@@ -103,9 +117,41 @@ void BM_ZohPushTick(benchmark::State& state) {
 
 }  // namespace
 
+// Not inlined, so that callgrind's --toggle-collect can count exactly the steps.
+__attribute__((noinline)) void count_steps(ve::MixedKalmanFilter& mkf, const std::vector<ve::ZohFrame>& frames,
+                                           std::size_t n) {
+  for (std::size_t k = 0; k < n; ++k) {
+    mkf.step(frames[k % frames.size()]);
+  }
+}
+
+int main(int argc, char** argv) {
+  if (argc == 3 && std::string_view{argv[1]}.starts_with("--count-steps=")) {
+    const std::string_view which = std::string_view{argv[1]}.substr(14);
+    if (which != "paper" && which != "single_track") {
+      std::fputs("bench_mkf: --count-steps=paper|single_track <n>\n", stderr);
+      return 2;
+    }
+    ve::MkfConfig cfg;
+    cfg.model = which == "paper" ? ve::MkfModel::kPaper : ve::MkfModel::kSingleTrack;
+    cfg.bias.enabled = false;
+    ve::MixedKalmanFilter mkf(cfg, ve::VehicleGeometry{});
+    const auto n = static_cast<std::size_t>(std::strtoul(argv[2], nullptr, 10));
+    count_steps(mkf, make_frames(false), std::min<std::size_t>(n, kFrames));
+    std::printf("%s: %zu steps, vy %.4f\n", std::string{which}.c_str(), std::min<std::size_t>(n, kFrames),
+                mkf.estimate().vy_m_s);
+    return 0;
+  }
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
+
 BENCHMARK(BM_MkfStep_Baseline_AllUpdates);
 BENCHMARK(BM_MkfStep_Reference_AllUpdates);
 BENCHMARK(BM_MkfStep_Baseline_Rates);
 BENCHMARK(BM_MkfStep_Reference_Rates);
+BENCHMARK(BM_MkfStep_Paper_Baseline_AllUpdates);
+BENCHMARK(BM_MkfStep_Paper_Baseline_Rates);
 BENCHMARK(BM_ZohPushTick);
-BENCHMARK_MAIN();
