@@ -30,3 +30,10 @@ if(TARGET velest-eval-run AND NOT CMAKE_CROSSCOMPILING)
     $<TARGET_FILE:velest-eval-run> ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test-paper-mkf)
   set_tests_properties(test_paper_mkf PROPERTIES LABELS "integration" TIMEOUT 120)
 endif()
+# velest-tyre-fit recovers the simulator's tyre from the sample drive and a gravel drive's grip (host only:
+# the simulator's drives are the x86-64 reference).
+if(TARGET velest-tyre-fit AND TARGET velest-sim AND TARGET velest-features AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME test_tyre_fit COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tyre_fit_test.sh $<TARGET_FILE:velest-sim>
+    $<TARGET_FILE:velest-features> $<TARGET_FILE:velest-tyre-fit> ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test-tyre-fit)
+  set_tests_properties(test_tyre_fit PROPERTIES LABELS "integration" TIMEOUT 120)
+endif()
