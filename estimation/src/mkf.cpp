@@ -528,7 +528,8 @@ void MixedKalmanFilter::update_tyres(const ZohFrame& f) noexcept {
   const MkfTyreConfig& tc = tyre_now_;
   // The balance compares the forces with the accelerations an IMU measured in this step: with only held
   // IMU samples, the yaw-moment balance (through rdot) would feed back on the yaw rate.
-  const bool any_imu = (healthy(MkfSensor::kImu1) && f.imu[0].fresh()) || (healthy(MkfSensor::kImu2) && f.imu[1].fresh());
+  const bool any_imu =
+      (healthy(MkfSensor::kImu1) && f.imu[0].fresh()) || (healthy(MkfSensor::kImu2) && f.imu[1].fresh());
   bool any_wheel = false;
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     any_wheel = any_wheel || healthy(wheel_sensor(i));
@@ -549,8 +550,8 @@ void MixedKalmanFilter::update_tyres(const ZohFrame& f) noexcept {
   const double iz = tc.yaw_inertia_kg_m2;
   const TyreBalance b0 = tyre_balance(tc, geo_, x_(kVx), x_(kVy), x_(kR), delta, torque, fz);
   // Friction utilisation: how close the measured acceleration is to what the tyres can give.
-  const double util = b0.peak_n > 0.0 ? std::fmin(m * std::hypot(x_(kAx), x_(kAy)) / b0.peak_n, tc.util_max)
-                                      : tc.util_max;
+  const double util =
+      b0.peak_n > 0.0 ? std::fmin(m * std::hypot(x_(kAx), x_(kAy)) / b0.peak_n, tc.util_max) : tc.util_max;
   const double inflate = 1.0 / (1.0 - util * util);
   Mat<2, 2> R = Mat<2, 2>::Zero();
   const double sf = (tc.force_n + tc.force_rel * std::fabs(b0.fy_n)) * inflate;
@@ -564,8 +565,8 @@ void MixedKalmanFilter::update_tyres(const ZohFrame& f) noexcept {
     out << m * xs(kAy) - b.fy_n, iz * rdot - b.mz_nm;
     return out;
   };
-  const UpdateResult r = ukf_update<kStateDim, 0, 2>(x_, P_, Mat<0, 0>{}, Vec<2>::Zero(), R, h, UnscentedParams{},
-                                                     cfg_.gate_2dof);
+  const UpdateResult r =
+      ukf_update<kStateDim, 0, 2>(x_, P_, Mat<0, 0>{}, Vec<2>::Zero(), R, h, UnscentedParams{}, cfg_.gate_2dof);
   record(MkfUpdate::kTyre, r);
 }
 
@@ -628,10 +629,11 @@ void MixedKalmanFilter::estimate_grip(const ZohFrame& f, double dt) noexcept {
     }
     const double H = (h1 - h0) / kStep;
     const double v = x_(kVx);
-    const double r_meas = omega_var * (geo_.wheel_radius_m[i] * geo_.wheel_radius_m[i] +
-                                       geo_.wheel_radius_m[ref] * geo_.wheel_radius_m[ref]) /
-                              (v * v) +
-                          tc.grip_slip_rel * tc.grip_slip_rel * h0 * h0 + 1e-6;
+    const double r_meas =
+        omega_var *
+            (geo_.wheel_radius_m[i] * geo_.wheel_radius_m[i] + geo_.wheel_radius_m[ref] * geo_.wheel_radius_m[ref]) /
+            (v * v) +
+        tc.grip_slip_rel * tc.grip_slip_rel * h0 * h0 + 1e-6;
     const double nu = (sr[i] - sr[ref]) - h0;
     const double S = H * H * grip_var_ + r_meas;
     if (!(S > 0.0) || nu * nu / S > cfg_.gate_1dof) {
@@ -787,8 +789,8 @@ void MixedKalmanFilter::publish(TimeNs t) noexcept {
     any_wheel = any_wheel || healthy(wheel_sensor(i));
   }
   const bool any_imu = healthy(MkfSensor::kImu1) || healthy(MkfSensor::kImu2);
-  const bool velocity_sensor = cfg_.mode == MkfMode::kReference &&
-                               (healthy(MkfSensor::kOptical) || healthy(MkfSensor::kGnss));
+  const bool velocity_sensor =
+      cfg_.mode == MkfMode::kReference && (healthy(MkfSensor::kOptical) || healthy(MkfSensor::kGnss));
   const bool vx_sensors = any_imu && (any_wheel || velocity_sensor);
   const std::array<bool, kStateDim> alive{
       {vx_sensors, vx_sensors && (healthy(MkfSensor::kSteering) || velocity_sensor), any_imu, any_imu, any_imu}};

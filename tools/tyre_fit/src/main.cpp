@@ -234,7 +234,10 @@ bool load(const std::string& path, const std::string& reference, Drive& d, std::
                                col("wheel_speed_rr")};
   for (const long c : {cvx, cvy, cr, cax, cay, cd, ct[0], ct[1], ct[2], ct[3], cw[0], cw[1], cw[2], cw[3]}) {
     if (c < 0) {
-      err = path + ": needs " + ref + ".{vx,vy,yaw_rate,ax,ay}, steering_angle, torque_*, wheel_speed_* columns";
+      err = path;
+      err += ": needs ";
+      err += ref;
+      err += ".{vx,vy,yaw_rate,ax,ay}, steering_angle, torque_*, wheel_speed_* columns";
       return false;
     }
   }
@@ -292,8 +295,9 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
-      std::fputs("velest-tyre-fit: see the comment at the top of tools/tyre_fit/src/main.cpp and tools/tyre_fit/README.md\n",
-                 stdout);
+      std::fputs(
+          "velest-tyre-fit: see the comment at the top of tools/tyre_fit/src/main.cpp and tools/tyre_fit/README.md\n",
+          stdout);
       return 0;
     }
     if (a == "--config" || a == "--reference" || a == "--out") {

@@ -218,12 +218,12 @@ class MixedKalmanFilter {
   Covariance P_{Covariance::Identity()};
   TimeNs last_t_ns_{0};
   bool have_time_{false};
+  bool have_wheel_{false};  // kSingleTrack: a wheel update has been applied (vx_wheel_, t_wheel_ns_)
   double prev_r_{0.0};
   double rdot_{0.0};
   // Outage bound (kSingleTrack): vx after the last applied wheel update, and when.
   double vx_wheel_{0.0};
   TimeNs t_wheel_ns_{0};
-  bool have_wheel_{false};
   // Surface grip (kSingleTrack): estimate, variance, and the tyre maps scaled to it.
   double grip_{1.0};
   double grip_var_{0.0};

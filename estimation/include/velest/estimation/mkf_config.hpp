@@ -105,12 +105,12 @@ struct MkfBiasCalibration {
 /// wheel's longitudinal force T / R. Parameters of the car's tyres on its usual surface; identify them
 /// from a team's own logs with tools/tyre_fit (which writes the [tyre] table of the car file).
 struct MkfTyreConfig {
-  double mf_b{12.56};              ///< stiffness factor B (per rad)
-  double mf_c{1.38};               ///< shape factor C
-  double mf_d{1.60};               ///< peak friction coefficient D at the nominal load
-  double mf_e{-0.58};              ///< curvature factor E
-  double nominal_load_n{500.0};    ///< Fz0 of the load sensitivity (N)
-  double load_sensitivity{-0.25};  ///< dD/D per dFz/Fz0
+  double mf_b{12.56};               ///< stiffness factor B (per rad)
+  double mf_c{1.38};                ///< shape factor C
+  double mf_d{1.60};                ///< peak friction coefficient D at the nominal load
+  double mf_e{-0.58};               ///< curvature factor E
+  double nominal_load_n{500.0};     ///< Fz0 of the load sensitivity (N)
+  double load_sensitivity{-0.25};   ///< dD/D per dFz/Fz0
   double yaw_inertia_kg_m2{110.0};  ///< I_z, for the yaw-moment balance
   /// The SR map of the single-track model (SlipMapConfig's mf_b, mf_c, mf_d, which the paper's filter
   /// keeps as it was tuned): the longitudinal Magic Formula of the same tyres.
