@@ -91,5 +91,22 @@ TEST(Track, BadCsvReportsTheLine) {
   std::filesystem::remove(path);
 }
 
+// A centreline point 2e30 m away (found by fuzzing): a clear error, not a
+// std::length_error from sampling the track every 0.25 m.
+TEST(Track, AFarOffPointIsAnErrorNotAHugeAllocation) {
+  const std::string path = tmp("velest_sim_track_far.csv");
+  {
+    std::ofstream f(path);
+    f << "0,0\n10,0\n20,5\n2000000000000000000000000000000,0\n";
+  }
+  try {
+    (void)load_track_csv(path);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("more than the 100 km a track may be"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
+}
+
 }  // namespace
 }  // namespace velest::sim

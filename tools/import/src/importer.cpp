@@ -426,7 +426,7 @@ Mapping parse_mapping(std::string_view text, const std::string& origin) {
       }
       if (c.steering_ratio > 0.0 && !(c.target == Target::kSignal && c.signal == nn::Signal::steering_angle)) {
         fail_at(origin, c.line,
-                "[" + table + "]." + key + ": steering_ratio is only for steering_angle (a steering-wheel angle)");
+                cat({"[", table, "].", key, ": steering_ratio is only for steering_angle (a steering-wheel angle)"}));
       }
       if (c.at_motor && c.unit.dimension == Dimension::kSpeed) {
         fail_at(origin, c.line,

@@ -32,6 +32,11 @@ Track::Track(std::string name, const std::vector<TrackPoint>& points, bool close
   if (!(length_m_ > 5.0)) {
     throw std::invalid_argument("track '" + name_ + "': shorter than 5 m");
   }
+  // Sampled every 0.25 m: a centreline point far away (a typo, 1e30 m) must not ask for 4e30 samples.
+  if (!(length_m_ <= kMaxTrackLengthM)) {
+    throw std::invalid_argument("track '" + name_ + "': " + std::to_string(length_m_) +
+                                " m long, more than the 100 km a track may be (a centreline point far off?)");
+  }
   const auto n = static_cast<std::size_t>(std::llround(length_m_ / 0.25));
   ds_m_ = length_m_ / static_cast<double>(n);
   const std::size_t samples = closed_ ? n : n + 1;

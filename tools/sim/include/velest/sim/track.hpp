@@ -29,6 +29,9 @@ struct TrackPoint {
   double w_left_m, w_right_m;  ///< distance to the left/right track edge (cones)
 };
 
+/// The longest track a Track samples (every 0.25 m): 100 km.
+inline constexpr double kMaxTrackLengthM = 100'000.0;
+
 class Track {
  public:
   /// Builds a track from a polyline; `closed` joins the last point to the first.
@@ -74,7 +77,8 @@ Track make_autocross(std::uint64_t seed, double target_length_m = 450.0);
 /// Loads a CSV of centreline points: columns x_m,y_m[,w_left_m,w_right_m] (default
 /// widths 1.5 m), '#' comments and an optional header line. Closed when the first
 /// and last points are within 1 m or `closed` is forced. Throws std::runtime_error
-/// with the line number on bad input.
+/// with the line number on bad input, std::invalid_argument for a track shorter
+/// than 5 m or longer than kMaxTrackLengthM.
 Track load_track_csv(const std::string& path, int closed = -1);
 
 }  // namespace velest::sim
