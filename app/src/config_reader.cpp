@@ -65,7 +65,28 @@ std::optional<std::string> toml_text_problem(std::string_view text) {
   std::size_t line = 1;
   std::size_t col = 0;
   bool after_line_escape = false;  // multi-line basic string: "\" at the end of a line, whitespace being trimmed
+  // Where a quote opens a string, as toml++ reads it: outside a bare token (a key, a number, a
+  // malformed value: toml++ reads one on to a value terminator, whitespace ] } , #, classifying every
+  // character) and after = [ , { or at a line's start. A line's first '=' outside brackets ends its
+  // key. Conservative: a quote inside a token (x."y", key="v" inside an inline table) counts as code.
+  char prev = '\n';  // the last delimiter of code on this line ('\n': none yet)
+  bool in_token = false;
+  bool eq_seen = false;
+  int depth = 0;  // [ and { open outside strings
+  const auto opens_string = [&] {
+    return !in_token && (prev == '=' || prev == '[' || prev == ',' || prev == '{' || prev == '\n');
+  };
   const auto at = [&](const char* what) { return std::to_string(line) + ":" + std::to_string(col) + ": " + what; };
+  // toml++ looks at what follows a backslash in a basic string (for a line-ending backslash) with the
+  // same table: a backslash, optional spaces or tabs, then a non-ASCII character (never a TOML escape).
+  constexpr const char* kBackslashNonAscii = "a backslash before a non-ASCII character in a string (not a TOML escape)";
+  const auto non_ascii_after_backslash = [&text](std::size_t i) {
+    std::size_t j = i + 1;
+    while (j < text.size() && (text[j] == ' ' || text[j] == '\t')) {
+      ++j;
+    }
+    return j < text.size() && static_cast<unsigned char>(text[j]) >= 0x80;
+  };
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     const auto u = static_cast<unsigned char>(c);
@@ -74,6 +95,9 @@ std::optional<std::string> toml_text_problem(std::string_view text) {
     if (c == '\n') {
       ++line;
       col = 0;
+      prev = '\n';
+      in_token = false;
+      eq_seen = false;
       if (st == State::kComment) {
         st = State::kCode;
       }
@@ -84,32 +108,53 @@ std::optional<std::string> toml_text_problem(std::string_view text) {
         if (u >= 0x80) {
           return at("a non-ASCII character outside a string or a comment (TOML allows it only there)");
         }
+        if (c == ' ' || c == '\t') {
+          in_token = false;
+          break;
+        }
+        if (in_token && (c == ']' || c == '}' || c == ',' || c == '#' || (c == '=' && !eq_seen && depth == 0))) {
+          in_token = false;  // a value terminator, or the end of the line's key
+        }
+        if (in_token) {
+          break;
+        }
         if (c == '#') {
           st = State::kComment;
-        } else if (starts("\"\"\"")) {
-          st = State::kMlBasic;
-          i += 2;
-        } else if (starts("'''")) {
-          st = State::kMlLiteral;
-          i += 2;
-        } else if (c == '"') {
-          st = State::kBasic;
-        } else if (c == '\'') {
-          st = State::kLiteral;
+        } else if ((c == '"' || c == '\'') && opens_string()) {
+          if (starts("\"\"\"")) {
+            st = State::kMlBasic;
+            i += 2;
+          } else if (starts("'''")) {
+            st = State::kMlLiteral;
+            i += 2;
+          } else {
+            st = c == '"' ? State::kBasic : State::kLiteral;
+          }
+        } else if (c == '=' || c == '[' || c == ']' || c == '{' || c == '}' || c == ',') {
+          eq_seen = eq_seen || c == '=';
+          depth = c == '[' || c == '{' ? depth + 1 : (c == ']' || c == '}') && depth > 0 ? depth - 1 : depth;
+          prev = c;
+        } else {
+          in_token = true;
         }
         break;
       case State::kComment:
         break;
       case State::kBasic:
         if (c == '\\') {
+          if (non_ascii_after_backslash(i)) {
+            return at(kBackslashNonAscii);
+          }
           ++i;  // the escaped character (a quote or a backslash) does not end the string
         } else if (c == '"') {
           st = State::kCode;
+          prev = '"';  // a string closed: what follows is not a string's start
         }
         break;
       case State::kLiteral:
         if (c == '\'') {
           st = State::kCode;
+          prev = '"';  // a string closed: what follows is not a string's start
         }
         break;
       case State::kMlBasic:
@@ -123,6 +168,9 @@ std::optional<std::string> toml_text_problem(std::string_view text) {
           after_line_escape = false;
         }
         if (c == '\\') {
+          if (non_ascii_after_backslash(i)) {
+            return at(kBackslashNonAscii);
+          }
           std::size_t j = i + 1;
           while (j < text.size() && (text[j] == ' ' || text[j] == '\t' || text[j] == '\r')) {
             ++j;
@@ -134,12 +182,14 @@ std::optional<std::string> toml_text_problem(std::string_view text) {
           }
         } else if (starts("\"\"\"")) {
           st = State::kCode;
+          prev = '"';  // a string closed: what follows is not a string's start
           i += 2;
         }
         break;
       case State::kMlLiteral:
         if (starts("'''")) {
           st = State::kCode;
+          prev = '"';  // a string closed: what follows is not a string's start
           i += 2;
         }
         break;

@@ -78,7 +78,14 @@ TEST(ConfigReader, NonAsciiOutsideStringsIsRefusedBeforeTomlxxSeesIt) {
                                         "ok.toml")
                   .ok());
   EXPECT_FALSE(ConfigReader::from_string("[can]\nmapping = \"\"\"\\\n  \xc2\xb0\"\"\"\n", "ml.toml").ok());
-  EXPECT_TRUE(velest::app::toml_text_problem("a = 1\xc2\xa0\n").has_value());  // a no-break space
+  EXPECT_TRUE(velest::app::toml_text_problem("a = 1\xc2\xa0\n").has_value());                    // a no-break space
+  EXPECT_TRUE(velest::app::toml_text_problem("a = \"\"\"x\\\xef\xbb\xbf\"\"\"\n").has_value());  // found by fuzzing
+  EXPECT_TRUE(velest::app::toml_text_problem("a = \"x\\ \xc2\xb5\"\n").has_value());
+  EXPECT_TRUE(velest::app::toml_text_problem("t = 17x\x13\"\"=\"--\xef\xbb\xb4 y\"\n").has_value());  // fuzzing
+  EXPECT_TRUE(velest::app::toml_text_problem("ts = 17''''\xcf\x9a\n").has_value());  // a bad number, no string
+  EXPECT_FALSE(velest::app::toml_text_problem("a = [\n  \"\xc2\xb0\",\n  # \xc2\xb5\n  '\xc2\xb0'\n]\n"
+                                              "b = { c = \"\xc2\xb0\" }\n\"k\xc2\xb0\" = 1")
+                   .has_value());
 }
 
 TEST(ConfigReader, ADirectoryIsOneClearError) {
