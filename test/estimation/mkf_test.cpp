@@ -33,6 +33,14 @@ vt::Rmse run(const vt::SyntheticConfig& sc, const ve::MkfConfig& mc, double t0_s
   return vt::rmse(d, e, t0_s);
 }
 
+// The zero-order-hold frames of a synthetic drive (as a baseline filter saw them).
+std::vector<ve::ZohFrame> frames_of(const vt::SyntheticDrive& d) {
+  std::vector<ve::ZohFrame> frames;
+  ve::MixedKalmanFilter tmp(config(ve::MkfMode::kBaseline), ve::VehicleGeometry{});
+  (void)vt::run_filter(d, tmp, &frames);
+  return frames;
+}
+
 }  // namespace
 
 TEST(Mkf, BaselineTracksANoSlipDrive) {
@@ -182,9 +190,7 @@ TEST(Mkf, CovarianceStaysSymmetricBoundedPositiveDefinite) {
   sc.duration_s = 12.0;
   sc.rear_slip_rad = 0.08;
   const vt::SyntheticDrive d = vt::make_drive(sc);
-  std::vector<ve::ZohFrame> frames;
-  ve::MixedKalmanFilter tmp(config(ve::MkfMode::kBaseline), ve::VehicleGeometry{});
-  (void)vt::run_filter(d, tmp, &frames);
+  const std::vector<ve::ZohFrame> frames = frames_of(d);
   ve::MixedKalmanFilter mkf(config(ve::MkfMode::kBaseline), ve::VehicleGeometry{});
   for (const ve::ZohFrame& f : frames) {
     mkf.step(f);
@@ -201,12 +207,10 @@ TEST(Mkf, WheelUpdateUsesTheWheelWithSmallestSlip) {
   vt::SyntheticConfig sc;
   sc.duration_s = 6.0;
   const vt::SyntheticDrive d = vt::make_drive(sc);
-  std::vector<ve::ZohFrame> frames;
-  ve::MixedKalmanFilter tmp(config(ve::MkfMode::kBaseline), ve::VehicleGeometry{});
-  (void)vt::run_filter(d, tmp, &frames);
+  const std::vector<ve::ZohFrame> frames = frames_of(d);
   ve::MixedKalmanFilter mkf(config(ve::MkfMode::kBaseline), ve::VehicleGeometry{});
   int checked = 0;
-  for (ve::ZohFrame f : frames) {
+  for (ve::ZohFrame f : frames) {  // a copy: modified below
     // Load FL with a large drive torque: it must never be chosen while the others are usable.
     f.wheel[0].value.torque_nm += 150.0;
     mkf.step(f);
@@ -247,9 +251,7 @@ TEST(Mkf, AnObservationOfSomeStatesIsAGatedLinearUpdate) {
   vt::SyntheticConfig sc;
   sc.duration_s = 6.0;
   const vt::SyntheticDrive d = vt::make_drive(sc);
-  std::vector<ve::ZohFrame> frames;
-  ve::MixedKalmanFilter tmp(config(ve::MkfMode::kBaseline), ve::VehicleGeometry{});
-  (void)vt::run_filter(d, tmp, &frames);
+  const std::vector<ve::ZohFrame> frames = frames_of(d);
   ve::MixedKalmanFilter mkf(config(ve::MkfMode::kBaseline, ve::MkfModel::kSingleTrack), ve::VehicleGeometry{});
   for (const ve::ZohFrame& f : frames) {
     mkf.step(f);
@@ -298,9 +300,7 @@ TEST(Mkf, SingleTrackStepDoesNotAllocate) {
   vt::SyntheticConfig sc;
   sc.duration_s = 8.0;
   const vt::SyntheticDrive d = vt::make_drive(sc);
-  std::vector<ve::ZohFrame> frames;
-  ve::MixedKalmanFilter tmp(config(ve::MkfMode::kBaseline), ve::VehicleGeometry{});
-  (void)vt::run_filter(d, tmp, &frames);
+  const std::vector<ve::ZohFrame> frames = frames_of(d);
   ve::MixedKalmanFilter mkf(config(ve::MkfMode::kBaseline, ve::MkfModel::kSingleTrack), ve::VehicleGeometry{});
   ve::StateObservation o;
   o.variance[ve::kVy] = 0.04;
