@@ -5,9 +5,10 @@
       bus.log is everything candump captured on vcan0 while canplayer played
       the drive and `velest run` answered. Writes the sensor frames, with the
       kernel receive stamps velest saw, to sensors.log, and prints the grid
-      instant (unix seconds) of velest run's 5 ms loop at or before the first
-      sensor frame (velest run's grid is on multiples of 5 ms of the stamps'
-      clock, as replay's): the --t0 of `velest replay` of sensors.log; then
+      instant (unix seconds) of velest run's first cycle (its grid is on
+      multiples of 5 ms of the stamps' clock, as replay's; the run steps
+      through the cycles before the first sensor frame, so the replay does
+      too): the --t0 of `velest replay` of sensors.log; then
       the --t0 that puts the drive's own log on the same grid. Also writes
       sensors.cycles.txt, the instants velest run had a cycle at (a period it
       skipped under load has no estimate frame), for `velest replay --cycles-at`.
@@ -145,7 +146,9 @@ def split(bus, drive, out):
     t_run, _ = estimates(bus, est_id, sigs)
     with open(os.path.splitext(out)[0] + ".cycles.txt", "w") as f:
         f.writelines(seconds(int(t)) + "\n" for t in sorted(set(t_run)))
-    t0 = grid_t0(sensors[0][0])
+    # the replays start at velest run's first cycle: the run's MKF stepped through the cycles before the
+    # first sensor frame too (an MKF whose start-up counts cycles, not samples, differs without them)
+    t0 = min(grid_t0(sensors[0][0]), int(min(t_run))) if len(t_run) else grid_t0(sensors[0][0])
     offset = log_offset_us(bus, drive)
     print(seconds(t0), seconds(t0 - offset))
     delay = send_delays_us(bus)
