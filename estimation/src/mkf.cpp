@@ -530,10 +530,7 @@ void MixedKalmanFilter::update_tyres(const ZohFrame& f) noexcept {
   // IMU samples, the yaw-moment balance (through rdot) would feed back on the yaw rate.
   const bool any_imu =
       (healthy(MkfSensor::kImu1) && f.imu[0].fresh()) || (healthy(MkfSensor::kImu2) && f.imu[1].fresh());
-  bool any_wheel = false;
-  for (std::size_t i = 0; i < kNumWheels; ++i) {
-    any_wheel = any_wheel || healthy(wheel_sensor(i));
-  }
+  const bool any_wheel = any_healthy_wheel();
   // The slip angles depend on vx: without a wheel speed the force balance would steer vx by the tyre
   // model alone. Without IMUs nothing measures the accelerations the forces are compared with.
   if (!any_imu || !any_wheel || !healthy(MkfSensor::kSteering) || !(x_(kVx) > tc.min_speed_m_s)) {
@@ -659,10 +656,7 @@ void MixedKalmanFilter::update_vy_prior(double dt) noexcept {
 }
 
 void MixedKalmanFilter::bound_outage(TimeNs t) noexcept {
-  bool any_wheel = false;
-  for (std::size_t i = 0; i < kNumWheels; ++i) {
-    any_wheel = any_wheel || healthy(wheel_sensor(i));
-  }
+  const bool any_wheel = any_healthy_wheel();
   if (any_wheel || !have_wheel_) {
     return;
   }
@@ -784,10 +778,7 @@ void MixedKalmanFilter::publish(TimeNs t) noexcept {
   est_.initialised = have_time_;
   est_.calibration = cal_state_;
   est_.grip = cfg_.model == MkfModel::kSingleTrack ? grip_ : 1.0;
-  bool any_wheel = false;
-  for (std::size_t i = 0; i < kNumWheels; ++i) {
-    any_wheel = any_wheel || healthy(wheel_sensor(i));
-  }
+  const bool any_wheel = any_healthy_wheel();
   const bool any_imu = healthy(MkfSensor::kImu1) || healthy(MkfSensor::kImu2);
   const bool velocity_sensor =
       cfg_.mode == MkfMode::kReference && (healthy(MkfSensor::kOptical) || healthy(MkfSensor::kGnss));

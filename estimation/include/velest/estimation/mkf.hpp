@@ -211,6 +211,10 @@ class MixedKalmanFilter {
   VELEST_RT void publish(TimeNs t) noexcept;
   [[nodiscard]] bool standstill(const ZohFrame& f) const noexcept;
   [[nodiscard]] bool healthy(MkfSensor s) const noexcept { return health(s) == SensorHealth::kOk; }
+  [[nodiscard]] bool any_healthy_wheel() const noexcept {
+    return healthy(MkfSensor::kWheelFL) || healthy(MkfSensor::kWheelFR) || healthy(MkfSensor::kWheelRL) ||
+           healthy(MkfSensor::kWheelRR);
+  }
 
   MkfConfig cfg_;
   VehicleGeometry geo_;
