@@ -155,6 +155,12 @@ AppConfig read(ConfigReader& r, std::vector<std::string>& errors) {
 
   c.gru.weights = r.string_or("gru", "weights", "");
   c.gru.precision = static_cast<GruPrecision>(r.choice_or("gru", "precision", {"float", "fixed"}, 0));
+  const std::string kernel = r.string_or("gru", "kernel", "auto");
+  if (const nn::KernelParse k = nn::parse_kernel(kernel); k.kernel) {
+    c.gru.kernel = *k.kernel;
+  } else {
+    r.fail("gru", "kernel", k.error);
+  }
   for (std::string* file : {&c.gru.weights, &c.can.dbc, &c.can.mapping}) {
     if (!file->empty() && std::filesystem::path{*file}.is_relative()) {
       *file = (std::filesystem::path{c.path}.parent_path() / *file).lexically_normal().string();

@@ -3,6 +3,14 @@
 #include <algorithm>
 #include <cmath>
 
+#include "velest/nn/kernel.hpp"
+
+// The DBC's NnKernel values are nn::Kernel's (drivers/velest.dbc VAL_ 1042 nn_kernel).
+static_assert(static_cast<int>(velest::drivers::NnKernel::kReference) == static_cast<int>(velest::nn::Kernel::reference) &&
+              static_cast<int>(velest::drivers::NnKernel::kSse2) == static_cast<int>(velest::nn::Kernel::sse2) &&
+              static_cast<int>(velest::drivers::NnKernel::kAvx2) == static_cast<int>(velest::nn::Kernel::avx2) &&
+              static_cast<int>(velest::drivers::NnKernel::kNeon) == static_cast<int>(velest::nn::Kernel::neon));
+
 namespace velest::app {
 namespace {
 
@@ -88,6 +96,7 @@ void OutputEncoder::diagnostics(const Estimator& est, const DiagnosticsInput& in
   id.model_id = in.model_id;
   id.config_id = in.config_id;
   id.estimator = est.estimate().source;
+  id.nn_kernel = static_cast<drivers::NnKernel>(nn::selected_kernel());
   out[2] = enc_.encode(id, sequence);
 
   const EstimatorCounters& c = est.counters();

@@ -78,6 +78,7 @@ std::vector<std::string> start_up(const StartupOptions& opts, Startup& out, GruM
     }
     return errors;
   }
+  nn::select_kernel(out.config.gru.kernel);  // parse_kernel made sure it runs here
   constexpr float kRateHz = 1e9F / static_cast<float>(estimation::kGridPeriodNs);
   // The network may use only the signals the CAN layout carries (a car's own
   // mapping may leave torques out: those would decode as 0).
@@ -91,7 +92,10 @@ std::vector<std::string> start_up(const StartupOptions& opts, Startup& out, GruM
   }
   out.model_id = file_crc(out.config.gru.weights).value_or(0);
   out.gru_status = "network " + out.config.gru.weights + " loaded (" +
-                   (out.config.gru.precision == GruPrecision::kFixed ? "fixed point" : "float") + ")";
+                   (out.config.gru.precision == GruPrecision::kFixed
+                        ? std::string{"fixed point"}
+                        : "float, " + std::string{nn::kernel_name(out.config.gru.kernel)} + " kernel") +
+                   ")";
   const bool has_variance = std::visit(
       [](const auto& net) -> bool {
         if constexpr (std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {

@@ -239,12 +239,13 @@ constexpr CanLayout make_default_layout() noexcept {
     m.instance = 0;
     m.dlc = 8;
     m.cycle_ms = 100;
-    m.signal_count = 3;
+    m.signal_count = 4;
     m.counter = SignalLayout{0, 15, 1.0, 0.0, 52, 4, ByteOrder::kIntel, false, true};
     m.crc = SignalLayout{0, 255, 1.0, 0.0, 56, 8, ByteOrder::kIntel, false, true};
     m.signals[0] = SignalLayout{0, 4294967295, 1.0, 0.0, 0, 32, ByteOrder::kIntel, false, true};  // model_id
     m.signals[1] = SignalLayout{0, 65535, 1.0, 0.0, 32, 16, ByteOrder::kIntel, false, true};  // config_id
-    m.signals[2] = SignalLayout{0, 3, 1.0, 0.0, 48, 4, ByteOrder::kIntel, false, true};  // estimator
+    m.signals[2] = SignalLayout{0, 3, 1.0, 0.0, 48, 2, ByteOrder::kIntel, false, true};  // estimator
+    m.signals[3] = SignalLayout{0, 3, 1.0, 0.0, 50, 2, ByteOrder::kIntel, false, true};  // nn_kernel
   }
   {  // VELEST_DIAG_NETWORK
     MessageLayout& m = l.messages[15];

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <random>
+#include <string>
 #include <string_view>
 
 #include "velest/nn/gru.hpp"
@@ -172,6 +173,19 @@ int count_main(Net& net, Activation act, std::size_t n) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // --kernel=NAME (first argument): the float kernel the networks load with (default auto).
+  if (argc >= 2 && std::string_view{argv[1]}.starts_with("--kernel=")) {
+    const auto k = parse_kernel(std::string_view{argv[1]}.substr(9));
+    if (!k.kernel) {
+      std::fprintf(stderr, "bench_gru: %s\n", k.error.c_str());
+      return 2;
+    }
+    select_kernel(*k.kernel);
+    argv[1] = argv[0];
+    ++argv;
+    --argc;
+  }
+  std::fprintf(stderr, "bench_gru: float kernel %s\n", std::string{kernel_name(selected_kernel())}.c_str());
   if (argc == 3 && std::string_view{argv[1]}.starts_with("--count-steps=")) {
     const std::string_view which = std::string_view{argv[1]}.substr(14);
     const auto n = static_cast<std::size_t>(std::strtoul(argv[2], nullptr, 10));

@@ -33,16 +33,29 @@ double max_error(const Golden& g, Net& net) {
   return worst;
 }
 
+/// Selects each kernel this binary and CPU run in turn (kernel.hpp), then the best again.
+template <typename F>
+void for_each_kernel(F f) {
+  for (const Kernel k : available_kernels()) {
+    ASSERT_TRUE(select_kernel(k));
+    f(k);
+  }
+  select_kernel(best_kernel());
+}
+
 template <typename Net>
 void expect_matches(const std::string& name, double tol) {
   const Golden g = load_golden(name);
   static Net net;  // ~62 KB: static storage, as in the app
-  const auto err = net.load(g.spec, name);
-  ASSERT_FALSE(err) << err->message;
-  const double e = max_error(g, net);
-  std::printf("golden %s (%s): max |error| %.3g over %zu steps\n", name.c_str(), g.spec.describe().c_str(), e,
-              g.steps());
-  EXPECT_LE(e, tol) << name;
+  for_each_kernel([&](Kernel k) {
+    const auto err = net.load(g.spec, name);
+    ASSERT_FALSE(err) << err->message;
+    ASSERT_EQ(net.kernel(), k);
+    const double e = max_error(g, net);
+    std::printf("golden %s (%s), %s kernel: max |error| %.3g over %zu steps\n", name.c_str(),
+                g.spec.describe().c_str(), std::string{kernel_name(k)}.c_str(), e, g.steps());
+    EXPECT_LE(e, tol) << name << ", " << kernel_name(k) << " kernel";
+  });
 }
 
 TEST(GruGolden, Rnn1TanhMatchesPyTorch) { expect_matches<Rnn1>("rnn1_tanh", 1e-5); }
@@ -57,6 +70,7 @@ void expect_std_matches(const std::string& name, double rel_tol) {
   const Golden g = load_golden(name);
   ASSERT_TRUE(g.spec.has_variance);
   static Net net;
+  for_each_kernel([&](Kernel k) {
   ASSERT_FALSE(net.load(g.spec, name));
   ASSERT_TRUE(net.has_variance());
   double worst_mean = 0.0;
@@ -80,11 +94,12 @@ void expect_std_matches(const std::string& name, double rel_tol) {
       hi = std::max(hi, want);
     }
   }
-  std::printf("golden %s: mean max |error| %.3g, std max relative error %.3g (std %.3g..%.3g) over %zu steps\n",
-              name.c_str(), worst_mean, worst_rel, lo, hi, g.steps());
-  EXPECT_LE(worst_mean, 1e-5 * 2);
-  EXPECT_LE(worst_rel, rel_tol);
+  std::printf("golden %s, %s kernel: mean max |error| %.3g, std max relative error %.3g (std %.3g..%.3g) over %zu steps\n",
+              name.c_str(), std::string{kernel_name(k)}.c_str(), worst_mean, worst_rel, lo, hi, g.steps());
+  EXPECT_LE(worst_mean, 1e-5 * 2) << kernel_name(k);
+  EXPECT_LE(worst_rel, rel_tol) << kernel_name(k);
   EXPECT_GT(hi / lo, 10.0);  // the head really varies: a constant would not test the hidden-state path
+  });
 }
 
 TEST(GruGolden, Rnn1VarianceHeadMatchesPyTorch) { expect_std_matches<Rnn1>("rnn1_tanh_var", 1e-5); }

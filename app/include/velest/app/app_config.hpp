@@ -11,6 +11,7 @@
 
 #include "velest/app/car.hpp"
 #include "velest/app/estimator.hpp"
+#include "velest/nn/kernel.hpp"
 #include "velest/estimation/mkf_config.hpp"
 #include "velest/platform/rt_setup.hpp"
 
@@ -32,6 +33,8 @@ struct GruConfig {
   std::string weights;
   /// "float" or "fixed" (int16/int32 fixed point, for processors without a fast FPU).
   GruPrecision precision{GruPrecision::kFloat};
+  /// The float network's kernel ("auto": the best this CPU runs; nn/include/velest/nn/kernel.hpp).
+  nn::Kernel kernel{nn::best_kernel()};
 };
 
 struct AppConfig {

@@ -39,6 +39,13 @@ enum class LoopState : std::uint8_t {
   kFault = 3,
 };
 
+enum class NnKernel : std::uint8_t {
+  kReference = 0,
+  kSse2 = 1,
+  kAvx2 = 2,
+  kNeon = 3,
+};
+
 enum class NetworkState : std::uint8_t {
   kNone = 0,
   kApplied = 1,
@@ -259,11 +266,12 @@ struct DiagIdent {
   static constexpr std::uint32_t kId = 0x412;
   static constexpr std::uint8_t kInstances = 1;
   static constexpr std::uint32_t kCycleMs = 100;
-  static constexpr std::size_t kSignals = 3;
+  static constexpr std::size_t kSignals = 4;
   static constexpr bool kSentByVelest = true;  ///< DBC sender VELEST
   std::uint32_t model_id{};  ///< model_id (0..4.29497e+09)
   std::uint16_t config_id{};  ///< config_id (0..65535)
   EstimatorSource estimator{};  ///< estimator (0..3)
+  NnKernel nn_kernel{};  ///< The float network's kernel, chosen at start-up ([gru] kernel; auto: the best the CPU runs): reference (plain C++), SSE2, AVX2 (with FMA) or NEON. (0..3)
   friend constexpr bool operator==(const DiagIdent&, const DiagIdent&) = default;
 };
 
@@ -299,10 +307,10 @@ inline constexpr std::array<std::array<std::string_view, kMaxSignals>, kMessageK
     {"vx_std_mps", "vy_std_mps", "yaw_rate_std_radps", "ax_std_mps2", "ay_std_mps2", "source"},  // EstimateStd
     {"exec_time_max_us", "wakeup_latency_max_us", "deadline_misses", "loop_state"},  // DiagTiming
     {"imu1_ok", "imu2_ok", "inverter_fl_ok", "inverter_fr_ok", "inverter_rl_ok", "inverter_rr_ok", "steering_ok", "decode_errors", "bus_errors", "ring_overflows"},  // DiagStatus
-    {"model_id", "config_id", "estimator"},  // DiagIdent
+    {"model_id", "config_id", "estimator", "nn_kernel"},  // DiagIdent
     {"gated", "out_of_range", "high_variance", "state"},  // DiagNetwork
 }};
-inline constexpr std::array<std::size_t, kMessageKindCount> kSignalCounts{3, 3, 2, 1, 3, 5, 6, 5, 6, 4, 10, 3, 4};
+inline constexpr std::array<std::size_t, kMessageKindCount> kSignalCounts{3, 3, 2, 1, 3, 5, 6, 5, 6, 4, 10, 4, 4};
 inline constexpr std::array<std::string_view, kMessageKindCount> kKindNames{"Imu1", "Imu2", "Inverter", "Steering", "OpticalVelocity", "GnssVelocity", "EstimateVelocity", "EstimateAcceleration", "EstimateStd", "DiagTiming", "DiagStatus", "DiagIdent", "DiagNetwork"};
 
 /// Frames per kind (the `instance` range).
@@ -472,11 +480,13 @@ constexpr void to_values(const DiagIdent& m, SignalValues& v) noexcept {
   v[0] = static_cast<double>(m.model_id);
   v[1] = static_cast<double>(m.config_id);
   v[2] = static_cast<double>(m.estimator);
+  v[3] = static_cast<double>(m.nn_kernel);
 }
 constexpr void from_values(const SignalValues& v, DiagIdent& m) noexcept {
   m.model_id = static_cast<std::uint32_t>(v[0]);
   m.config_id = static_cast<std::uint16_t>(v[1]);
   m.estimator = static_cast<EstimatorSource>(static_cast<std::uint8_t>(v[2]));
+  m.nn_kernel = static_cast<NnKernel>(static_cast<std::uint8_t>(v[3]));
 }
 constexpr void to_values(const DiagNetwork& m, SignalValues& v) noexcept {
   v[0] = static_cast<double>(m.gated);

@@ -1,0 +1,51 @@
+// The AVX2+FMA kernel (x86-64-v3), compiled with -mavx2 -mfma in a file of
+// its own and called only when CPUID reports both: 8-lane ymm vectors, blocks
+// of 64 rows (8 accumulators hide the FMA latency), multiply-adds fused unless
+// VELEST_NN_FMA is 0.
+#include <cstdint>
+
+#include "velest/nn/kernel.hpp"
+
+#if !defined(__AVX2__) || !defined(__FMA__)
+#error "kernel_avx2.cpp must be compiled with -mavx2 -mfma"
+#endif
+
+namespace {
+
+struct Avx2 {
+  using V = float __attribute__((vector_size(32)));
+  using VI = std::int32_t __attribute__((vector_size(32)));
+  static constexpr unsigned long kL = 8;
+  static constexpr unsigned long kMaxBlock = 64;
+  static V load(const float* p) noexcept {
+    V v;
+    __builtin_memcpy(&v, p, sizeof v);
+    return v;
+  }
+  static void store(float* p, V v) noexcept { __builtin_memcpy(p, &v, sizeof v); }
+  static V splat(float s) noexcept { return V{s, s, s, s, s, s, s, s}; }
+  static V add(V a, V b) noexcept { return a + b; }
+  static V sub(V a, V b) noexcept { return a - b; }
+  static V mul(V a, V b) noexcept { return a * b; }
+  static V div(V a, V b) noexcept { return a / b; }
+#if VELEST_NN_FMA
+  static V madd(V acc, V a, V b) noexcept { return __builtin_ia32_vfmaddps256(a, b, acc); }
+  static V nmadd(V acc, V a, V b) noexcept { return __builtin_ia32_vfmaddps256(-a, b, acc); }
+#else
+  static V madd(V acc, V a, V b) noexcept { return acc + a * b; }
+  static V nmadd(V acc, V a, V b) noexcept { return acc - a * b; }
+#endif
+  static V min(V a, V b) noexcept { return __builtin_ia32_minps256(a, b); }
+  static V max(V a, V b) noexcept { return __builtin_ia32_maxps256(a, b); }
+  static V pow2n(V tm) noexcept { return __builtin_bit_cast(V, (__builtin_bit_cast(VI, tm) << 23) + (127 << 23)); }
+  static V leaky(V x, V slope) noexcept { return x >= V{} ? x : x * slope; }
+  static float hsum(V v) noexcept { return ((v[0] + v[4]) + (v[1] + v[5])) + ((v[2] + v[6]) + (v[3] + v[7])); }
+};
+
+#include "kernel_body.hpp"
+
+}  // namespace
+
+namespace velest::nn::detail {
+const KernelTable kAvx2Kernel{Kernel::avx2, Avx2::kMaxBlock, &gru_step<Avx2>, &dense<Avx2>};
+}  // namespace velest::nn::detail

@@ -1,0 +1,143 @@
+#pragma once
+// The vector kernels' body, written once over an instruction set's operations
+// `O` (kernel_sse2.cpp, kernel_avx2.cpp, kernel_neon.cpp define them):
+//   O::V, O::kL (lanes), O::kMaxBlock (rows of accumulators that fit the
+//   registers), load, store, splat, add, sub, mul, div, madd(acc, a, b) =
+//   acc + a b, nmadd(acc, a, b) = acc - a b (fused where the kernel fuses),
+//   min, max, pow2n (2^n from exp's rounding constant), leaky, hsum.
+// Each kernel file includes it inside an anonymous namespace and compiles it
+// with its own target flags; it uses no standard library templates, so that
+// no inline function compiled for AVX2 can be merged into the portable code.
+//
+// exp() is Cephes' single-precision algorithm (range reduction by ln 2 in two
+// parts, degree-5 polynomial), x clamped to [-87.3, 88.37]: about 1 ulp, so
+// sigmoid/tanh agree with libm's to a few 1e-8 absolute.
+
+#define VELEST_NN_INLINE [[gnu::always_inline]] inline
+
+template <class O>
+VELEST_NN_INLINE typename O::V exp(typename O::V x) noexcept {
+  using V = typename O::V;
+  x = O::min(x, O::splat(88.3762626647949F));
+  x = O::max(x, O::splat(-87.3F));
+  // n = round(x / ln 2) by the 1.5 * 2^23 trick: the low bits of tm are n.
+  const V big = O::splat(12582912.0F);
+  const V tm = O::madd(big, x, O::splat(1.44269504088896341F));
+  const V fx = O::sub(tm, big);
+  V r = O::nmadd(x, fx, O::splat(0.693359375F));
+  r = O::nmadd(r, fx, O::splat(-2.12194440e-4F));
+  V y = O::madd(O::splat(1.3981999507E-3F), r, O::splat(1.9875691500E-4F));
+  y = O::madd(O::splat(8.3334519073E-3F), y, r);
+  y = O::madd(O::splat(4.1665795894E-2F), y, r);
+  y = O::madd(O::splat(1.6666665459E-1F), y, r);
+  y = O::madd(O::splat(5.0000001201E-1F), y, r);
+  y = O::add(O::madd(r, y, O::mul(r, r)), O::splat(1.0F));
+  return O::mul(y, O::pow2n(tm));
+}
+
+template <class O>
+VELEST_NN_INLINE typename O::V sigmoid(typename O::V x) noexcept {
+  const typename O::V one = O::splat(1.0F);
+  return O::div(one, O::add(one, exp<O>(O::sub(O::splat(0.0F), x))));
+}
+
+/// tanh(x) = 1 - 2 / (1 + exp(2x)).
+template <class O>
+VELEST_NN_INLINE typename O::V tanh(typename O::V x) noexcept {
+  const typename O::V one = O::splat(1.0F);
+  return O::sub(one, O::div(O::splat(2.0F), O::add(one, exp<O>(O::add(x, x)))));
+}
+
+/// out = bias + W [a; b] over rows in blocks of B (B / kL accumulators in
+/// registers, one broadcast and B / kL multiply-adds per column); with
+/// Sigmoid, out = sigmoid(...) as it leaves the registers.
+template <class O, unsigned long B, bool Sigmoid>
+VELEST_NN_INLINE void matvec_block(const float* w, unsigned long rows, const float* a, unsigned long ca, const float* b,
+                                   unsigned long cb, const float* bias, float* out) noexcept {
+  using V = typename O::V;
+  constexpr unsigned long kV = B / O::kL;
+  for (unsigned long r0 = 0; r0 < rows; r0 += B) {
+    V acc[kV];
+    for (unsigned long v = 0; v < kV; ++v) {
+      acc[v] = O::load(bias + r0 + v * O::kL);
+    }
+#pragma GCC unroll 4
+    for (unsigned long c = 0; c < ca; ++c) {
+      const V s = O::splat(a[c]);
+      for (unsigned long v = 0; v < kV; ++v) {
+        acc[v] = O::madd(acc[v], O::load(w + v * O::kL), s);
+      }
+      w += B;
+    }
+#pragma GCC unroll 4
+    for (unsigned long c = 0; c < cb; ++c) {
+      const V s = O::splat(b[c]);
+      for (unsigned long v = 0; v < kV; ++v) {
+        acc[v] = O::madd(acc[v], O::load(w + v * O::kL), s);
+      }
+      w += B;
+    }
+    for (unsigned long v = 0; v < kV; ++v) {
+      O::store(out + r0 + v * O::kL, Sigmoid ? sigmoid<O>(acc[v]) : acc[v]);
+    }
+  }
+}
+
+template <class O, bool Sigmoid>
+VELEST_NN_INLINE void matvec(const float* w, unsigned long rows, unsigned long block, const float* a,
+                             unsigned long ca, const float* b, unsigned long cb, const float* bias,
+                             float* out) noexcept {
+  if constexpr (O::kMaxBlock >= 64) {
+    if (block == 64) {
+      matvec_block<O, 64, Sigmoid>(w, rows, a, ca, b, cb, bias, out);
+      return;
+    }
+  }
+  if (block == 32) {
+    matvec_block<O, 32, Sigmoid>(w, rows, a, ca, b, cb, bias, out);
+  } else if (block == 16) {
+    matvec_block<O, 16, Sigmoid>(w, rows, a, ca, b, cb, bias, out);
+  } else {
+    matvec_block<O, 8, Sigmoid>(w, rows, a, ca, b, cb, bias, out);
+  }
+}
+
+template <class O>
+void gru_step(const velest::nn::detail::FloatLayerView& l, const float* x, float* h) noexcept {
+  using V = typename O::V;
+  constexpr unsigned long kMax = velest::nn::detail::kKernelMaxHidden;
+  const unsigned long hs = l.hidden;
+  alignas(32) float rz[2 * kMax];
+  alignas(32) float n[kMax];
+  alignas(32) float nh[kMax];
+  matvec<O, true>(l.w_rz, 2 * hs, l.block_rz, x, l.in, h, hs, l.b_rz, rz);
+  matvec<O, false>(l.w_nx, hs, l.block_n, x, l.in, nullptr, 0, l.b_nx, n);
+  matvec<O, false>(l.w_nh, hs, l.block_n, h, hs, nullptr, 0, l.b_nh, nh);
+  const V slope = O::splat(l.slope);
+  const V one = O::splat(1.0F);
+  for (unsigned long i = 0; i < hs; i += O::kL) {
+    V nv = O::madd(O::load(n + i), O::load(rz + i), O::load(nh + i));
+    nv = l.tanh ? tanh<O>(nv) : O::leaky(nv, slope);
+    const V z = O::load(rz + hs + i);
+    O::store(h + i, O::add(O::mul(O::sub(one, z), nv), O::mul(z, O::load(h + i))));
+  }
+}
+
+template <class O>
+void dense(const float* w, unsigned long rows, unsigned long cols, const float* h, float* y) noexcept {
+  using V = typename O::V;
+  for (unsigned long o = 0; o < rows; ++o) {
+    V acc0 = O::splat(0.0F);
+    V acc1 = O::splat(0.0F);
+    unsigned long c = 0;
+    for (; c + 2 * O::kL <= cols; c += 2 * O::kL) {
+      acc0 = O::madd(acc0, O::load(w + c), O::load(h + c));
+      acc1 = O::madd(acc1, O::load(w + c + O::kL), O::load(h + c + O::kL));
+    }
+    for (; c < cols; c += O::kL) {
+      acc0 = O::madd(acc0, O::load(w + c), O::load(h + c));
+    }
+    y[o] = O::hsum(O::add(acc0, acc1));
+    w += cols;
+  }
+}

@@ -1,0 +1,66 @@
+// The NEON kernel (aarch64; armhf built with -mfpu=neon-vfpv4): 4-lane q
+// registers through arm_neon.h (GCC does not vectorise plain float vectors on
+// 32-bit ARM, whose NEON is not IEEE-complete). Blocks of 64 rows on aarch64
+// (32 registers), 32 on armhf (16); multiply-adds fused (vfma) unless
+// VELEST_NN_FMA is 0. armhf NEON flushes subnormals to zero and has no vector
+// divide: 1/b is the reciprocal estimate refined by two Newton steps
+// (within 2 ulp).
+#include <arm_neon.h>
+
+#include "velest/nn/kernel.hpp"
+
+#if !defined(__ARM_NEON)
+#error "kernel_neon.cpp needs NEON"
+#endif
+
+namespace {
+
+struct Neon {
+  using V = float32x4_t;
+  static constexpr unsigned long kL = 4;
+#if defined(__aarch64__)
+  static constexpr unsigned long kMaxBlock = 64;
+#else
+  static constexpr unsigned long kMaxBlock = 32;
+#endif
+  static V load(const float* p) noexcept { return vld1q_f32(p); }
+  static void store(float* p, V v) noexcept { vst1q_f32(p, v); }
+  static V splat(float s) noexcept { return vdupq_n_f32(s); }
+  static V add(V a, V b) noexcept { return vaddq_f32(a, b); }
+  static V sub(V a, V b) noexcept { return vsubq_f32(a, b); }
+  static V mul(V a, V b) noexcept { return vmulq_f32(a, b); }
+#if defined(__aarch64__)
+  static V div(V a, V b) noexcept { return vdivq_f32(a, b); }
+#else
+  static V div(V a, V b) noexcept {
+    V r = vrecpeq_f32(b);
+    r = vmulq_f32(vrecpsq_f32(b, r), r);
+    r = vmulq_f32(vrecpsq_f32(b, r), r);
+    return vmulq_f32(a, r);
+  }
+#endif
+#if VELEST_NN_FMA
+  static V madd(V acc, V a, V b) noexcept { return vfmaq_f32(acc, a, b); }
+  static V nmadd(V acc, V a, V b) noexcept { return vfmsq_f32(acc, a, b); }
+#else
+  static V madd(V acc, V a, V b) noexcept { return vaddq_f32(acc, vmulq_f32(a, b)); }
+  static V nmadd(V acc, V a, V b) noexcept { return vsubq_f32(acc, vmulq_f32(a, b)); }
+#endif
+  static V min(V a, V b) noexcept { return vminq_f32(a, b); }
+  static V max(V a, V b) noexcept { return vmaxq_f32(a, b); }
+  static V pow2n(V tm) noexcept {
+    return vreinterpretq_f32_s32(vaddq_s32(vshlq_n_s32(vreinterpretq_s32_f32(tm), 23), vdupq_n_s32(127 << 23)));
+  }
+  static V leaky(V x, V slope) noexcept { return vbslq_f32(vcgeq_f32(x, vdupq_n_f32(0.0F)), x, vmulq_f32(x, slope)); }
+  static float hsum(V v) noexcept {
+    return (vgetq_lane_f32(v, 0) + vgetq_lane_f32(v, 2)) + (vgetq_lane_f32(v, 1) + vgetq_lane_f32(v, 3));
+  }
+};
+
+#include "kernel_body.hpp"
+
+}  // namespace
+
+namespace velest::nn::detail {
+const KernelTable kNeonKernel{Kernel::neon, Neon::kMaxBlock, &gru_step<Neon>, &dense<Neon>};
+}  // namespace velest::nn::detail

@@ -1,0 +1,45 @@
+// The SSE2 kernel (the x86-64 baseline): 4-lane xmm vectors, blocks of 32
+// rows (8 accumulators + broadcast + weight of the 16 xmm registers). SSE2
+// has no FMA: multiply and add stay separate.
+#include <cstdint>
+
+#include "velest/nn/kernel.hpp"
+
+#if !defined(__SSE2__)
+#error "kernel_sse2.cpp is for x86-64 builds"
+#endif
+
+namespace {
+
+struct Sse2 {
+  using V = float __attribute__((vector_size(16)));
+  using VI = std::int32_t __attribute__((vector_size(16)));
+  static constexpr unsigned long kL = 4;
+  static constexpr unsigned long kMaxBlock = 32;
+  static V load(const float* p) noexcept {
+    V v;
+    __builtin_memcpy(&v, p, sizeof v);
+    return v;
+  }
+  static void store(float* p, V v) noexcept { __builtin_memcpy(p, &v, sizeof v); }
+  static V splat(float s) noexcept { return V{s, s, s, s}; }
+  static V add(V a, V b) noexcept { return a + b; }
+  static V sub(V a, V b) noexcept { return a - b; }
+  static V mul(V a, V b) noexcept { return a * b; }
+  static V div(V a, V b) noexcept { return a / b; }
+  static V madd(V acc, V a, V b) noexcept { return acc + a * b; }
+  static V nmadd(V acc, V a, V b) noexcept { return acc - a * b; }
+  static V min(V a, V b) noexcept { return __builtin_ia32_minps(a, b); }
+  static V max(V a, V b) noexcept { return __builtin_ia32_maxps(a, b); }
+  static V pow2n(V tm) noexcept { return __builtin_bit_cast(V, (__builtin_bit_cast(VI, tm) << 23) + (127 << 23)); }
+  static V leaky(V x, V slope) noexcept { return x >= V{} ? x : x * slope; }
+  static float hsum(V v) noexcept { return (v[0] + v[2]) + (v[1] + v[3]); }
+};
+
+#include "kernel_body.hpp"
+
+}  // namespace
+
+namespace velest::nn::detail {
+const KernelTable kSse2Kernel{Kernel::sse2, Sse2::kMaxBlock, &gru_step<Sse2>, &dense<Sse2>};
+}  // namespace velest::nn::detail

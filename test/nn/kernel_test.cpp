@@ -1,0 +1,136 @@
+// The float network's kernels (kernel.hpp): each one this binary and CPU run
+// against the plain C++ reference on random weights, the selection rules, and
+// the names the configuration takes.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "velest/nn/gru.hpp"
+#include "velest/nn/kernel.hpp"
+
+namespace velest::nn {
+namespace {
+
+ModelSpec random_spec(std::span<const std::size_t> hidden, Activation act, std::uint32_t seed) {
+  std::mt19937 rng{seed};
+  std::uniform_real_distribution<float> u{-0.3F, 0.3F};
+  ModelSpec s;
+  s.activation = act;
+  s.leaky_slope = 0.2F;
+  s.sample_rate_hz = 200.0F;
+  s.inputs.assign(kPaperFeatures.begin(), kPaperFeatures.end());
+  for (const auto& o : kOutputs) {
+    s.outputs.push_back(o.output);
+  }
+  s.input_mean.assign(13, 0.1F);
+  s.input_std.assign(13, 2.0F);
+  s.output_mean.assign(5, 0.5F);
+  s.output_std.assign(5, 3.0F);
+  std::size_t in = 13;
+  for (const std::size_t h : hidden) {
+    GruLayerWeights l;
+    l.input_size = in;
+    l.hidden_size = h;
+    for (std::size_t i = 0; i < 3 * h * in; ++i) {
+      l.w_ih.push_back(u(rng));
+    }
+    for (std::size_t i = 0; i < 3 * h * h; ++i) {
+      l.w_hh.push_back(u(rng));
+    }
+    for (std::size_t i = 0; i < 3 * h; ++i) {
+      l.b_ih.push_back(u(rng));
+      l.b_hh.push_back(u(rng));
+    }
+    s.layers.push_back(l);
+    in = h;
+  }
+  for (std::size_t i = 0; i < 5 * in; ++i) {
+    s.dense_w.push_back(u(rng));
+  }
+  s.dense_b.assign(5, 0.1F);
+  return s;
+}
+
+/// Largest |y_kernel - y_reference| over `steps` steps of inputs swept over +-6 sigma.
+template <typename Net>
+double max_difference_to_reference(Kernel k, Activation act, std::size_t steps) {
+  static Net ref;
+  static Net net;
+  const ModelSpec spec = random_spec(Net::kHidden, act, 7);
+  EXPECT_TRUE(select_kernel(Kernel::reference));
+  EXPECT_FALSE(ref.load(spec, "ref"));
+  EXPECT_TRUE(select_kernel(k));
+  EXPECT_FALSE(net.load(spec, "kernel"));
+  select_kernel(best_kernel());
+  EXPECT_EQ(ref.kernel(), Kernel::reference);
+  EXPECT_EQ(net.kernel(), k);
+  double worst = 0.0;
+  std::array<float, 13> x{};
+  for (std::size_t t = 0; t < steps; ++t) {
+    for (std::size_t i = 0; i < 13; ++i) {
+      x[i] = 0.1F + 12.0F * std::sin(0.01F * static_cast<float>(t * (i + 1)));
+    }
+    std::array<float, 5> a{};
+    std::array<float, 5> b{};
+    EXPECT_TRUE(ref.forward(x, a));
+    EXPECT_TRUE(net.forward(x, b));
+    for (std::size_t o = 0; o < 5; ++o) {
+      worst = std::max(worst, static_cast<double>(std::fabs(a[o] - b[o])));
+    }
+  }
+  return worst;
+}
+
+TEST(Kernel, EveryKernelAgreesWithTheReference) {
+  for (const Kernel k : available_kernels()) {
+    for (const Activation act : {Activation::tanh, Activation::leaky_relu}) {
+      const double d1 = max_difference_to_reference<Rnn1>(k, act, 500);
+      const double d2 = max_difference_to_reference<Rnn2>(k, act, 500);
+      std::printf("%s kernel, %s: max |y - reference| %.3g (Rnn1), %.3g (Rnn2), outputs of std 3\n",
+                  std::string{kernel_name(k)}.c_str(), act == Activation::tanh ? "tanh" : "leaky ReLU", d1, d2);
+      // Outputs are 3 x a normalised value: 3e-5 is the golden tests' 1e-5 on the normalised scale.
+      EXPECT_LE(d1, 3e-5) << kernel_name(k);
+      EXPECT_LE(d2, 3e-5) << kernel_name(k);
+    }
+  }
+}
+
+TEST(Kernel, AutoIsTheBestAvailableAndTheReferenceIsAlwaysThere) {
+  const auto all = available_kernels();
+  ASSERT_FALSE(all.empty());
+  EXPECT_EQ(all.front(), Kernel::reference);
+  EXPECT_EQ(best_kernel(), all.back());
+  EXPECT_EQ(parse_kernel("auto").kernel, best_kernel());
+  EXPECT_EQ(selected_kernel(), best_kernel());
+#if defined(__x86_64__)
+  EXPECT_EQ(all[1], Kernel::sse2);  // the x86-64 baseline
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
+    EXPECT_EQ(best_kernel(), Kernel::avx2);  // what the installed binary must run on such a CPU
+  }
+#elif defined(__ARM_NEON)
+  EXPECT_EQ(best_kernel(), Kernel::neon);
+#endif
+}
+
+TEST(Kernel, NamesParseAndBadOnesAreOneClearError) {
+  for (const Kernel k : available_kernels()) {
+    const KernelParse p = parse_kernel(kernel_name(k));
+    EXPECT_EQ(p.kernel, k);
+    EXPECT_TRUE(p.error.empty());
+  }
+  const KernelParse bad = parse_kernel("avx512");
+  EXPECT_FALSE(bad.kernel);
+  EXPECT_EQ(bad.error, "unknown kernel \"avx512\"; expected auto, reference, sse2, avx2 or neon");
+#if defined(__x86_64__)
+  const KernelParse neon = parse_kernel("neon");
+  EXPECT_FALSE(neon.kernel);
+  EXPECT_NE(neon.error.find("cannot run here"), std::string::npos) << neon.error;
+  EXPECT_FALSE(select_kernel(Kernel::neon));
+  EXPECT_EQ(selected_kernel(), best_kernel());  // a refused selection changes nothing
+#endif
+}
+
+}  // namespace
+}  // namespace velest::nn
