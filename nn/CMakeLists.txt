@@ -24,5 +24,9 @@ else()
   target_compile_definitions(velest_nn PRIVATE VELEST_NN_FMA=0)
 endif()
 
-# bench_gru: one time step of each variant (bench preset).
+# bench_gru: one time step of each variant and float kernel (bench preset).
 velest_add_benchmark(bench_gru SOURCES bench/bench_gru.cpp LIBS velest_nn)
+# count_gru: N steps of one network for instruction counts (callgrind; qemu in the
+# ARM builds, where there is no benchmark library), beside the RTNeural stand-in.
+add_executable(count_gru bench/count_gru.cpp)
+target_link_libraries(count_gru PRIVATE velest_nn velest_warnings)

@@ -35,6 +35,9 @@ struct Avx2 {
   static V madd(V acc, V a, V b) noexcept { return acc + a * b; }
   static V nmadd(V acc, V a, V b) noexcept { return acc - a * b; }
 #endif
+  static constexpr bool kLaneMadd = false;  // vbroadcastss from memory is one instruction already
+  template <int L>
+  static V madd_lane(V acc, V w, V a4) noexcept;
   static V min(V a, V b) noexcept { return __builtin_ia32_minps256(a, b); }
   static V max(V a, V b) noexcept { return __builtin_ia32_maxps256(a, b); }
   static V pow2n(V tm) noexcept { return __builtin_bit_cast(V, (__builtin_bit_cast(VI, tm) << 23) + (127 << 23)); }

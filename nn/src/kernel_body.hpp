@@ -48,6 +48,45 @@ VELEST_NN_INLINE typename O::V tanh(typename O::V x) noexcept {
   return O::sub(one, O::div(O::splat(2.0F), O::add(one, exp<O>(O::add(x, x)))));
 }
 
+/// acc[v] += W[block rows v, c] * a[c] for the block's columns c < n; returns
+/// the weights past them. Where O has a lane-indexed multiply-add (O::kLaneMadd:
+/// sse2's pshufd, aarch64's fmla by element), four columns share one load of a.
+template <class O, unsigned long B>
+VELEST_NN_INLINE const float* columns(const float* w, const float* a, unsigned long n,
+                                      typename O::V* acc) noexcept {
+  using V = typename O::V;
+  constexpr unsigned long kV = B / O::kL;
+  unsigned long c = 0;
+  if constexpr (O::kLaneMadd) {
+#pragma GCC unroll 2
+    for (; c + 4 <= n; c += 4) {
+      const V a4 = O::load(a + c);
+      for (unsigned long v = 0; v < kV; ++v) {
+        acc[v] = O::template madd_lane<0>(acc[v], O::load(w + v * O::kL), a4);
+      }
+      for (unsigned long v = 0; v < kV; ++v) {
+        acc[v] = O::template madd_lane<1>(acc[v], O::load(w + B + v * O::kL), a4);
+      }
+      for (unsigned long v = 0; v < kV; ++v) {
+        acc[v] = O::template madd_lane<2>(acc[v], O::load(w + 2 * B + v * O::kL), a4);
+      }
+      for (unsigned long v = 0; v < kV; ++v) {
+        acc[v] = O::template madd_lane<3>(acc[v], O::load(w + 3 * B + v * O::kL), a4);
+      }
+      w += 4 * B;
+    }
+  }
+#pragma GCC unroll 4
+  for (; c < n; ++c) {
+    const V s = O::splat(a[c]);
+    for (unsigned long v = 0; v < kV; ++v) {
+      acc[v] = O::madd(acc[v], O::load(w + v * O::kL), s);
+    }
+    w += B;
+  }
+  return w;
+}
+
 /// out = bias + W [a; b] over rows in blocks of B (B / kL accumulators in
 /// registers, one broadcast and B / kL multiply-adds per column); with
 /// Sigmoid, out = sigmoid(...) as it leaves the registers.
@@ -61,22 +100,8 @@ VELEST_NN_INLINE void matvec_block(const float* w, unsigned long rows, const flo
     for (unsigned long v = 0; v < kV; ++v) {
       acc[v] = O::load(bias + r0 + v * O::kL);
     }
-#pragma GCC unroll 4
-    for (unsigned long c = 0; c < ca; ++c) {
-      const V s = O::splat(a[c]);
-      for (unsigned long v = 0; v < kV; ++v) {
-        acc[v] = O::madd(acc[v], O::load(w + v * O::kL), s);
-      }
-      w += B;
-    }
-#pragma GCC unroll 4
-    for (unsigned long c = 0; c < cb; ++c) {
-      const V s = O::splat(b[c]);
-      for (unsigned long v = 0; v < kV; ++v) {
-        acc[v] = O::madd(acc[v], O::load(w + v * O::kL), s);
-      }
-      w += B;
-    }
+    w = columns<O, B>(w, a, ca, acc);
+    w = columns<O, B>(w, b, cb, acc);
     for (unsigned long v = 0; v < kV; ++v) {
       O::store(out + r0 + v * O::kL, Sigmoid ? sigmoid<O>(acc[v]) : acc[v]);
     }
@@ -130,6 +155,7 @@ void dense(const float* w, unsigned long rows, unsigned long cols, const float* 
     V acc0 = O::splat(0.0F);
     V acc1 = O::splat(0.0F);
     unsigned long c = 0;
+#pragma GCC unroll 4
     for (; c + 2 * O::kL <= cols; c += 2 * O::kL) {
       acc0 = O::madd(acc0, O::load(w + c), O::load(h + c));
       acc1 = O::madd(acc1, O::load(w + c + O::kL), O::load(h + c + O::kL));

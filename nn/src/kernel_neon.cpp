@@ -46,6 +46,24 @@ struct Neon {
   static V madd(V acc, V a, V b) noexcept { return vaddq_f32(acc, vmulq_f32(a, b)); }
   static V nmadd(V acc, V a, V b) noexcept { return vsubq_f32(acc, vmulq_f32(a, b)); }
 #endif
+#if defined(__aarch64__) && VELEST_NN_FMA
+  /// acc + w * a4[L] in one fmla by element.
+  static constexpr bool kLaneMadd = true;
+  template <int L>
+  static V madd_lane(V acc, V w, V a4) noexcept {
+    return vfmaq_laneq_f32(acc, w, a4, L);
+  }
+#elif defined(__aarch64__)
+  static constexpr bool kLaneMadd = true;
+  template <int L>
+  static V madd_lane(V acc, V w, V a4) noexcept {
+    return vaddq_f32(acc, vmulq_laneq_f32(w, a4, L));
+  }
+#else
+  static constexpr bool kLaneMadd = false;  // armhf: vld1.32 {d[]} broadcasts from memory in one
+  template <int L>
+  static V madd_lane(V acc, V w, V a4) noexcept;
+#endif
   static V min(V a, V b) noexcept { return vminq_f32(a, b); }
   static V max(V a, V b) noexcept { return vmaxq_f32(a, b); }
   static V pow2n(V tm) noexcept {

@@ -16,12 +16,14 @@ struct Sse2 {
   using VI = std::int32_t __attribute__((vector_size(16)));
   static constexpr unsigned long kL = 4;
   static constexpr unsigned long kMaxBlock = 32;
+  // Every vector the kernel loads or stores is 16-byte aligned (kernel.hpp's
+  // FloatLayerView), so that mulps/addps can take it from memory.
   static V load(const float* p) noexcept {
     V v;
-    __builtin_memcpy(&v, p, sizeof v);
+    __builtin_memcpy(&v, __builtin_assume_aligned(p, 16), sizeof v);
     return v;
   }
-  static void store(float* p, V v) noexcept { __builtin_memcpy(p, &v, sizeof v); }
+  static void store(float* p, V v) noexcept { __builtin_memcpy(__builtin_assume_aligned(p, 16), &v, sizeof v); }
   static V splat(float s) noexcept { return V{s, s, s, s}; }
   static V add(V a, V b) noexcept { return a + b; }
   static V sub(V a, V b) noexcept { return a - b; }
@@ -29,6 +31,13 @@ struct Sse2 {
   static V div(V a, V b) noexcept { return a / b; }
   static V madd(V acc, V a, V b) noexcept { return acc + a * b; }
   static V nmadd(V acc, V a, V b) noexcept { return acc - a * b; }
+  /// acc + w * a4[L]: pshufd makes the broadcast in a fresh register (one
+  /// instruction, where movss + shufps take two).
+  static constexpr bool kLaneMadd = true;
+  template <int L>
+  static V madd_lane(V acc, V w, V a4) noexcept {
+    return acc + w * __builtin_bit_cast(V, __builtin_ia32_pshufd(__builtin_bit_cast(VI, a4), L * 0x55));
+  }
   static V min(V a, V b) noexcept { return __builtin_ia32_minps(a, b); }
   static V max(V a, V b) noexcept { return __builtin_ia32_maxps(a, b); }
   static V pow2n(V tm) noexcept { return __builtin_bit_cast(V, (__builtin_bit_cast(VI, tm) << 23) + (127 << 23)); }

@@ -4,6 +4,7 @@ velest_add_test(test_nn_feature_file LABELS unit SOURCES feature_file_test.cpp L
 velest_add_test(test_nn_gru_golden LABELS unit SOURCES gru_golden_test.cpp LIBS velest_nn velest_alloc_counter)
 velest_add_test(test_nn_gru_fixed LABELS unit SOURCES gru_fixed_test.cpp LIBS velest_nn velest_alloc_counter)
 velest_add_test(test_nn_kernel LABELS unit SOURCES kernel_test.cpp LIBS velest_nn)
+target_include_directories(test_nn_kernel PRIVATE ${PROJECT_SOURCE_DIR}/nn/bench)  # gru_models.hpp
 
 # The training pipeline end to end (Python + torch, host only): trains a few
 # epochs on synthetic drives, exports, and checks the C++ loader reproduces

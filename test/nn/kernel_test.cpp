@@ -4,60 +4,20 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <random>
 
+#include "gru_models.hpp"
 #include "velest/nn/gru.hpp"
 #include "velest/nn/kernel.hpp"
 
 namespace velest::nn {
 namespace {
 
-ModelSpec random_spec(std::span<const std::size_t> hidden, Activation act, std::uint32_t seed) {
-  std::mt19937 rng{seed};
-  std::uniform_real_distribution<float> u{-0.3F, 0.3F};
-  ModelSpec s;
-  s.activation = act;
-  s.leaky_slope = 0.2F;
-  s.sample_rate_hz = 200.0F;
-  s.inputs.assign(kPaperFeatures.begin(), kPaperFeatures.end());
-  for (const auto& o : kOutputs) {
-    s.outputs.push_back(o.output);
-  }
-  s.input_mean.assign(13, 0.1F);
-  s.input_std.assign(13, 2.0F);
-  s.output_mean.assign(5, 0.5F);
-  s.output_std.assign(5, 3.0F);
-  std::size_t in = 13;
-  for (const std::size_t h : hidden) {
-    GruLayerWeights l;
-    l.input_size = in;
-    l.hidden_size = h;
-    for (std::size_t i = 0; i < 3 * h * in; ++i) {
-      l.w_ih.push_back(u(rng));
-    }
-    for (std::size_t i = 0; i < 3 * h * h; ++i) {
-      l.w_hh.push_back(u(rng));
-    }
-    for (std::size_t i = 0; i < 3 * h; ++i) {
-      l.b_ih.push_back(u(rng));
-      l.b_hh.push_back(u(rng));
-    }
-    s.layers.push_back(l);
-    in = h;
-  }
-  for (std::size_t i = 0; i < 5 * in; ++i) {
-    s.dense_w.push_back(u(rng));
-  }
-  s.dense_b.assign(5, 0.1F);
-  return s;
-}
-
 /// Largest |y_kernel - y_reference| over `steps` steps of inputs swept over +-6 sigma.
 template <typename Net>
 double max_difference_to_reference(Kernel k, Activation act, std::size_t steps) {
   static Net ref;
   static Net net;
-  const ModelSpec spec = random_spec(Net::kHidden, act, 7);
+  const ModelSpec spec = bench::random_spec(Net::kHidden, act, 7);
   EXPECT_TRUE(select_kernel(Kernel::reference));
   EXPECT_FALSE(ref.load(spec, "ref"));
   EXPECT_TRUE(select_kernel(k));
@@ -87,11 +47,11 @@ TEST(Kernel, EveryKernelAgreesWithTheReference) {
     for (const Activation act : {Activation::tanh, Activation::leaky_relu}) {
       const double d1 = max_difference_to_reference<Rnn1>(k, act, 500);
       const double d2 = max_difference_to_reference<Rnn2>(k, act, 500);
-      std::printf("%s kernel, %s: max |y - reference| %.3g (Rnn1), %.3g (Rnn2), outputs of std 3\n",
+      std::printf("%s kernel, %s: max |y - reference| %.3g (Rnn1), %.3g (Rnn2)\n",
                   std::string{kernel_name(k)}.c_str(), act == Activation::tanh ? "tanh" : "leaky ReLU", d1, d2);
-      // Outputs are 3 x a normalised value: 3e-5 is the golden tests' 1e-5 on the normalised scale.
-      EXPECT_LE(d1, 3e-5) << kernel_name(k);
-      EXPECT_LE(d2, 3e-5) << kernel_name(k);
+      // The golden tests' tolerance (outputs unscaled here).
+      EXPECT_LE(d1, 1e-5) << kernel_name(k);
+      EXPECT_LE(d2, 1e-5) << kernel_name(k);
     }
   }
 }

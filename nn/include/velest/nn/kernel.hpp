@@ -84,7 +84,7 @@ inline constexpr std::size_t kKernelMaxHidden = 256;
 ///   n      = g(W_nx x + b_nx + r * (W_nh h + b_nh))    (g: tanh or leaky ReLU)
 ///   h'     = (1 - z) n + z h
 /// Matrices packed by packed_index with block sizes block_rz (2H rows) and
-/// block_n (H rows); all arrays 32-byte aligned.
+/// block_n (H rows); all arrays, and gru_step's x and h, 32-byte aligned.
 struct FloatLayerView {
   const float* w_rz;
   const float* w_nx;
@@ -105,7 +105,7 @@ struct KernelTable {
   std::size_t max_block_rows;  ///< the packing this kernel wants (its accumulator registers)
   /// h = GRU(x, h) in place; x has view.in floats, h view.hidden.
   void (*gru_step)(const FloatLayerView& view, const float* x, float* h) noexcept;
-  /// y[o] = sum_c w[o * cols + c] h[c] for o < rows (cols a multiple of 8, w 32-byte aligned).
+  /// y[o] = sum_c w[o * cols + c] h[c] for o < rows (cols a multiple of 8, w and h 32-byte aligned).
   void (*dense)(const float* w, std::size_t rows, std::size_t cols, const float* h, float* y) noexcept;
 };
 
