@@ -45,10 +45,57 @@ struct Avx2 {
   static float hsum(V v) noexcept { return ((v[0] + v[4]) + (v[1] + v[5])) + ((v[2] + v[6]) + (v[3] + v[7])); }
 };
 
+/// Fixed point: 8 int32 lanes; vpmaddwd takes 8 rows x 2 columns, vpgatherdd the tables.
+struct Avx2Int {
+  using VI = std::int32_t __attribute__((vector_size(32)));
+  using VS = std::int16_t __attribute__((vector_size(32)));
+  using V8S = std::int16_t __attribute__((vector_size(16)));
+  static constexpr unsigned long kL = 8;
+  static constexpr unsigned long kMaxBlock = 64;
+  static VI spliti(std::int32_t s) noexcept { return VI{s, s, s, s, s, s, s, s}; }
+  static VI loadi(const std::int32_t* p) noexcept {
+    VI v;
+    __builtin_memcpy(&v, p, sizeof v);
+    return v;
+  }
+  static void storei(std::int32_t* p, VI v) noexcept { __builtin_memcpy(p, &v, sizeof v); }
+  static VS loads(const std::int16_t* p) noexcept {
+    VS v;
+    __builtin_memcpy(&v, p, sizeof v);
+    return v;
+  }
+  static VS pair(const std::int16_t* a) noexcept {
+    std::int32_t p;
+    __builtin_memcpy(&p, a, sizeof p);
+    return __builtin_bit_cast(VS, spliti(p));
+  }
+  static VI madd(VI acc, VS w, VS p) noexcept { return acc + __builtin_ia32_pmaddwd256(w, p); }
+  static VI mul_lo16(VI a, VI b) noexcept {
+    return __builtin_ia32_pmaddwd256(__builtin_bit_cast(VS, a), __builtin_bit_cast(VS, b));
+  }
+  static VI load16(const std::int16_t* p) noexcept {
+    V8S s;
+    __builtin_memcpy(&s, p, sizeof s);
+    return __builtin_convertvector(s, VI);
+  }
+  static void store16(std::int16_t* p, VI v) noexcept {
+    const V8S s = __builtin_convertvector(v, V8S);  // within int16 already (clamped)
+    __builtin_memcpy(p, &s, sizeof s);
+  }
+  static VI gather(const std::int32_t* t, VI idx) noexcept {
+    return __builtin_ia32_gathersiv8si(VI{}, t, idx, spliti(-1), 4);
+  }
+  static std::int32_t hsumi(VI v) noexcept { return ((v[0] + v[4]) + (v[1] + v[5])) + ((v[2] + v[6]) + (v[3] + v[7])); }
+};
+
 #include "kernel_body.hpp"
+#include "kernel_fixed_body.hpp"
+
+static_assert(Avx2Int::kMaxBlock == Avx2::kMaxBlock, "one packing for the float and fixed-point layers");
 
 }  // namespace
 
 namespace velest::nn::detail {
-const KernelTable kAvx2Kernel{Kernel::avx2, Avx2::kMaxBlock, &gru_step<Avx2>, &dense<Avx2>};
+const KernelTable kAvx2Kernel{Kernel::avx2,           Avx2::kMaxBlock, &gru_step<Avx2>, &dense<Avx2>,
+                              &fixed_gru_step<Avx2Int>, &fixed_dense<Avx2Int>};
 }  // namespace velest::nn::detail

@@ -7,6 +7,8 @@
 // (within 2 ulp).
 #include <arm_neon.h>
 
+#include <cstdint>
+
 #include "velest/nn/kernel.hpp"
 
 #if !defined(__ARM_NEON)
@@ -75,10 +77,56 @@ struct Neon {
   }
 };
 
+/// Fixed point: 4 int32 lanes. NEON has no multiply-add-pairs: vmull_s16 of
+/// each half, then a pairwise add (4 instructions per 8 multiply-adds, where
+/// x86's pmaddwd takes 1).
+struct NeonInt {
+  using VI = int32x4_t;
+  using VS = int16x8_t;
+  static constexpr unsigned long kL = 4;
+  static constexpr unsigned long kMaxBlock = Neon::kMaxBlock;  // the packing is the float kernel's
+  static VI spliti(std::int32_t s) noexcept { return vdupq_n_s32(s); }
+  static VI loadi(const std::int32_t* p) noexcept { return vld1q_s32(p); }
+  static void storei(std::int32_t* p, VI v) noexcept { vst1q_s32(p, v); }
+  static VS loads(const std::int16_t* p) noexcept { return vld1q_s16(p); }
+  static VS pair(const std::int16_t* a) noexcept {
+    std::int32_t p;
+    __builtin_memcpy(&p, a, sizeof p);
+    return vreinterpretq_s16_s32(vdupq_n_s32(p));
+  }
+  static VI pairwise(int32x4_t lo, int32x4_t hi) noexcept {
+#if defined(__aarch64__)
+    return vpaddq_s32(lo, hi);
+#else
+    return vcombine_s32(vpadd_s32(vget_low_s32(lo), vget_high_s32(lo)), vpadd_s32(vget_low_s32(hi), vget_high_s32(hi)));
+#endif
+  }
+  static VI madd(VI acc, VS w, VS p) noexcept {
+    return vaddq_s32(acc, pairwise(vmull_s16(vget_low_s16(w), vget_low_s16(p)), vmull_s16(vget_high_s16(w), vget_high_s16(p))));
+  }
+  static VI mul_lo16(VI a, VI b) noexcept {
+    return vmulq_s32(vshrq_n_s32(vshlq_n_s32(a, 16), 16), b);  // the signed low half times b
+  }
+  static VI load16(const std::int16_t* p) noexcept { return vmovl_s16(vld1_s16(p)); }
+  static void store16(std::int16_t* p, VI v) noexcept { vst1_s16(p, vmovn_s32(v)); }
+  static VI gather(const std::int32_t* t, VI idx) noexcept {
+    const std::int32_t e[4] = {t[vgetq_lane_s32(idx, 0)], t[vgetq_lane_s32(idx, 1)], t[vgetq_lane_s32(idx, 2)],
+                               t[vgetq_lane_s32(idx, 3)]};
+    return vld1q_s32(e);
+  }
+  static std::int32_t hsumi(VI v) noexcept {
+    return (vgetq_lane_s32(v, 0) + vgetq_lane_s32(v, 2)) + (vgetq_lane_s32(v, 1) + vgetq_lane_s32(v, 3));
+  }
+};
+
 #include "kernel_body.hpp"
+#include "kernel_fixed_body.hpp"
+
+static_assert(NeonInt::kMaxBlock == Neon::kMaxBlock, "one packing for the float and fixed-point layers");
 
 }  // namespace
 
 namespace velest::nn::detail {
-const KernelTable kNeonKernel{Kernel::neon, Neon::kMaxBlock, &gru_step<Neon>, &dense<Neon>};
+const KernelTable kNeonKernel{Kernel::neon,           Neon::kMaxBlock, &gru_step<Neon>, &dense<Neon>,
+                              &fixed_gru_step<NeonInt>, &fixed_dense<NeonInt>};
 }  // namespace velest::nn::detail

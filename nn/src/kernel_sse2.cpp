@@ -45,10 +45,55 @@ struct Sse2 {
   static float hsum(V v) noexcept { return (v[0] + v[2]) + (v[1] + v[3]); }
 };
 
+/// Fixed point: 4 int32 lanes; pmaddwd (SSE2) takes 4 rows x 2 columns.
+struct Sse2Int {
+  using VI = std::int32_t __attribute__((vector_size(16)));
+  using VS = std::int16_t __attribute__((vector_size(16)));
+  using V4S = std::int16_t __attribute__((vector_size(8)));
+  static constexpr unsigned long kL = 4;
+  static constexpr unsigned long kMaxBlock = 32;
+  static VI spliti(std::int32_t s) noexcept { return VI{s, s, s, s}; }
+  static VI loadi(const std::int32_t* p) noexcept {
+    VI v;
+    __builtin_memcpy(&v, __builtin_assume_aligned(p, 16), sizeof v);
+    return v;
+  }
+  static void storei(std::int32_t* p, VI v) noexcept { __builtin_memcpy(__builtin_assume_aligned(p, 16), &v, sizeof v); }
+  static VS loads(const std::int16_t* p) noexcept {
+    VS v;
+    __builtin_memcpy(&v, __builtin_assume_aligned(p, 16), sizeof v);
+    return v;
+  }
+  static VS pair(const std::int16_t* a) noexcept {
+    std::int32_t p;
+    __builtin_memcpy(&p, a, sizeof p);
+    return __builtin_bit_cast(VS, spliti(p));
+  }
+  static VI madd(VI acc, VS w, VS p) noexcept { return acc + __builtin_ia32_pmaddwd128(w, p); }
+  static VI mul_lo16(VI a, VI b) noexcept {
+    return __builtin_ia32_pmaddwd128(__builtin_bit_cast(VS, a), __builtin_bit_cast(VS, b));
+  }
+  static VI load16(const std::int16_t* p) noexcept {
+    V4S s;
+    __builtin_memcpy(&s, p, sizeof s);
+    return __builtin_convertvector(s, VI);
+  }
+  static void store16(std::int16_t* p, VI v) noexcept {
+    const VS s = __builtin_ia32_packssdw128(v, v);
+    __builtin_memcpy(p, &s, 8);
+  }
+  static VI gather(const std::int32_t* t, VI idx) noexcept { return VI{t[idx[0]], t[idx[1]], t[idx[2]], t[idx[3]]}; }
+  static std::int32_t hsumi(VI v) noexcept { return (v[0] + v[2]) + (v[1] + v[3]); }
+};
+
 #include "kernel_body.hpp"
+#include "kernel_fixed_body.hpp"
+
+static_assert(Sse2Int::kMaxBlock == Sse2::kMaxBlock, "one packing for the float and fixed-point layers");
 
 }  // namespace
 
 namespace velest::nn::detail {
-const KernelTable kSse2Kernel{Kernel::sse2, Sse2::kMaxBlock, &gru_step<Sse2>, &dense<Sse2>};
+const KernelTable kSse2Kernel{Kernel::sse2,           Sse2::kMaxBlock, &gru_step<Sse2>, &dense<Sse2>,
+                              &fixed_gru_step<Sse2Int>, &fixed_dense<Sse2Int>};
 }  // namespace velest::nn::detail

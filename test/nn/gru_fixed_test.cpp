@@ -4,10 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include "golden.hpp"
 #include "velest/nn/gru.hpp"
 #include "velest/nn/gru_fixed.hpp"
+#include "velest/nn/kernel.hpp"
 #include "velest/platform/alloc_counter.hpp"
 
 namespace velest::nn {
@@ -22,7 +25,7 @@ struct Errors {
 };
 
 template <typename Net>
-Errors errors(const Golden& g, Net& net) {
+Errors errors(const Golden& g, Net& net, std::vector<float>* outputs = nullptr) {
   net.reset();
   Errors e;
   double se = 0.0;
@@ -34,6 +37,9 @@ Errors errors(const Golden& g, Net& net) {
     }
     std::array<float, Net::kMaxOut> y{};
     EXPECT_TRUE(net.forward(x, y));
+    if (outputs != nullptr) {
+      outputs->insert(outputs->end(), y.begin(), y.end());
+    }
     for (std::size_t o = 0; o < g.spec.outputs.size(); ++o) {
       const double d = (y[o] - g.expected(t, o)) / g.spec.output_std[o];
       e.max_norm = std::max(e.max_norm, std::fabs(d));
@@ -49,13 +55,26 @@ template <typename Net>
 void expect_close(const std::string& name, double max_tol, double rmse_tol) {
   const Golden g = load_golden(name);
   static Net net;
-  const auto err = net.load(g.spec, name);
-  ASSERT_FALSE(err) << err->message;
-  const Errors e = errors(g, net);
-  std::printf("fixed golden %s: max |error| %.3g std, RMSE %.3g std over %zu steps\n", name.c_str(), e.max_norm,
-              e.rmse_norm, g.steps());
-  EXPECT_LE(e.max_norm, max_tol) << name;
-  EXPECT_LE(e.rmse_norm, rmse_tol) << name;
+  // Every kernel (kernel.hpp) this binary and CPU run, each giving the reference kernel's bits.
+  std::vector<float> reference;
+  for (const Kernel k : available_kernels()) {
+    ASSERT_TRUE(select_kernel(k));
+    const auto err = net.load(g.spec, name);
+    ASSERT_FALSE(err) << err->message;
+    ASSERT_EQ(net.kernel(), k);
+    std::vector<float> y;
+    const Errors e = errors(g, net, &y);
+    std::printf("fixed golden %s, %s kernel: max |error| %.3g std, RMSE %.3g std over %zu steps\n", name.c_str(),
+                std::string{kernel_name(k)}.c_str(), e.max_norm, e.rmse_norm, g.steps());
+    EXPECT_LE(e.max_norm, max_tol) << name << ", " << kernel_name(k);
+    EXPECT_LE(e.rmse_norm, rmse_tol) << name << ", " << kernel_name(k);
+    if (k == Kernel::reference) {
+      reference = y;
+    } else {
+      EXPECT_EQ(y, reference) << name << ": the " << kernel_name(k) << " kernel's outputs differ from the reference's";
+    }
+  }
+  select_kernel(best_kernel());
 }
 
 // The golden weights are 2-2.5x PyTorch's initialisation, so the gates saturate
@@ -115,20 +134,16 @@ TEST(GruFixed, TablesAreAccurate) {
   double worst_s = 0.0;
   double worst_t = 0.0;
   for (int q = -32768; q < 32768; q += 7) {
-    fixed::v8i v = fixed::v8i{} + q;
-    fixed::lookup(t.sigmoid, v);
     const double x = q / 4096.0;
-    worst_s = std::max(worst_s, std::fabs(v[0] / 32767.0 - 1.0 / (1.0 + std::exp(-x))));
-    v = fixed::v8i{} + q;
-    fixed::lookup(t.tanh, v);
-    worst_t = std::max(worst_t, std::fabs(v[3] / 32767.0 - std::tanh(x)));
+    const std::int32_t s = detail::fixed_lookup(t.sigmoid.data(), q);
+    worst_s = std::max(worst_s, std::fabs(s / 32767.0 - 1.0 / (1.0 + std::exp(-x))));
+    const std::int32_t th = detail::fixed_lookup(t.tanh.data(), q);
+    worst_t = std::max(worst_t, std::fabs(th / 32767.0 - std::tanh(x)));
   }
   std::printf("table max error: sigmoid %.3g, tanh %.3g\n", worst_s, worst_t);
   EXPECT_LT(worst_s, 1e-4);
   EXPECT_LT(worst_t, 1.5e-4);
-  fixed::v8i big = fixed::v8i{} + 1000000;  // saturates, no wrap
-  fixed::lookup(t.tanh, big);
-  EXPECT_GE(big[0], 32760);
+  EXPECT_GE(detail::fixed_lookup(t.tanh.data(), 1000000), 32760);  // saturates, no wrap
 }
 
 TEST(GruFixed, WeightScaleKeepsAccumulatorsInRange) {

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
-/// The float network's inner loops (GRU layer step, dense head), one
-/// implementation per instruction set, chosen once at start-up:
+/// The networks' inner loops (float and fixed-point GRU layer step, dense
+/// head), one implementation per instruction set, chosen once at start-up:
 ///
 ///   reference  plain C++ loops, libm's exp/tanh: the tests' yardstick
 ///   sse2       4-lane xmm vectors (every x86-64 CPU)
@@ -100,6 +100,46 @@ struct FloatLayerView {
   float slope;
 };
 
+/// Where element (row, col) of an int16 [rows x cols] matrix (cols even) lies
+/// in its packed form: row blocks of `block` rows; per block and column PAIR,
+/// `block` rows x 2 columns interleaved, so that one multiply-add-pairs
+/// (pmaddwd) takes two columns of 4 (sse2) or 8 (avx2) rows at once.
+[[nodiscard]] constexpr std::size_t fixed_packed_index(std::size_t row, std::size_t col, std::size_t cols,
+                                                       std::size_t block) noexcept {
+  return (((row / block) * (cols / 2) + col / 2) * block + row % block) * 2 + col % 2;
+}
+
+/// Fixed-point formats the kernels share with gru_fixed.hpp.
+inline constexpr int kFixedPreFrac = 12;     ///< Q3.12 pre-activations (the tables' input)
+inline constexpr int kFixedGateFrac = 15;    ///< Q0.15 gates and table outputs
+inline constexpr int kFixedTableShift = 7;   ///< Q12 input + 32768 -> one of 512 segments over [-8, 8)
+
+/// One fixed-point GRU layer (gru_fixed.hpp has the number formats):
+///   rz = sigmoid_table(((W_rz [x; h] + 2^(s_rz - 1)) >> s_rz) + b_rz)          Q15
+///   n  = ((W_nx x + half) >> s_nx) + b_nx + ((r * clamp(nh) + 2^14) >> 15)      Q12
+///        nh = ((W_nh h + half) >> s_nh) + b_nh
+///   n  = tanh_table(n) >> (15 - act_frac), or leaky ReLU then >> (12 - act_frac)
+///   h' = n + ((z (h - n) + 2^14) >> 15), saturated to int16
+/// Integer arithmetic throughout: every kernel gives the same bits.
+struct FixedLayerView {
+  const std::int16_t* w_rz;  ///< fixed_packed_index, 2H rows, in + H columns
+  const std::int16_t* w_nx;  ///< H rows, in columns
+  const std::int16_t* w_nh;  ///< H rows, H columns
+  const std::int32_t* b_rz;  ///< Q12
+  const std::int32_t* b_nx;
+  const std::int32_t* b_nh;
+  const std::int32_t* sigmoid;  ///< 512-segment tables, (value << 16) | (slope & 0xFFFF), Q15
+  const std::int32_t* tanh_table;
+  int shift_rz, shift_nx, shift_nh;  ///< >= 1
+  std::size_t in;      ///< columns of x, even
+  std::size_t hidden;  ///< H, a multiple of 8, at most kKernelMaxHidden
+  std::size_t block_rz;
+  std::size_t block_n;
+  bool tanh;
+  int act_frac;            ///< fraction bits of x and h
+  std::int32_t slope_q15;  ///< leaky ReLU's slope
+};
+
 struct KernelTable {
   Kernel id;
   std::size_t max_block_rows;  ///< the packing this kernel wants (its accumulator registers)
@@ -107,7 +147,16 @@ struct KernelTable {
   void (*gru_step)(const FloatLayerView& view, const float* x, float* h) noexcept;
   /// y[o] = sum_c w[o * cols + c] h[c] for o < rows (cols a multiple of 8, w and h 32-byte aligned).
   void (*dense)(const float* w, std::size_t rows, std::size_t cols, const float* h, float* y) noexcept;
+  /// The fixed-point layer step: h = GRU(x, h) in place (x: view.in int16, h: view.hidden).
+  void (*fixed_gru_step)(const FixedLayerView& view, const std::int16_t* x, std::int16_t* h) noexcept;
+  /// y[o] = sum_c w[o * cols + c] h[c] in int32 (cols a multiple of 16, w and h 32-byte aligned).
+  void (*fixed_dense)(const std::int16_t* w, std::size_t rows, std::size_t cols, const std::int16_t* h,
+                      std::int32_t* y) noexcept;
 };
+
+/// Table lookup with linear interpolation, Q12 in (clamped to [-8, 8)), Q15
+/// out: what every fixed-point kernel computes, one value at a time.
+[[nodiscard]] std::int32_t fixed_lookup(const std::int32_t* table, std::int32_t q12) noexcept;
 
 /// The table of the selected kernel.
 [[nodiscard]] const KernelTable& selected_table() noexcept;
