@@ -2,6 +2,8 @@
 # Runs every Google Benchmark program of the bench build, then counts
 # instructions per benchmark with callgrind (repeatable on noisy machines).
 #   tools/bench.sh [build-dir] [benchmark-filter]
+# Then the GRU step's instructions per kernel (count_gru, callgrind) beside the RTNeural stand-in, and
+# the same under qemu-user for the ARM builds where build/aarch64 or build/armhf has count_gru.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build/bench}
@@ -19,6 +21,46 @@ if command -v valgrind >/dev/null; then
       --benchmark_min_time=0.01 2>&1 | grep -E 'Collected|refs' || true
   done
 fi
+# GRU step instructions per kernel, beside the RTNeural stand-in (bench_gru's Eigen GRU) in the same
+# binary, so with the same flags (nn/bench/count_gru.cpp; nn/README.md has the tables).
+gru_counts() {  # gru_counts <label> <count command...>: prints one line per network and kernel
+  local label=$1; shift
+  for net in rnn1 fixed1 rnn2 fixed2; do
+    for k in $GRU_KERNELS; do
+      echo "gru step ($label, $net, $k kernel): $(count_one "$@" --kernel=$k $net) instructions"
+    done
+  done
+  echo "gru step ($label, RTNeural stand-in, Eigen GRU(13->64)+Dense): $(count_one "$@" eigen) instructions"
+}
+count=$build/nn/count_gru
+if command -v valgrind >/dev/null && [ -x "$count" ]; then
+  n=1000
+  count_one() {  # instructions per step of count_gru's counted function
+    local ir
+    ir=$(valgrind --tool=callgrind --callgrind-out-file=/dev/null --toggle-collect='*count_steps*' "$@" $n 2>&1 \
+      | sed -n 's/.*Collected : //p')
+    echo $((ir / n))
+  }
+  GRU_KERNELS="sse2 avx2" gru_counts x86-64 "$count"
+fi
+# The ARM builds (cmake --preset aarch64|armhf, target count_gru), counted under qemu-user: the
+# difference of N and 0 steps (tools/qemu_icount.py), the same method for velest and the stand-in.
+for arch in aarch64 armhf; do
+  count=build/$arch/nn/count_gru
+  [ -x "$count" ] || continue
+  case $arch in
+    aarch64) qemu=(qemu-aarch64-static -L /usr/aarch64-linux-gnu) ;;
+    armhf) qemu=(qemu-arm-static -L /usr/arm-linux-gnueabihf) ;;
+  esac
+  n=200
+  count_one() {
+    local a b
+    a=$(tools/qemu_icount.py "${qemu[@]}" -- "$@" $n 2>/dev/null)
+    b=$(tools/qemu_icount.py "${qemu[@]}" -- "$@" 0 2>/dev/null)
+    echo $(((a - b) / n))
+  }
+  GRU_KERNELS="neon" gru_counts "$arch" "$count"
+done
 # Whole-cycle instructions of velest run's loop thread (app/bench/bench_cycle.cpp).
 cycle="$build/app/bench_cycle"
 if command -v valgrind >/dev/null && [ -x "$cycle" ]; then

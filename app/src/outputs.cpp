@@ -6,7 +6,8 @@
 #include "velest/nn/kernel.hpp"
 
 // The DBC's NnKernel values are nn::Kernel's (drivers/velest.dbc VAL_ 1042 nn_kernel).
-static_assert(static_cast<int>(velest::drivers::NnKernel::kReference) == static_cast<int>(velest::nn::Kernel::reference) &&
+static_assert(static_cast<int>(velest::drivers::NnKernel::kReference) ==
+                  static_cast<int>(velest::nn::Kernel::reference) &&
               static_cast<int>(velest::drivers::NnKernel::kSse2) == static_cast<int>(velest::nn::Kernel::sse2) &&
               static_cast<int>(velest::drivers::NnKernel::kAvx2) == static_cast<int>(velest::nn::Kernel::avx2) &&
               static_cast<int>(velest::drivers::NnKernel::kNeon) == static_cast<int>(velest::nn::Kernel::neon));

@@ -7,8 +7,8 @@
 #include <random>
 #include <span>
 
-#include "velest/nn/weights.hpp"
 #include "velest/nn/features.hpp"
+#include "velest/nn/weights.hpp"
 
 namespace velest::nn::bench {
 

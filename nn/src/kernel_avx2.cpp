@@ -12,11 +12,13 @@
 
 namespace {
 
+using usize = __SIZE_TYPE__;  // std::size_t without a standard header in this file
+
 struct Avx2 {
   using V = float __attribute__((vector_size(32)));
   using VI = std::int32_t __attribute__((vector_size(32)));
-  static constexpr unsigned long kL = 8;
-  static constexpr unsigned long kMaxBlock = 64;
+  static constexpr usize kL = 8;
+  static constexpr usize kMaxBlock = 64;
   static V load(const float* p) noexcept {
     V v;
     __builtin_memcpy(&v, p, sizeof v);
@@ -50,8 +52,8 @@ struct Avx2Int {
   using VI = std::int32_t __attribute__((vector_size(32)));
   using VS = std::int16_t __attribute__((vector_size(32)));
   using V8S = std::int16_t __attribute__((vector_size(16)));
-  static constexpr unsigned long kL = 8;
-  static constexpr unsigned long kMaxBlock = 64;
+  static constexpr usize kL = 8;
+  static constexpr usize kMaxBlock = 64;
   static VI spliti(std::int32_t s) noexcept { return VI{s, s, s, s, s, s, s, s}; }
   static VI loadi(const std::int32_t* p) noexcept {
     VI v;
@@ -69,7 +71,11 @@ struct Avx2Int {
     __builtin_memcpy(&p, a, sizeof p);
     return __builtin_bit_cast(VS, spliti(p));
   }
-  static VI madd(VI acc, VS w, VS p) noexcept { return acc + __builtin_ia32_pmaddwd256(w, p); }
+  using VA = VI;
+  static VA acc_init(std::int32_t half) noexcept { return spliti(half); }
+  static VI acc_finish(VA acc) noexcept { return acc; }
+  static VI maddi(VI acc, VS w, VS p) noexcept { return acc + __builtin_ia32_pmaddwd256(w, p); }
+  static VA madd(VA acc, VS w, VS p) noexcept { return maddi(acc, w, p); }
   static VI mul_lo16(VI a, VI b) noexcept {
     return __builtin_ia32_pmaddwd256(__builtin_bit_cast(VS, a), __builtin_bit_cast(VS, b));
   }
@@ -96,6 +102,6 @@ static_assert(Avx2Int::kMaxBlock == Avx2::kMaxBlock, "one packing for the float 
 }  // namespace
 
 namespace velest::nn::detail {
-const KernelTable kAvx2Kernel{Kernel::avx2,           Avx2::kMaxBlock, &gru_step<Avx2>, &dense<Avx2>,
-                              &fixed_gru_step<Avx2Int>, &fixed_dense<Avx2Int>};
+const KernelTable kAvx2Kernel{Kernel::avx2, Avx2::kMaxBlock,          &gru_step<Avx2>,
+                              &dense<Avx2>, &fixed_gru_step<Avx2Int>, &fixed_dense<Avx2Int>};
 }  // namespace velest::nn::detail

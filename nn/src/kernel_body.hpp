@@ -14,6 +14,7 @@
 // sigmoid/tanh agree with libm's to a few 1e-8 absolute.
 
 #define VELEST_NN_INLINE [[gnu::always_inline]] inline
+// (usize: std::size_t, defined by the including file.)
 
 template <class O>
 VELEST_NN_INLINE typename O::V exp(typename O::V x) noexcept {
@@ -51,26 +52,25 @@ VELEST_NN_INLINE typename O::V tanh(typename O::V x) noexcept {
 /// acc[v] += W[block rows v, c] * a[c] for the block's columns c < n; returns
 /// the weights past them. Where O has a lane-indexed multiply-add (O::kLaneMadd:
 /// sse2's pshufd, aarch64's fmla by element), four columns share one load of a.
-template <class O, unsigned long B>
-VELEST_NN_INLINE const float* columns(const float* w, const float* a, unsigned long n,
-                                      typename O::V* acc) noexcept {
+template <class O, usize B>
+VELEST_NN_INLINE const float* columns(const float* w, const float* a, usize n, typename O::V* acc) noexcept {
   using V = typename O::V;
-  constexpr unsigned long kV = B / O::kL;
-  unsigned long c = 0;
+  constexpr usize kV = B / O::kL;
+  usize c = 0;
   if constexpr (O::kLaneMadd) {
 #pragma GCC unroll 2
     for (; c + 4 <= n; c += 4) {
       const V a4 = O::load(a + c);
-      for (unsigned long v = 0; v < kV; ++v) {
+      for (usize v = 0; v < kV; ++v) {
         acc[v] = O::template madd_lane<0>(acc[v], O::load(w + v * O::kL), a4);
       }
-      for (unsigned long v = 0; v < kV; ++v) {
+      for (usize v = 0; v < kV; ++v) {
         acc[v] = O::template madd_lane<1>(acc[v], O::load(w + B + v * O::kL), a4);
       }
-      for (unsigned long v = 0; v < kV; ++v) {
+      for (usize v = 0; v < kV; ++v) {
         acc[v] = O::template madd_lane<2>(acc[v], O::load(w + 2 * B + v * O::kL), a4);
       }
-      for (unsigned long v = 0; v < kV; ++v) {
+      for (usize v = 0; v < kV; ++v) {
         acc[v] = O::template madd_lane<3>(acc[v], O::load(w + 3 * B + v * O::kL), a4);
       }
       w += 4 * B;
@@ -79,7 +79,7 @@ VELEST_NN_INLINE const float* columns(const float* w, const float* a, unsigned l
 #pragma GCC unroll 4
   for (; c < n; ++c) {
     const V s = O::splat(a[c]);
-    for (unsigned long v = 0; v < kV; ++v) {
+    for (usize v = 0; v < kV; ++v) {
       acc[v] = O::madd(acc[v], O::load(w + v * O::kL), s);
     }
     w += B;
@@ -90,28 +90,27 @@ VELEST_NN_INLINE const float* columns(const float* w, const float* a, unsigned l
 /// out = bias + W [a; b] over rows in blocks of B (B / kL accumulators in
 /// registers, one broadcast and B / kL multiply-adds per column); with
 /// Sigmoid, out = sigmoid(...) as it leaves the registers.
-template <class O, unsigned long B, bool Sigmoid>
-VELEST_NN_INLINE void matvec_block(const float* w, unsigned long rows, const float* a, unsigned long ca, const float* b,
-                                   unsigned long cb, const float* bias, float* out) noexcept {
+template <class O, usize B, bool Sigmoid>
+VELEST_NN_INLINE void matvec_block(const float* w, usize rows, const float* a, usize ca, const float* b, usize cb,
+                                   const float* bias, float* out) noexcept {
   using V = typename O::V;
-  constexpr unsigned long kV = B / O::kL;
-  for (unsigned long r0 = 0; r0 < rows; r0 += B) {
+  constexpr usize kV = B / O::kL;
+  for (usize r0 = 0; r0 < rows; r0 += B) {
     V acc[kV];
-    for (unsigned long v = 0; v < kV; ++v) {
+    for (usize v = 0; v < kV; ++v) {
       acc[v] = O::load(bias + r0 + v * O::kL);
     }
     w = columns<O, B>(w, a, ca, acc);
     w = columns<O, B>(w, b, cb, acc);
-    for (unsigned long v = 0; v < kV; ++v) {
+    for (usize v = 0; v < kV; ++v) {
       O::store(out + r0 + v * O::kL, Sigmoid ? sigmoid<O>(acc[v]) : acc[v]);
     }
   }
 }
 
 template <class O, bool Sigmoid>
-VELEST_NN_INLINE void matvec(const float* w, unsigned long rows, unsigned long block, const float* a,
-                             unsigned long ca, const float* b, unsigned long cb, const float* bias,
-                             float* out) noexcept {
+VELEST_NN_INLINE void matvec(const float* w, usize rows, usize block, const float* a, usize ca, const float* b,
+                             usize cb, const float* bias, float* out) noexcept {
   if constexpr (O::kMaxBlock >= 64) {
     if (block == 64) {
       matvec_block<O, 64, Sigmoid>(w, rows, a, ca, b, cb, bias, out);
@@ -130,8 +129,8 @@ VELEST_NN_INLINE void matvec(const float* w, unsigned long rows, unsigned long b
 template <class O>
 void gru_step(const velest::nn::detail::FloatLayerView& l, const float* x, float* h) noexcept {
   using V = typename O::V;
-  constexpr unsigned long kMax = velest::nn::detail::kKernelMaxHidden;
-  const unsigned long hs = l.hidden;
+  constexpr usize kMax = velest::nn::detail::kKernelMaxHidden;
+  const usize hs = l.hidden;
   alignas(32) float rz[2 * kMax];
   alignas(32) float n[kMax];
   alignas(32) float nh[kMax];
@@ -140,7 +139,7 @@ void gru_step(const velest::nn::detail::FloatLayerView& l, const float* x, float
   matvec<O, false>(l.w_nh, hs, l.block_n, h, hs, nullptr, 0, l.b_nh, nh);
   const V slope = O::splat(l.slope);
   const V one = O::splat(1.0F);
-  for (unsigned long i = 0; i < hs; i += O::kL) {
+  for (usize i = 0; i < hs; i += O::kL) {
     V nv = O::madd(O::load(n + i), O::load(rz + i), O::load(nh + i));
     nv = l.tanh ? tanh<O>(nv) : O::leaky(nv, slope);
     const V z = O::load(rz + hs + i);
@@ -149,12 +148,12 @@ void gru_step(const velest::nn::detail::FloatLayerView& l, const float* x, float
 }
 
 template <class O>
-void dense(const float* w, unsigned long rows, unsigned long cols, const float* h, float* y) noexcept {
+void dense(const float* w, usize rows, usize cols, const float* h, float* y) noexcept {
   using V = typename O::V;
-  for (unsigned long o = 0; o < rows; ++o) {
+  for (usize o = 0; o < rows; ++o) {
     V acc0 = O::splat(0.0F);
     V acc1 = O::splat(0.0F);
-    unsigned long c = 0;
+    usize c = 0;
 #pragma GCC unroll 4
     for (; c + 2 * O::kL <= cols; c += 2 * O::kL) {
       acc0 = O::madd(acc0, O::load(w + c), O::load(h + c));

@@ -1,9 +1,12 @@
 #pragma once
 // The fixed-point vector kernels' body over an instruction set's integer
 // operations `O` (kernel_sse2.cpp, kernel_avx2.cpp): O::VI (int32 lanes),
-// O::VS (int16 lanes, twice as many), O::kL (int32 lanes), loadi/storei
+// O::VS (int16 lanes, twice as many), O::kL (int32 lanes), O::VA (a matvec
+// accumulator of kL rows: VI, or wider where partial sums are added at the
+// end) with acc_init(half) and acc_finish(acc) -> VI, loadi/storei
 // (int32), loads (int16 pairs of kL rows, aligned), pair (columns c, c+1 of an
-// int16 vector in every int32 lane), madd (acc + multiply-add pairs: pmaddwd),
+// int16 vector in every int32 lane), madd (VA + multiply-add pairs: pmaddwd),
+// maddi (VI + multiply-add pairs, for the dense head),
 // load16 (kL int16 -> int32), store16 (kL int32 already within int16 -> int16),
 // gather (kL table entries), mul_lo16 (a * b where b's lanes are 0..32767
 // and a's low 16 bits are the signed factor: pmaddwd again).
@@ -30,15 +33,15 @@ VELEST_NN_INLINE typename O::VI lookup(const std::int32_t* table, typename O::VI
   return (e >> 16) + ((O::mul_lo16(e, frac) + (1 << (kFixedTableShift - 1))) >> kFixedTableShift);
 }
 
-template <class O, unsigned long B>
-VELEST_NN_INLINE const std::int16_t* fixed_columns(const std::int16_t* w, const std::int16_t* a, unsigned long n,
-                                                   typename O::VI* acc) noexcept {
+template <class O, usize B>
+VELEST_NN_INLINE const std::int16_t* fixed_columns(const std::int16_t* w, const std::int16_t* a, usize n,
+                                                   typename O::VA* acc) noexcept {
   using VS = typename O::VS;
-  constexpr unsigned long kV = B / O::kL;
+  constexpr usize kV = B / O::kL;
 #pragma GCC unroll 4
-  for (unsigned long c = 0; c < n; c += 2) {
+  for (usize c = 0; c < n; c += 2) {
     const VS p = O::pair(a + c);
-    for (unsigned long v = 0; v < kV; ++v) {
+    for (usize v = 0; v < kV; ++v) {
       acc[v] = O::madd(acc[v], O::loads(w + v * 2 * O::kL), p);
     }
     w += 2 * B;
@@ -47,30 +50,30 @@ VELEST_NN_INLINE const std::int16_t* fixed_columns(const std::int16_t* w, const 
 }
 
 /// out = ((W [a; b] + 2^(shift-1)) >> shift) + bias, in blocks of B rows.
-template <class O, unsigned long B>
-VELEST_NN_INLINE void fixed_matvec_block(const std::int16_t* w, unsigned long rows, const std::int16_t* a,
-                                         unsigned long ca, const std::int16_t* b, unsigned long cb, int shift,
-                                         const std::int32_t* bias, std::int32_t* out) noexcept {
-  using VI = typename O::VI;
-  constexpr unsigned long kV = B / O::kL;
-  const VI half = O::spliti(1 << (shift - 1));
-  for (unsigned long r0 = 0; r0 < rows; r0 += B) {
-    VI acc[kV];
-    for (unsigned long v = 0; v < kV; ++v) {
+template <class O, usize B>
+VELEST_NN_INLINE void fixed_matvec_block(const std::int16_t* w, usize rows, const std::int16_t* a, usize ca,
+                                         const std::int16_t* b, usize cb, int shift, const std::int32_t* bias,
+                                         std::int32_t* out) noexcept {
+  using VA = typename O::VA;
+  constexpr usize kV = B / O::kL;
+  const VA half = O::acc_init(1 << (shift - 1));
+  for (usize r0 = 0; r0 < rows; r0 += B) {
+    VA acc[kV];
+    for (usize v = 0; v < kV; ++v) {
       acc[v] = half;
     }
     w = fixed_columns<O, B>(w, a, ca, acc);
     w = fixed_columns<O, B>(w, b, cb, acc);
-    for (unsigned long v = 0; v < kV; ++v) {
-      O::storei(out + r0 + v * O::kL, (acc[v] >> shift) + O::loadi(bias + r0 + v * O::kL));
+    for (usize v = 0; v < kV; ++v) {
+      O::storei(out + r0 + v * O::kL, (O::acc_finish(acc[v]) >> shift) + O::loadi(bias + r0 + v * O::kL));
     }
   }
 }
 
 template <class O>
-VELEST_NN_INLINE void fixed_matvec(const std::int16_t* w, unsigned long rows, unsigned long block,
-                                   const std::int16_t* a, unsigned long ca, const std::int16_t* b, unsigned long cb,
-                                   int shift, const std::int32_t* bias, std::int32_t* out) noexcept {
+VELEST_NN_INLINE void fixed_matvec(const std::int16_t* w, usize rows, usize block, const std::int16_t* a, usize ca,
+                                   const std::int16_t* b, usize cb, int shift, const std::int32_t* bias,
+                                   std::int32_t* out) noexcept {
   if constexpr (O::kMaxBlock >= 64) {
     if (block == 64) {
       fixed_matvec_block<O, 64>(w, rows, a, ca, b, cb, shift, bias, out);
@@ -91,20 +94,20 @@ void fixed_gru_step(const velest::nn::detail::FixedLayerView& l, const std::int1
   using VI = typename O::VI;
   using velest::nn::detail::kFixedGateFrac;
   using velest::nn::detail::kFixedPreFrac;
-  constexpr unsigned long kMax = velest::nn::detail::kKernelMaxHidden;
+  constexpr usize kMax = velest::nn::detail::kKernelMaxHidden;
   constexpr int kHalfGate = 1 << (kFixedGateFrac - 1);
-  const unsigned long hs = l.hidden;
+  const usize hs = l.hidden;
   alignas(32) std::int32_t rz[2 * kMax];
   alignas(32) std::int32_t n[kMax];
   alignas(32) std::int32_t nh[kMax];
   fixed_matvec<O>(l.w_rz, 2 * hs, l.block_rz, x, l.in, h, hs, l.shift_rz, l.b_rz, rz);
   fixed_matvec<O>(l.w_nx, hs, l.block_n, x, l.in, nullptr, 0, l.shift_nx, l.b_nx, n);
   fixed_matvec<O>(l.w_nh, hs, l.block_n, h, hs, nullptr, 0, l.shift_nh, l.b_nh, nh);
-  for (unsigned long i = 0; i < 2 * hs; i += O::kL) {
+  for (usize i = 0; i < 2 * hs; i += O::kL) {
     O::storei(rz + i, lookup<O>(l.sigmoid, O::loadi(rz + i)));
   }
   const VI slope = O::spliti(l.slope_q15);
-  for (unsigned long i = 0; i < hs; i += O::kL) {
+  for (usize i = 0; i < hs; i += O::kL) {
     const VI r = O::loadi(rz + i);
     VI v = O::loadi(n + i) + ((r * clamp<O>(O::loadi(nh + i), -65535, 65535) + kHalfGate) >> kFixedGateFrac);
     if (l.tanh) {
@@ -124,13 +127,12 @@ void fixed_gru_step(const velest::nn::detail::FixedLayerView& l, const std::int1
 }
 
 template <class O>
-void fixed_dense(const std::int16_t* w, unsigned long rows, unsigned long cols, const std::int16_t* h,
-                 std::int32_t* y) noexcept {
+void fixed_dense(const std::int16_t* w, usize rows, usize cols, const std::int16_t* h, std::int32_t* y) noexcept {
   using VI = typename O::VI;
-  for (unsigned long o = 0; o < rows; ++o) {
+  for (usize o = 0; o < rows; ++o) {
     VI acc = O::spliti(0);
-    for (unsigned long c = 0; c < cols; c += 2 * O::kL) {
-      acc = O::madd(acc, O::loads(w + c), O::loads(h + c));
+    for (usize c = 0; c < cols; c += 2 * O::kL) {
+      acc = O::maddi(acc, O::loads(w + c), O::loads(h + c));
     }
     y[o] = O::hsumi(acc);
     w += cols;

@@ -1,7 +1,7 @@
 // The NEON kernel (aarch64; armhf built with -mfpu=neon-vfpv4): 4-lane q
 // registers through arm_neon.h (GCC does not vectorise plain float vectors on
-// 32-bit ARM, whose NEON is not IEEE-complete). Blocks of 64 rows on aarch64
-// (32 registers), 32 on armhf (16); multiply-adds fused (vfma) unless
+// 32-bit ARM, whose NEON is not IEEE-complete). Blocks of 32 rows (8
+// accumulators); multiply-adds fused (vfma) unless
 // VELEST_NN_FMA is 0. armhf NEON flushes subnormals to zero and has no vector
 // divide: 1/b is the reciprocal estimate refined by two Newton steps
 // (within 2 ulp).
@@ -17,14 +17,15 @@
 
 namespace {
 
+using usize = __SIZE_TYPE__;  // std::size_t without a standard header in this file
+
 struct Neon {
   using V = float32x4_t;
-  static constexpr unsigned long kL = 4;
-#if defined(__aarch64__)
-  static constexpr unsigned long kMaxBlock = 64;
-#else
-  static constexpr unsigned long kMaxBlock = 32;
-#endif
+  static constexpr usize kL = 4;
+  // 32 rows: 8 accumulators. 64 (16 accumulators of aarch64's 32 registers)
+  // spills once four columns' weights are in flight (measured on aarch64:
+  // 11.0k instructions a step against 9.3k).
+  static constexpr usize kMaxBlock = 32;
   static V load(const float* p) noexcept { return vld1q_f32(p); }
   static void store(float* p, V v) noexcept { vst1q_f32(p, v); }
   static V splat(float s) noexcept { return vdupq_n_f32(s); }
@@ -62,7 +63,10 @@ struct Neon {
     return vaddq_f32(acc, vmulq_laneq_f32(w, a4, L));
   }
 #else
-  static constexpr bool kLaneMadd = false;  // armhf: vld1.32 {d[]} broadcasts from memory in one
+  // armhf: no by-element vfma, and with 8 accumulators of 16 q registers a
+  // vector of four inputs spills (measured: 26.8k instructions a step against
+  // 17.2k with a broadcast load per column, vld1.32 {d[]}).
+  static constexpr bool kLaneMadd = false;
   template <int L>
   static V madd_lane(V acc, V w, V a4) noexcept;
 #endif
@@ -83,8 +87,8 @@ struct Neon {
 struct NeonInt {
   using VI = int32x4_t;
   using VS = int16x8_t;
-  static constexpr unsigned long kL = 4;
-  static constexpr unsigned long kMaxBlock = Neon::kMaxBlock;  // the packing is the float kernel's
+  static constexpr usize kL = 4;
+  static constexpr usize kMaxBlock = Neon::kMaxBlock;  // the packing is the float kernel's
   static VI spliti(std::int32_t s) noexcept { return vdupq_n_s32(s); }
   static VI loadi(const std::int32_t* p) noexcept { return vld1q_s32(p); }
   static void storei(std::int32_t* p, VI v) noexcept { vst1q_s32(p, v); }
@@ -101,9 +105,32 @@ struct NeonInt {
     return vcombine_s32(vpadd_s32(vget_low_s32(lo), vget_high_s32(lo)), vpadd_s32(vget_low_s32(hi), vget_high_s32(hi)));
 #endif
   }
-  static VI madd(VI acc, VS w, VS p) noexcept {
-    return vaddq_s32(acc, pairwise(vmull_s16(vget_low_s16(w), vget_low_s16(p)), vmull_s16(vget_high_s16(w), vget_high_s16(p))));
+  static VI maddi(VI acc, VS w, VS p) noexcept {
+    return vaddq_s32(
+        acc, pairwise(vmull_s16(vget_low_s16(w), vget_low_s16(p)), vmull_s16(vget_high_s16(w), vget_high_s16(p))));
   }
+#if defined(__aarch64__)
+  /// aarch64: the products of each half accumulate apart (smlal, smlal2: one
+  /// instruction per 4 multiply-adds), added pairwise once per block. Partial
+  /// sums are bounded by the whole row's, so they cannot overflow either.
+  struct VA {
+    int32x4_t lo, hi;  ///< lanes: row 2k column c, row 2k column c+1, ...
+  };
+  static VA acc_init(std::int32_t half) noexcept {
+    const int32x4_t h = vsetq_lane_s32(half, vsetq_lane_s32(half, vdupq_n_s32(0), 0), 2);
+    return {h, h};
+  }
+  static VI acc_finish(VA a) noexcept { return vpaddq_s32(a.lo, a.hi); }
+  static VA madd(VA a, VS w, VS p) noexcept {
+    return {vmlal_s16(a.lo, vget_low_s16(w), vget_low_s16(p)), vmlal_high_s16(a.hi, w, p)};
+  }
+#else
+  // armhf: 16 q registers hold 8 accumulators, not 16 half ones.
+  using VA = VI;
+  static VA acc_init(std::int32_t half) noexcept { return spliti(half); }
+  static VI acc_finish(VA a) noexcept { return a; }
+  static VA madd(VA a, VS w, VS p) noexcept { return maddi(a, w, p); }
+#endif
   static VI mul_lo16(VI a, VI b) noexcept {
     return vmulq_s32(vshrq_n_s32(vshlq_n_s32(a, 16), 16), b);  // the signed low half times b
   }
@@ -127,6 +154,6 @@ static_assert(NeonInt::kMaxBlock == Neon::kMaxBlock, "one packing for the float 
 }  // namespace
 
 namespace velest::nn::detail {
-const KernelTable kNeonKernel{Kernel::neon,           Neon::kMaxBlock, &gru_step<Neon>, &dense<Neon>,
-                              &fixed_gru_step<NeonInt>, &fixed_dense<NeonInt>};
+const KernelTable kNeonKernel{Kernel::neon, Neon::kMaxBlock,          &gru_step<Neon>,
+                              &dense<Neon>, &fixed_gru_step<NeonInt>, &fixed_dense<NeonInt>};
 }  // namespace velest::nn::detail

@@ -122,7 +122,7 @@ void reference_fixed_dense(const std::int16_t* w, std::size_t rows, std::size_t 
 
 }  // namespace
 
-const KernelTable kReferenceKernel{Kernel::reference,         32, &reference_gru_step, &reference_dense,
-                                   &reference_fixed_gru_step, &reference_fixed_dense};
+const KernelTable kReferenceKernel{
+    Kernel::reference, 32, &reference_gru_step, &reference_dense, &reference_fixed_gru_step, &reference_fixed_dense};
 
 }  // namespace velest::nn::detail

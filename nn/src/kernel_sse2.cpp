@@ -11,11 +11,13 @@
 
 namespace {
 
+using usize = __SIZE_TYPE__;  // std::size_t without a standard header in this file
+
 struct Sse2 {
   using V = float __attribute__((vector_size(16)));
   using VI = std::int32_t __attribute__((vector_size(16)));
-  static constexpr unsigned long kL = 4;
-  static constexpr unsigned long kMaxBlock = 32;
+  static constexpr usize kL = 4;
+  static constexpr usize kMaxBlock = 32;
   // Every vector the kernel loads or stores is 16-byte aligned (kernel.hpp's
   // FloatLayerView), so that mulps/addps can take it from memory.
   static V load(const float* p) noexcept {
@@ -50,15 +52,17 @@ struct Sse2Int {
   using VI = std::int32_t __attribute__((vector_size(16)));
   using VS = std::int16_t __attribute__((vector_size(16)));
   using V4S = std::int16_t __attribute__((vector_size(8)));
-  static constexpr unsigned long kL = 4;
-  static constexpr unsigned long kMaxBlock = 32;
+  static constexpr usize kL = 4;
+  static constexpr usize kMaxBlock = 32;
   static VI spliti(std::int32_t s) noexcept { return VI{s, s, s, s}; }
   static VI loadi(const std::int32_t* p) noexcept {
     VI v;
     __builtin_memcpy(&v, __builtin_assume_aligned(p, 16), sizeof v);
     return v;
   }
-  static void storei(std::int32_t* p, VI v) noexcept { __builtin_memcpy(__builtin_assume_aligned(p, 16), &v, sizeof v); }
+  static void storei(std::int32_t* p, VI v) noexcept {
+    __builtin_memcpy(__builtin_assume_aligned(p, 16), &v, sizeof v);
+  }
   static VS loads(const std::int16_t* p) noexcept {
     VS v;
     __builtin_memcpy(&v, __builtin_assume_aligned(p, 16), sizeof v);
@@ -69,7 +73,11 @@ struct Sse2Int {
     __builtin_memcpy(&p, a, sizeof p);
     return __builtin_bit_cast(VS, spliti(p));
   }
-  static VI madd(VI acc, VS w, VS p) noexcept { return acc + __builtin_ia32_pmaddwd128(w, p); }
+  using VA = VI;
+  static VA acc_init(std::int32_t half) noexcept { return spliti(half); }
+  static VI acc_finish(VA acc) noexcept { return acc; }
+  static VI maddi(VI acc, VS w, VS p) noexcept { return acc + __builtin_ia32_pmaddwd128(w, p); }
+  static VA madd(VA acc, VS w, VS p) noexcept { return maddi(acc, w, p); }
   static VI mul_lo16(VI a, VI b) noexcept {
     return __builtin_ia32_pmaddwd128(__builtin_bit_cast(VS, a), __builtin_bit_cast(VS, b));
   }
@@ -94,6 +102,6 @@ static_assert(Sse2Int::kMaxBlock == Sse2::kMaxBlock, "one packing for the float 
 }  // namespace
 
 namespace velest::nn::detail {
-const KernelTable kSse2Kernel{Kernel::sse2,           Sse2::kMaxBlock, &gru_step<Sse2>, &dense<Sse2>,
-                              &fixed_gru_step<Sse2Int>, &fixed_dense<Sse2Int>};
+const KernelTable kSse2Kernel{Kernel::sse2, Sse2::kMaxBlock,          &gru_step<Sse2>,
+                              &dense<Sse2>, &fixed_gru_step<Sse2Int>, &fixed_dense<Sse2Int>};
 }  // namespace velest::nn::detail

@@ -52,8 +52,8 @@ void expect_matches(const std::string& name, double tol) {
     ASSERT_FALSE(err) << err->message;
     ASSERT_EQ(net.kernel(), k);
     const double e = max_error(g, net);
-    std::printf("golden %s (%s), %s kernel: max |error| %.3g over %zu steps\n", name.c_str(),
-                g.spec.describe().c_str(), std::string{kernel_name(k)}.c_str(), e, g.steps());
+    std::printf("golden %s (%s), %s kernel: max |error| %.3g over %zu steps\n", name.c_str(), g.spec.describe().c_str(),
+                std::string{kernel_name(k)}.c_str(), e, g.steps());
     EXPECT_LE(e, tol) << name << ", " << kernel_name(k) << " kernel";
   });
 }
@@ -71,34 +71,35 @@ void expect_std_matches(const std::string& name, double rel_tol) {
   ASSERT_TRUE(g.spec.has_variance);
   static Net net;
   for_each_kernel([&](Kernel k) {
-  ASSERT_FALSE(net.load(g.spec, name));
-  ASSERT_TRUE(net.has_variance());
-  double worst_mean = 0.0;
-  double worst_rel = 0.0;
-  double lo = 1e30;
-  double hi = 0.0;
-  for (std::size_t t = 0; t < g.steps(); ++t) {
-    std::array<float, Net::kMaxIn> x{};
-    for (std::size_t i = 0; i < g.spec.inputs.size(); ++i) {
-      x[i] = g.input(t, i);
+    ASSERT_FALSE(net.load(g.spec, name));
+    ASSERT_TRUE(net.has_variance());
+    double worst_mean = 0.0;
+    double worst_rel = 0.0;
+    double lo = 1e30;
+    double hi = 0.0;
+    for (std::size_t t = 0; t < g.steps(); ++t) {
+      std::array<float, Net::kMaxIn> x{};
+      for (std::size_t i = 0; i < g.spec.inputs.size(); ++i) {
+        x[i] = g.input(t, i);
+      }
+      std::array<float, Net::kMaxOut> y{};
+      std::array<float, Net::kMaxOut> var{};
+      ASSERT_TRUE(net.forward(x, y));
+      net.variance(var);
+      for (std::size_t o = 0; o < g.spec.outputs.size(); ++o) {
+        worst_mean = std::max(worst_mean, static_cast<double>(std::fabs(y[o] - g.expected(t, o))));
+        const double want = static_cast<double>(g.expected_std(t, o));
+        worst_rel = std::max(worst_rel, std::fabs(std::sqrt(static_cast<double>(var[o])) - want) / want);
+        lo = std::min(lo, want);
+        hi = std::max(hi, want);
+      }
     }
-    std::array<float, Net::kMaxOut> y{};
-    std::array<float, Net::kMaxOut> var{};
-    ASSERT_TRUE(net.forward(x, y));
-    net.variance(var);
-    for (std::size_t o = 0; o < g.spec.outputs.size(); ++o) {
-      worst_mean = std::max(worst_mean, static_cast<double>(std::fabs(y[o] - g.expected(t, o))));
-      const double want = static_cast<double>(g.expected_std(t, o));
-      worst_rel = std::max(worst_rel, std::fabs(std::sqrt(static_cast<double>(var[o])) - want) / want);
-      lo = std::min(lo, want);
-      hi = std::max(hi, want);
-    }
-  }
-  std::printf("golden %s, %s kernel: mean max |error| %.3g, std max relative error %.3g (std %.3g..%.3g) over %zu steps\n",
-              name.c_str(), std::string{kernel_name(k)}.c_str(), worst_mean, worst_rel, lo, hi, g.steps());
-  EXPECT_LE(worst_mean, 1e-5 * 2) << kernel_name(k);
-  EXPECT_LE(worst_rel, rel_tol) << kernel_name(k);
-  EXPECT_GT(hi / lo, 10.0);  // the head really varies: a constant would not test the hidden-state path
+    std::printf(
+        "golden %s, %s kernel: mean max |error| %.3g, std max relative error %.3g (std %.3g..%.3g) over %zu steps\n",
+        name.c_str(), std::string{kernel_name(k)}.c_str(), worst_mean, worst_rel, lo, hi, g.steps());
+    EXPECT_LE(worst_mean, 1e-5 * 2) << kernel_name(k);
+    EXPECT_LE(worst_rel, rel_tol) << kernel_name(k);
+    EXPECT_GT(hi / lo, 10.0);  // the head really varies: a constant would not test the hidden-state path
   });
 }
 

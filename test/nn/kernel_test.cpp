@@ -47,8 +47,8 @@ TEST(Kernel, EveryKernelAgreesWithTheReference) {
     for (const Activation act : {Activation::tanh, Activation::leaky_relu}) {
       const double d1 = max_difference_to_reference<Rnn1>(k, act, 500);
       const double d2 = max_difference_to_reference<Rnn2>(k, act, 500);
-      std::printf("%s kernel, %s: max |y - reference| %.3g (Rnn1), %.3g (Rnn2)\n",
-                  std::string{kernel_name(k)}.c_str(), act == Activation::tanh ? "tanh" : "leaky ReLU", d1, d2);
+      std::printf("%s kernel, %s: max |y - reference| %.3g (Rnn1), %.3g (Rnn2)\n", std::string{kernel_name(k)}.c_str(),
+                  act == Activation::tanh ? "tanh" : "leaky ReLU", d1, d2);
       // The golden tests' tolerance (outputs unscaled here).
       EXPECT_LE(d1, 1e-5) << kernel_name(k);
       EXPECT_LE(d2, 1e-5) << kernel_name(k);

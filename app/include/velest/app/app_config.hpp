@@ -11,8 +11,8 @@
 
 #include "velest/app/car.hpp"
 #include "velest/app/estimator.hpp"
-#include "velest/nn/kernel.hpp"
 #include "velest/estimation/mkf_config.hpp"
+#include "velest/nn/kernel.hpp"
 #include "velest/platform/rt_setup.hpp"
 
 namespace velest::app {

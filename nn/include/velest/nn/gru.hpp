@@ -118,8 +118,8 @@ class GruLayer {
 
   /// h = GRU(x, h). x has In floats.
   VELEST_RT void step(const float* x) noexcept {
-    const FloatLayerView view{rz_.data(), nx_.data(), nh_.data(), b_rz_.data(), b_nx_.data(), b_nh_.data(), In, H,
-                              block_rz_,  block_n_,   tanh_,      slope_};
+    const FloatLayerView view{rz_.data(), nx_.data(), nh_.data(), b_rz_.data(), b_nx_.data(), b_nh_.data(),
+                              In,         H,          block_rz_,  block_n_,     tanh_,        slope_};
     kernel_->gru_step(view, x, h_.data());
   }
 

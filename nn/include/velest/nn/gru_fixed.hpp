@@ -50,14 +50,13 @@ namespace velest::nn {
 
 namespace fixed {
 
-
-inline constexpr int kPreFrac = detail::kFixedPreFrac;   ///< Q3.12 pre-activations (the tables' input)
-inline constexpr int kTanhActFrac = 12;                  ///< Q3.12 x and h for tanh models (|h| < 1)
-inline constexpr int kLeakyActFrac = 10;                 ///< Q5.10 x and h for leaky-ReLU models (h unbounded)
-inline constexpr int kGateFrac = detail::kFixedGateFrac;  ///< Q0.15 gates
-inline constexpr int kTableSegments = 512;               ///< over [-8, 8): 1/32 wide
+inline constexpr int kPreFrac = detail::kFixedPreFrac;        ///< Q3.12 pre-activations (the tables' input)
+inline constexpr int kTanhActFrac = 12;                       ///< Q3.12 x and h for tanh models (|h| < 1)
+inline constexpr int kLeakyActFrac = 10;                      ///< Q5.10 x and h for leaky-ReLU models (h unbounded)
+inline constexpr int kGateFrac = detail::kFixedGateFrac;      ///< Q0.15 gates
+inline constexpr int kTableSegments = 512;                    ///< over [-8, 8): 1/32 wide
 inline constexpr int kTableShift = detail::kFixedTableShift;  ///< Q12 input + 32768 -> segment index
-using Table = std::array<std::int32_t, kTableSegments>;  ///< (value << 16) | (slope & 0xFFFF), Q15
+using Table = std::array<std::int32_t, kTableSegments>;       ///< (value << 16) | (slope & 0xFFFF), Q15
 
 /// The sigmoid and tanh tables (built on first use: call at start-up; the
 /// networks' load() does).

@@ -110,9 +110,9 @@ struct FloatLayerView {
 }
 
 /// Fixed-point formats the kernels share with gru_fixed.hpp.
-inline constexpr int kFixedPreFrac = 12;     ///< Q3.12 pre-activations (the tables' input)
-inline constexpr int kFixedGateFrac = 15;    ///< Q0.15 gates and table outputs
-inline constexpr int kFixedTableShift = 7;   ///< Q12 input + 32768 -> one of 512 segments over [-8, 8)
+inline constexpr int kFixedPreFrac = 12;    ///< Q3.12 pre-activations (the tables' input)
+inline constexpr int kFixedGateFrac = 15;   ///< Q0.15 gates and table outputs
+inline constexpr int kFixedTableShift = 7;  ///< Q12 input + 32768 -> one of 512 segments over [-8, 8)
 
 /// One fixed-point GRU layer (gru_fixed.hpp has the number formats):
 ///   rz = sigmoid_table(((W_rz [x; h] + 2^(s_rz - 1)) >> s_rz) + b_rz)          Q15
@@ -131,8 +131,8 @@ struct FixedLayerView {
   const std::int32_t* sigmoid;  ///< 512-segment tables, (value << 16) | (slope & 0xFFFF), Q15
   const std::int32_t* tanh_table;
   int shift_rz, shift_nx, shift_nh;  ///< >= 1
-  std::size_t in;      ///< columns of x, even
-  std::size_t hidden;  ///< H, a multiple of 8, at most kKernelMaxHidden
+  std::size_t in;                    ///< columns of x, even
+  std::size_t hidden;                ///< H, a multiple of 8, at most kKernelMaxHidden
   std::size_t block_rz;
   std::size_t block_n;
   bool tanh;
