@@ -1,5 +1,5 @@
 // One time step of each GRU variant, batch 1 (the 200 Hz loop's work).
-//   bench_gru [benchmark options]   (the float networks once per kernel: Rnn1FloatTanh/avx2, ...)
+//   bench_gru [benchmark options]   (each network once per kernel: Rnn1FloatTanh/avx2, ...)
 // Instructions per step: count_gru (count_gru.cpp, tools/bench.sh).
 #include <benchmark/benchmark.h>
 
@@ -62,9 +62,9 @@ Rnn2 g_rnn2;
 FixedRnn1 g_fixed1;
 FixedRnn2 g_fixed2;
 
-// The float networks once per kernel this binary and CPU run ("Rnn1FloatTanh/sse2", ...).
+// Each network once per kernel this binary and CPU run ("Rnn1FloatTanh/sse2", ...).
 template <typename Net>
-void register_float(const char* name, Net& net, Activation act) {
+void register_net(const char* name, Net& net, Activation act) {
   for (const Kernel k : available_kernels()) {
     const std::string full = std::string{name} + "/" + std::string{kernel_name(k)};
     benchmark::RegisterBenchmark(full.c_str(), [&net, act, k](benchmark::State& s) {
@@ -73,19 +73,17 @@ void register_float(const char* name, Net& net, Activation act) {
     });
   }
 }
-void BM_Rnn1FixedTanh(benchmark::State& s) { bench_step(s, g_fixed1, Activation::tanh); }
-void BM_Rnn1FixedLeaky(benchmark::State& s) { bench_step(s, g_fixed1, Activation::leaky_relu); }
-void BM_Rnn2FixedTanh(benchmark::State& s) { bench_step(s, g_fixed2, Activation::tanh); }
-BENCHMARK(BM_Rnn1FixedTanh);
-BENCHMARK(BM_Rnn1FixedLeaky);
-BENCHMARK(BM_Rnn2FixedTanh);
+
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  register_float("Rnn1FloatTanh", g_rnn1, Activation::tanh);
-  register_float("Rnn1FloatLeaky", g_rnn1, Activation::leaky_relu);
-  register_float("Rnn2FloatTanh", g_rnn2, Activation::tanh);
+  register_net("Rnn1FloatTanh", g_rnn1, Activation::tanh);
+  register_net("Rnn1FloatLeaky", g_rnn1, Activation::leaky_relu);
+  register_net("Rnn2FloatTanh", g_rnn2, Activation::tanh);
+  register_net("Rnn1FixedTanh", g_fixed1, Activation::tanh);
+  register_net("Rnn1FixedLeaky", g_fixed1, Activation::leaky_relu);
+  register_net("Rnn2FixedTanh", g_fixed2, Activation::tanh);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) {
     return 1;

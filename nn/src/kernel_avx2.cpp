@@ -2,6 +2,8 @@
 // its own and called only when CPUID reports both: 8-lane ymm vectors, blocks
 // of 64 rows (8 accumulators hide the FMA latency), multiply-adds fused unless
 // VELEST_NN_FMA is 0.
+#include <immintrin.h>  // the gather: GCC and clang name its builtin differently
+
 #include <cstdint>
 
 #include "velest/nn/kernel.hpp"
@@ -67,7 +69,7 @@ struct Avx2Int {
     return v;
   }
   static VS pair(const std::int16_t* a) noexcept {
-    std::int32_t p;
+    std::int32_t p = 0;
     __builtin_memcpy(&p, a, sizeof p);
     return __builtin_bit_cast(VS, spliti(p));
   }
@@ -89,7 +91,7 @@ struct Avx2Int {
     __builtin_memcpy(p, &s, sizeof s);
   }
   static VI gather(const std::int32_t* t, VI idx) noexcept {
-    return __builtin_ia32_gathersiv8si(VI{}, t, idx, spliti(-1), 4);
+    return __builtin_bit_cast(VI, _mm256_i32gather_epi32(t, __builtin_bit_cast(__m256i, idx), 4));
   }
   static std::int32_t hsumi(VI v) noexcept { return ((v[0] + v[4]) + (v[1] + v[5])) + ((v[2] + v[6]) + (v[3] + v[7])); }
 };

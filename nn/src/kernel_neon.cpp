@@ -94,7 +94,7 @@ struct NeonInt {
   static void storei(std::int32_t* p, VI v) noexcept { vst1q_s32(p, v); }
   static VS loads(const std::int16_t* p) noexcept { return vld1q_s16(p); }
   static VS pair(const std::int16_t* a) noexcept {
-    std::int32_t p;
+    std::int32_t p = 0;
     __builtin_memcpy(&p, a, sizeof p);
     return vreinterpretq_s16_s32(vdupq_n_s32(p));
   }

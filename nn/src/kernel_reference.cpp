@@ -21,8 +21,8 @@ float row_dot(const float* w, std::size_t row, std::size_t cols, std::size_t blo
 
 void reference_gru_step(const FloatLayerView& l, const float* x, float* h) noexcept {
   const std::size_t hs = l.hidden;
-  float rz[2 * kKernelMaxHidden];
-  float n[kKernelMaxHidden];
+  float rz[2 * kKernelMaxHidden] = {};
+  float n[kKernelMaxHidden] = {};
   for (std::size_t j = 0; j < 2 * hs; ++j) {
     const float g = row_dot(l.w_rz, j, l.in + hs, l.block_rz, x, l.in, h, l.b_rz[j]);
     rz[j] = 1.0F / (1.0F + std::exp(-g));
@@ -81,8 +81,8 @@ namespace {
 
 void reference_fixed_gru_step(const FixedLayerView& l, const std::int16_t* x, std::int16_t* h) noexcept {
   const std::size_t hs = l.hidden;
-  std::int32_t rz[2 * kKernelMaxHidden];
-  std::int32_t n[kKernelMaxHidden];
+  std::int32_t rz[2 * kKernelMaxHidden] = {};
+  std::int32_t n[kKernelMaxHidden] = {};
   constexpr std::int32_t kHalfGate = 1 << (kFixedGateFrac - 1);
   for (std::size_t j = 0; j < 2 * hs; ++j) {
     rz[j] = fixed_lookup(l.sigmoid, fixed_row(l.w_rz, j, l.in + hs, l.block_rz, x, l.in, h, l.shift_rz, l.b_rz[j]));

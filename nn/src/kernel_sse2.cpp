@@ -69,7 +69,7 @@ struct Sse2Int {
     return v;
   }
   static VS pair(const std::int16_t* a) noexcept {
-    std::int32_t p;
+    std::int32_t p = 0;
     __builtin_memcpy(&p, a, sizeof p);
     return __builtin_bit_cast(VS, spliti(p));
   }
