@@ -3,8 +3,7 @@
 // 32-bit ARM, whose NEON is not IEEE-complete). Blocks of 32 rows (8
 // accumulators); multiply-adds fused (vfma) unless
 // VELEST_NN_FMA is 0. armhf NEON flushes subnormals to zero and has no vector
-// divide: 1/b is the reciprocal estimate refined by two Newton steps
-// (within 2 ulp).
+// divide: 1/b is the reciprocal estimate refined by two Newton steps.
 #include <arm_neon.h>
 
 #include <cstdint>
