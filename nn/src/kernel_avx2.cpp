@@ -49,45 +49,17 @@ struct Avx2 {
   static float hsum(V v) noexcept { return ((v[0] + v[4]) + (v[1] + v[5])) + ((v[2] + v[6]) + (v[3] + v[7])); }
 };
 
+#include "kernel_x86_int.hpp"
+
 /// Fixed point: 8 int32 lanes; vpmaddwd takes 8 rows x 2 columns, vpgatherdd the tables.
-struct Avx2Int {
-  using VI = std::int32_t __attribute__((vector_size(32)));
-  using VS = std::int16_t __attribute__((vector_size(32)));
-  using V8S = std::int16_t __attribute__((vector_size(16)));
-  static constexpr usize kL = 8;
+using VInt32x8 = std::int32_t __attribute__((vector_size(32)));
+using VInt16x16 = std::int16_t __attribute__((vector_size(32)));
+using VInt16x8 = std::int16_t __attribute__((vector_size(16)));
+struct Avx2Int : X86Int<VInt32x8, VInt16x16, VInt16x8, Avx2Int> {
   static constexpr usize kMaxBlock = 64;
-  static VI spliti(std::int32_t s) noexcept { return VI{s, s, s, s, s, s, s, s}; }
-  static VI loadi(const std::int32_t* p) noexcept {
-    VI v;
-    __builtin_memcpy(&v, p, sizeof v);
-    return v;
-  }
-  static void storei(std::int32_t* p, VI v) noexcept { __builtin_memcpy(p, &v, sizeof v); }
-  static VS loads(const std::int16_t* p) noexcept {
-    VS v;
-    __builtin_memcpy(&v, p, sizeof v);
-    return v;
-  }
-  static VS pair(const std::int16_t* a) noexcept {
-    std::int32_t p = 0;
-    __builtin_memcpy(&p, a, sizeof p);
-    return __builtin_bit_cast(VS, spliti(p));
-  }
-  using VA = VI;
-  static VA acc_init(std::int32_t half) noexcept { return spliti(half); }
-  static VI acc_finish(VA acc) noexcept { return acc; }
-  static VI maddi(VI acc, VS w, VS p) noexcept { return acc + __builtin_ia32_pmaddwd256(w, p); }
-  static VA madd(VA acc, VS w, VS p) noexcept { return maddi(acc, w, p); }
-  static VI mul_lo16(VI a, VI b) noexcept {
-    return __builtin_ia32_pmaddwd256(__builtin_bit_cast(VS, a), __builtin_bit_cast(VS, b));
-  }
-  static VI load16(const std::int16_t* p) noexcept {
-    V8S s;
-    __builtin_memcpy(&s, p, sizeof s);
-    return __builtin_convertvector(s, VI);
-  }
+  static VI pmaddwd(VS a, VS b) noexcept { return __builtin_ia32_pmaddwd256(a, b); }
   static void store16(std::int16_t* p, VI v) noexcept {
-    const V8S s = __builtin_convertvector(v, V8S);  // within int16 already (clamped)
+    const VH s = __builtin_convertvector(v, VH);  // within int16 already (clamped)
     __builtin_memcpy(p, &s, sizeof s);
   }
   static VI gather(const std::int32_t* t, VI idx) noexcept {

@@ -47,45 +47,15 @@ struct Sse2 {
   static float hsum(V v) noexcept { return (v[0] + v[2]) + (v[1] + v[3]); }
 };
 
+#include "kernel_x86_int.hpp"
+
 /// Fixed point: 4 int32 lanes; pmaddwd (SSE2) takes 4 rows x 2 columns.
-struct Sse2Int {
-  using VI = std::int32_t __attribute__((vector_size(16)));
-  using VS = std::int16_t __attribute__((vector_size(16)));
-  using V4S = std::int16_t __attribute__((vector_size(8)));
-  static constexpr usize kL = 4;
+using VInt32x4 = std::int32_t __attribute__((vector_size(16)));
+using VInt16x8 = std::int16_t __attribute__((vector_size(16)));
+using VInt16x4 = std::int16_t __attribute__((vector_size(8)));
+struct Sse2Int : X86Int<VInt32x4, VInt16x8, VInt16x4, Sse2Int> {
   static constexpr usize kMaxBlock = 32;
-  static VI spliti(std::int32_t s) noexcept { return VI{s, s, s, s}; }
-  static VI loadi(const std::int32_t* p) noexcept {
-    VI v;
-    __builtin_memcpy(&v, __builtin_assume_aligned(p, 16), sizeof v);
-    return v;
-  }
-  static void storei(std::int32_t* p, VI v) noexcept {
-    __builtin_memcpy(__builtin_assume_aligned(p, 16), &v, sizeof v);
-  }
-  static VS loads(const std::int16_t* p) noexcept {
-    VS v;
-    __builtin_memcpy(&v, __builtin_assume_aligned(p, 16), sizeof v);
-    return v;
-  }
-  static VS pair(const std::int16_t* a) noexcept {
-    std::int32_t p = 0;
-    __builtin_memcpy(&p, a, sizeof p);
-    return __builtin_bit_cast(VS, spliti(p));
-  }
-  using VA = VI;
-  static VA acc_init(std::int32_t half) noexcept { return spliti(half); }
-  static VI acc_finish(VA acc) noexcept { return acc; }
-  static VI maddi(VI acc, VS w, VS p) noexcept { return acc + __builtin_ia32_pmaddwd128(w, p); }
-  static VA madd(VA acc, VS w, VS p) noexcept { return maddi(acc, w, p); }
-  static VI mul_lo16(VI a, VI b) noexcept {
-    return __builtin_ia32_pmaddwd128(__builtin_bit_cast(VS, a), __builtin_bit_cast(VS, b));
-  }
-  static VI load16(const std::int16_t* p) noexcept {
-    V4S s;
-    __builtin_memcpy(&s, p, sizeof s);
-    return __builtin_convertvector(s, VI);
-  }
+  static VI pmaddwd(VS a, VS b) noexcept { return __builtin_ia32_pmaddwd128(a, b); }
   static void store16(std::int16_t* p, VI v) noexcept {
     const VS s = __builtin_ia32_packssdw128(v, v);
     __builtin_memcpy(p, &s, 8);
