@@ -1,5 +1,5 @@
 // One time step of each GRU variant, batch 1 (the 200 Hz loop's work).
-//   bench_gru [benchmark options]   (each network once per kernel: Rnn1FloatTanh/avx2, ...)
+//   bench_gru [benchmark options]   (each network once per kernel: BM_Rnn1FloatTanh/2 is avx2, ...)
 // Instructions per step: count_gru (count_gru.cpp, tools/bench.sh).
 #include <benchmark/benchmark.h>
 
@@ -62,28 +62,35 @@ Rnn2 g_rnn2;
 FixedRnn1 g_fixed1;
 FixedRnn2 g_fixed2;
 
-// Each network once per kernel this binary and CPU run ("Rnn1FloatTanh/sse2", ...).
+// Each network once per kernel: the argument is the index in kernel.hpp's
+// Kernel (0 reference, 1 sse2, 2 avx2, 3 neon); one this binary or CPU lacks
+// is skipped. The label names the kernel.
 template <typename Net>
-void register_net(const char* name, Net& net, Activation act) {
-  for (const Kernel k : available_kernels()) {
-    const std::string full = std::string{name} + "/" + std::string{kernel_name(k)};
-    benchmark::RegisterBenchmark(full.c_str(), [&net, act, k](benchmark::State& s) {
-      select_kernel(k);
-      bench_step(s, net, act);
-    });
+void bench_kernel(benchmark::State& s, Net& net, Activation act) {
+  const auto k = static_cast<Kernel>(s.range(0));
+  if (!select_kernel(k)) {
+    s.SkipWithError("kernel not available here");
+    return;
   }
+  s.SetLabel(std::string{kernel_name(k)});
+  bench_step(s, net, act);
 }
-
+void BM_Rnn1FloatTanh(benchmark::State& s) { bench_kernel(s, g_rnn1, Activation::tanh); }
+void BM_Rnn1FloatLeaky(benchmark::State& s) { bench_kernel(s, g_rnn1, Activation::leaky_relu); }
+void BM_Rnn2FloatTanh(benchmark::State& s) { bench_kernel(s, g_rnn2, Activation::tanh); }
+void BM_Rnn1FixedTanh(benchmark::State& s) { bench_kernel(s, g_fixed1, Activation::tanh); }
+void BM_Rnn1FixedLeaky(benchmark::State& s) { bench_kernel(s, g_fixed1, Activation::leaky_relu); }
+void BM_Rnn2FixedTanh(benchmark::State& s) { bench_kernel(s, g_fixed2, Activation::tanh); }
+BENCHMARK(BM_Rnn1FloatTanh)->DenseRange(0, 3);
+BENCHMARK(BM_Rnn1FloatLeaky)->DenseRange(0, 3);
+BENCHMARK(BM_Rnn2FloatTanh)->DenseRange(0, 3);
+BENCHMARK(BM_Rnn1FixedTanh)->DenseRange(0, 3);
+BENCHMARK(BM_Rnn1FixedLeaky)->DenseRange(0, 3);
+BENCHMARK(BM_Rnn2FixedTanh)->DenseRange(0, 3);
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  register_net("Rnn1FloatTanh", g_rnn1, Activation::tanh);
-  register_net("Rnn1FloatLeaky", g_rnn1, Activation::leaky_relu);
-  register_net("Rnn2FloatTanh", g_rnn2, Activation::tanh);
-  register_net("Rnn1FixedTanh", g_fixed1, Activation::tanh);
-  register_net("Rnn1FixedLeaky", g_fixed1, Activation::leaky_relu);
-  register_net("Rnn2FixedTanh", g_fixed2, Activation::tanh);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) {
     return 1;
