@@ -10,6 +10,10 @@ target_compile_definitions(velest_test_paths PRIVATE VELEST_TEST_SOURCE_DIR="${P
   VELEST_TEST_BINARY_DIR="${PROJECT_BINARY_DIR}")
 target_include_directories(velest_test_paths PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(velest_test_paths PRIVATE velest_warnings)
+# The committed sample drive, read once (test/support/sample_drive.hpp), for the tests that replay it.
+add_library(velest_test_sample STATIC support/sample_drive.cpp)
+target_link_libraries(velest_test_sample PUBLIC velest_test_paths velest_drivers velest_estimation velest_grid_csv GTest::gtest
+  PRIVATE velest_warnings)
 
 foreach(dir platform drivers estimation nn sim tools app socketcan import)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)

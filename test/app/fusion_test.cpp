@@ -16,6 +16,8 @@
 #include <vector>
 
 #include "grid_csv.hpp"
+#include "sample_drive.hpp"
+#include "test_paths.hpp"
 #include "velest/app/pipeline.hpp"
 #include "velest/app/startup.hpp"
 #include "velest/drivers/candump.hpp"
@@ -30,32 +32,8 @@ namespace est = velest::estimation;
 namespace nn = velest::nn;
 using est::TimeNs;
 
-std::string src(const std::string& rel) {
-  const char* s = std::getenv("VELEST_SOURCE_DIR");
-  return std::string{s != nullptr ? s : "."} + "/" + rel;
-}
-
-struct Drive {
-  std::vector<drv::CandumpRecord> frames;
-  velest::tools::GridCsv truth;
-  TimeNs t0{0};
-};
-
-const Drive& sample() {
-  static const Drive d = [] {
-    Drive out;
-    drv::CandumpReader r;
-    EXPECT_TRUE(r.open(src("test/data/sim/sample.log").c_str()));
-    drv::CandumpRecord rec{};
-    while (r.next(rec)) {
-      out.frames.push_back(rec);
-    }
-    out.truth = velest::tools::read_grid_csv(src("test/data/sim/sample.truth.csv"));
-    out.t0 = static_cast<TimeNs>(std::llround(*out.truth.comment_number("t0_unix_s") * 1e6)) * 1000;
-    return out;
-  }();
-  return d;
-}
+using Drive = velest::test::SampleDrive;
+const Drive& sample() { return velest::test::sample_drive(); }
 
 using Drop = std::function<bool(const drv::CandumpRecord&, double t_s)>;  // true: drop the frame
 using Tune = std::function<void(app::EstimatorConfig&)>;
@@ -151,7 +129,7 @@ void load(app::GruModel& model, const nn::ModelSpec& spec, const std::string& fi
 
 nn::ModelSpec bundled() {
   nn::ModelSpec spec;
-  const auto e = nn::load_weights_file(src("nn/models/rnn1.vnn"), spec);
+  const auto e = nn::load_weights_file(velest::test::source_path("nn/models/rnn1.vnn"), spec);
   EXPECT_FALSE(e) << e->message;
   EXPECT_TRUE(spec.has_variance) << "the committed RNN-1 carries a variance head";
   return spec;

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "grid_csv.hpp"
+#include "sample_drive.hpp"
 #include "test_paths.hpp"
 #include "velest/app/startup.hpp"
 #include "velest/drivers/candump.hpp"
@@ -28,27 +29,8 @@ using est::TimeNs;
 
 std::string src(const std::string& rel) { return velest::test::source_path(rel); }
 
-struct Drive {
-  std::vector<drv::CandumpRecord> frames;
-  velest::tools::GridCsv truth;
-  TimeNs t0{0};
-};
-
-const Drive& sample() {
-  static const Drive d = [] {
-    Drive out;
-    drv::CandumpReader r;
-    EXPECT_TRUE(r.open(src("test/data/sim/sample.log").c_str()));
-    drv::CandumpRecord rec{};
-    while (r.next(rec)) {
-      out.frames.push_back(rec);
-    }
-    out.truth = velest::tools::read_grid_csv(src("test/data/sim/sample.truth.csv"));
-    out.t0 = static_cast<TimeNs>(std::llround(*out.truth.comment_number("t0_unix_s") * 1e6)) * 1000;
-    return out;
-  }();
-  return d;
-}
+using Drive = velest::test::SampleDrive;
+const Drive& sample() { return velest::test::sample_drive(); }
 
 // A frame filter: returns false to drop the frame; may modify it.
 using Tamper = std::function<bool(drv::CandumpRecord&, double t_s)>;

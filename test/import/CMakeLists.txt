@@ -4,7 +4,7 @@
 if(TARGET velest_import)
   velest_add_test(test_import_mapping LABELS unit SOURCES mapping_test.cpp LIBS velest_import)
   velest_add_test(test_import_csv LABELS unit SOURCES csv_import_test.cpp LIBS velest_import)
-  velest_add_test(test_import_reduced_model LABELS integration SOURCES reduced_model_test.cpp LIBS velest_import)
+  velest_add_test(test_import_reduced_model LABELS integration SOURCES reduced_model_test.cpp LIBS velest_import velest_test_sample)
   # Runs the velest-features binary: host only.
   if(NOT CMAKE_CROSSCOMPILING)
     velest_add_test(test_import_roundtrip LABELS integration SOURCES roundtrip_test.cpp LIBS velest_import)

@@ -12,6 +12,7 @@
 #include <random>
 
 #include "import_test_util.hpp"
+#include "sample_drive.hpp"
 #include "velest/app/estimator.hpp"
 #include "velest/drivers/candump.hpp"
 #include "velest/drivers/codec.hpp"
@@ -75,25 +76,8 @@ std::string write_model(const Scratch& dir, const std::string& name, const nn::M
   return dir.path(name);
 }
 
-struct Frames {
-  std::vector<velest::drivers::CandumpRecord> records;
-  TimeNs t0{0};
-};
-
-const Frames& sample() {
-  static const Frames f = [] {
-    Frames out;
-    velest::drivers::CandumpReader r;
-    EXPECT_TRUE(r.open(src("test/data/sim/sample.log").c_str()));
-    velest::drivers::CandumpRecord rec{};
-    while (r.next(rec)) {
-      out.records.push_back(rec);
-    }
-    out.t0 = 1780308000LL * 1'000'000'000LL;  // the sample's truth t0 (a multiple of both grids)
-    return out;
-  }();
-  return f;
-}
+using Frames = velest::test::SampleDrive;
+const Frames& sample() { return velest::test::sample_drive(); }
 
 TEST(ReducedModel, Decimation) {
   EXPECT_EQ(app::gru_decimation(200.0F, 200.0F), 1U);
@@ -182,8 +166,8 @@ TEST(ReducedModel, HundredHertzVxVyModelInTheTwoHundredHertzLoop) {
   constexpr std::size_t kCycles = 4000;  // 20 s
   for (std::size_t k = 0; k < kCycles; ++k) {
     const TimeNs t = f.t0 + static_cast<TimeNs>(k) * velest::estimation::kGridPeriodNs;
-    for (; next < f.records.size() && f.records[next].timestamp_ns <= t; ++next) {
-      const auto& rec = f.records[next];
+    for (; next < f.frames.size() && f.frames[next].timestamp_ns <= t; ++next) {
+      const auto& rec = f.frames[next];
       if (const auto r = dec.decode(rec.frame); r.ok()) {
         (void)estimator->push(r.message, rec.timestamp_ns);
       }
@@ -242,9 +226,9 @@ TEST(ReducedModel, FixedPointRunsAtTheModelsRateToo) {
   std::size_t next = 0;
   for (std::size_t k = 0; k < 1000; ++k) {
     const TimeNs t = f.t0 + static_cast<TimeNs>(k) * velest::estimation::kGridPeriodNs;
-    for (; next < f.records.size() && f.records[next].timestamp_ns <= t; ++next) {
-      if (const auto r = dec.decode(f.records[next].frame); r.ok()) {
-        (void)estimator->push(r.message, f.records[next].timestamp_ns);
+    for (; next < f.frames.size() && f.frames[next].timestamp_ns <= t; ++next) {
+      if (const auto r = dec.decode(f.frames[next].frame); r.ok()) {
+        (void)estimator->push(r.message, f.frames[next].timestamp_ns);
       }
     }
     (void)estimator->step(t);
@@ -267,9 +251,9 @@ TEST(ReducedModel, AModelWithEveryOutputStillSaysGru) {
   app::Estimate last{};
   for (std::size_t k = 0; k < 600; ++k) {
     const TimeNs t = f.t0 + static_cast<TimeNs>(k) * velest::estimation::kGridPeriodNs;
-    for (; next < f.records.size() && f.records[next].timestamp_ns <= t; ++next) {
-      if (const auto r = dec.decode(f.records[next].frame); r.ok()) {
-        (void)estimator->push(r.message, f.records[next].timestamp_ns);
+    for (; next < f.frames.size() && f.frames[next].timestamp_ns <= t; ++next) {
+      if (const auto r = dec.decode(f.frames[next].frame); r.ok()) {
+        (void)estimator->push(r.message, f.frames[next].timestamp_ns);
       }
     }
     last = estimator->step(t);
