@@ -176,6 +176,7 @@ void Estimator::reset() noexcept {
   gru_out_ = {};
   gru_var_ = {};
   last_network_ = NetworkUpdate::kNone;
+  fused_into_ = {};
   gated_run_ = {};
   gru_valid_steps_ = 0;
   gru_has_ = {};
@@ -248,6 +249,7 @@ NetworkUpdate Estimator::fuse_network(bool fresh) noexcept {
       },
       model_);
   NetworkUpdate result = NetworkUpdate::kNotReady;
+  fused_into_.fill(false);
   estimation::StateObservation obs{};
   bool any = false;
   if (out_.gru_ran && has_variance && gru_valid_steps_ > config_.gru_warmup_steps) {
@@ -325,6 +327,11 @@ NetworkUpdate Estimator::fuse_network(bool fresh) noexcept {
       result = gated ? NetworkUpdate::kGated : high ? NetworkUpdate::kHighVariance : NetworkUpdate::kNotReady;
     } else {
       const estimation::UpdateResult r = mkf_.update_observation(obs);
+      if (r.applied()) {
+        for (std::size_t i = 0; i < nn::kOutputCount; ++i) {
+          fused_into_[i] = std::isfinite(obs.value[i]);
+        }
+      }
       result = r.applied()                                      ? NetworkUpdate::kApplied
                : r.outcome == estimation::UpdateOutcome::kGated ? NetworkUpdate::kGated
                                                                 : NetworkUpdate::kNotReady;
@@ -427,6 +434,7 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
     }
   }
   out_.network = config_.policy == OutputPolicy::kFused ? last_network_ : NetworkUpdate::kNone;
+  out_.fused_into = fused_into_;
 
   // Selection.
   const bool mkf_valid = m.initialised;
@@ -466,6 +474,23 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
       send_mkf();
       if (mkf_valid && last_network_ == NetworkUpdate::kApplied) {
         out_.source = drivers::EstimatorSource::kFused;
+      }
+      // A state the network's value went into is reported no more certain
+      // than the network itself. The filter's covariance takes the network's
+      // 200 updates a second as independent, but its errors are correlated
+      // over seconds (a braking phase, a corner), so repeated updates add
+      // little information and the posterior std collapses below the error
+      // (held-out vx: 52% within 1 std, 78% within 2). Whatever the
+      // correlation, a fusion of two estimates cannot honestly claim more
+      // than the better input (covariance intersection); the filter follows
+      // the network where it is the better one, so its std is the floor. The
+      // valid bit follows the std so floored.
+      for (std::size_t i = 0; i < nn::kOutputCount; ++i) {
+        const double sd = out_.gru_std[i];
+        if (fused_into_[i] && sd > out_.std_dev[i]) {
+          out_.std_dev[i] = sd;
+          out_.valid[i] = out_.valid[i] && sd < mkf_.config().validity.max_std[i];
+        }
       }
       break;
     case OutputPolicy::kGruWithFallback:

@@ -198,6 +198,43 @@ TEST(Fusion, FusedBeatsTheMkfAndSendsItsOwnStd) {
   EXPECT_EQ(gru.est.back().std_dev[1], gru.est.back().gru_std[1]);
 }
 
+// The filter takes the network's 200 updates a second as independent; their
+// errors are correlated over seconds, so its posterior std alone collapses
+// below the error. A state the network's value entered is sent with a std of
+// at least the network's own, the valid bit judged on that std; the others
+// keep the filter's.
+TEST(Fusion, AFusedStateIsNoMoreCertainThanTheNetwork) {
+  app::GruModel model;
+  load(model, bundled(), "floor_rnn1.vnn");
+  const FusionRun fused = run(model, app::OutputPolicy::kFused);
+  const auto& truth = sample().truth;
+  const auto& vx = truth.columns[*truth.column("vx_m_s")];
+  std::size_t floored = 0;
+  std::size_t into = 0;
+  std::size_t within1 = 0;
+  std::size_t within2 = 0;
+  for (std::size_t k = 400; k < fused.est.size(); ++k) {
+    const app::Estimate& e = fused.est[k];
+    for (std::size_t i = 0; i < 2; ++i) {
+      if (e.fused_into[i]) {
+        ++into;
+        ASSERT_GE(e.std_dev[i], e.gru_std[i]) << "state " << i << " at " << static_cast<double>(k) * 0.005 << " s";
+        floored += e.std_dev[i] == e.gru_std[i] ? 1U : 0U;
+        ASSERT_TRUE(!e.valid[i] || e.std_dev[i] < 0.5) << "valid with a std above valid_std";
+      }
+    }
+    const double err = std::fabs(e.value[0] - vx[k]);
+    within1 += err <= e.std_dev[0] ? 1U : 0U;
+    within2 += err <= 2.0 * e.std_dev[0] ? 1U : 0U;
+  }
+  const double n = static_cast<double>(fused.est.size() - 400);
+  std::printf("fused vx within 1 std %.1f%%, 2 std %.1f%%; %zu of %zu fused states at the network's std\n",
+              100.0 * static_cast<double>(within1) / n, 100.0 * static_cast<double>(within2) / n, floored, into);
+  EXPECT_GT(static_cast<double>(into), 1.5 * n) << "the network's vx and vy enter nearly every step";
+  EXPECT_GT(floored, into / 2) << "the network's std is the binding one for most fused states";
+  EXPECT_GT(static_cast<double>(within2) / n, 0.8);
+}
+
 TEST(Fusion, ANetworkWithoutAVarianceHeadIsNotFused) {
   nn::ModelSpec v1 = bundled();
   v1.version = 1;

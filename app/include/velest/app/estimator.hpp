@@ -125,6 +125,9 @@ struct Estimate {
   bool gru_ran{false};                          ///< the network stepped this cycle
   bool gru_usable{false};                       ///< warmed up and every input fresh
   NetworkUpdate network{NetworkUpdate::kNone};  ///< kFused: what became of the network's outputs
+  /// kFused: the states whose network value entered the filter at the last network step (their std is at
+  /// least the network's own).
+  std::array<bool, nn::kOutputCount> fused_into{};
   /// kOutOfRange: the first input outside its training range.
   nn::Signal gru_outside{nn::Signal::imu1_ax};
 };
@@ -223,6 +226,7 @@ class Estimator {
   std::array<float, nn::kOutputCount> gru_out_{};
   std::array<float, nn::kOutputCount> gru_var_{};
   NetworkUpdate last_network_{NetworkUpdate::kNone};
+  std::array<bool, nn::kOutputCount> fused_into_{};          ///< Estimate::fused_into of the last network step
   std::array<std::uint32_t, nn::kOutputCount> gated_run_{};  ///< per state: network steps in a row the gate rejected
   std::uint32_t gru_valid_steps_{0};
   std::uint32_t gru_decimation_{1};               ///< loop cycles per network step
