@@ -24,6 +24,11 @@ if(NOT CMAKE_CROSSCOMPILING AND EXISTS /usr/bin/python3)
   add_test(NAME test_eval_ranges COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/eval_ranges_test.py)
   set_tests_properties(test_eval_ranges PROPERTIES LABELS unit TIMEOUT 60)
 endif()
+# velest_eval.py benchmark: per-group scores of a synthetic benchmark folder with known errors.
+if(NOT CMAKE_CROSSCOMPILING AND EXISTS /usr/bin/python3)
+  add_test(NAME test_eval_benchmark COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/eval_benchmark_test.py)
+  set_tests_properties(test_eval_benchmark PROPERTIES LABELS unit TIMEOUT 60)
+endif()
 # [mkf] model = "paper" stays the paper's filter bit for bit (host only: the golden is x86-64 libm's).
 if(TARGET velest-eval-run AND NOT CMAKE_CROSSCOMPILING)
   add_test(NAME test_paper_mkf COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/paper_mkf_test.sh

@@ -8,6 +8,17 @@ velest_add_test(test_sim_truth LABELS unit SOURCES truth_test.cpp LIBS velest_si
 if(TARGET tomlplusplus::tomlplusplus)
   velest_add_test(test_sim_car_config LABELS unit SOURCES car_config_test.cpp LIBS velest_sim tomlplusplus::tomlplusplus)
 endif()
+# Randomised cars and sensors; the benchmark's plan and the reserved held-out seeds.
+if(TARGET tomlplusplus::tomlplusplus)
+  velest_add_test(test_sim_variation LABELS unit SOURCES variation_test.cpp LIBS velest_sim tomlplusplus::tomlplusplus)
+endif()
+velest_add_test(test_sim_benchmark LABELS unit SOURCES benchmark_test.cpp LIBS velest_sim)
+if(NOT CMAKE_CROSSCOMPILING)
+  # velest-sim dataset refuses a reserved seed with a message naming the reservation.
+  add_test(NAME test_sim_dataset_refuses_reserved COMMAND velest-sim dataset --out reserved-refused --seed 9101)
+  set_tests_properties(test_sim_dataset_refuses_reserved PROPERTIES LABELS "unit"
+    PASS_REGULAR_EXPRESSION "dataset seed 9101 is reserved for velest's held-out drives and benchmark")
+endif()
 velest_add_test(test_sim_can_log LABELS integration SOURCES can_log_test.cpp LIBS velest_sim velest_drivers)
 # Generates the whole standard dataset twice (determinism, Table I composition).
 velest_add_test(test_sim_dataset LABELS slow SOURCES dataset_test.cpp LIBS velest_sim TIMEOUT 600)

@@ -18,6 +18,11 @@ Subcommands (all read the simulator's drives: <name>.log + <name>.truth.csv):
            vy = vx lr tan(delta) / (lf + lr), yaw rate = IMU1 yaw rate; lf, lr, radii from the car file) and
            <out>/<name>.zero.csv (vy = 0 only); the table shows them beside the networks
   all      run + targets + baselines + table + plots
+  benchmark  the held-out benchmark (velest-sim benchmark --out D; tools/eval/benchmark.sh): per group of its
+           manifest, RMSE against ground truth of every state of every --estimator (<out>/<name>.<SUFFIX>.csv)
+           and of the MKF runs present, vy = 0 beside them, and the worst drive against vy = 0
+           -> <out>/benchmark.md, benchmark.csv; --by FIELD adds the drives split in three by a meta value
+           (e.g. mass_scale of the drive's [variation], or ambient_C)
 
 % error = 100 * RMSE / max|comparison signal| over the evaluated rows (the paper's normalised error;
 its Table III matches RMSE / ~15 m/s for vx and ay and RMSE / ~1.5 for vy and yaw rate).
@@ -707,9 +712,131 @@ def plots(args, drives, extra):
         print("velest_eval: wrote " + p)
 
 
+# ----------------------------------------------------------------------------------------------- benchmark
+def drive_errors(truth, est, col, warmup_s):
+    """est - truth of one state on the common grid (first warmup_s excluded, NaN dropped); None if absent."""
+    if col not in truth or col not in est:
+        return None
+    xa, xb = aligned(truth, est)
+    keep = truth["t_s"][xa] >= warmup_s
+    e = est[col][xb][keep] - truth[col][xa][keep]
+    return e[np.isfinite(e)]
+
+
+def rms(e):
+    return float(np.sqrt(np.mean(e ** 2))) if e is not None and len(e) else float("nan")
+
+
+def meta_value(meta, field):
+    """A drive's meta value by name: the [variation] table's first, then the top level; None if absent."""
+    v = meta.get("variation", {}).get(field, meta.get(field))
+    return float(v) if isinstance(v, (int, float)) else None
+
+
+def benchmark_scores(args, extra):
+    """{drive: {"group", "meta", est: {col: errors}, "zero": {vy: errors}}} for the benchmark's drives."""
+    manifest = os.path.join(args.dataset or "", "manifest.csv")
+    if not args.dataset or not os.path.exists(manifest):
+        sys.exit("velest_eval: benchmark: needs --dataset DIR with the manifest.csv of velest-sim benchmark")
+    m, _ = read_table(manifest)
+    if "group" not in m:
+        sys.exit("velest_eval: benchmark: %s has no group column (not written by velest-sim benchmark)" % manifest)
+    estimators = [(e, sfx) for e, sfx in extra] + [(mode, mode) for mode in MODES if (mode, mode) not in extra]
+    out = {}
+    for name, group in zip(m["drive"], m["group"]):
+        base = os.path.join(args.dataset, name)
+        truth, _ = read_table(base + ".truth.csv")
+        d = {"group": group, "meta": drive_meta(base + ".log")}
+        for est, sfx in estimators:
+            path = os.path.join(args.out, "%s.%s.csv" % (name, sfx))
+            if os.path.exists(path):
+                tab, _ = read_table(path)
+                d[est] = {col: drive_errors(truth, tab, col, args.warmup_s) for _, col, _ in STATES}
+        keep = truth["t_s"] >= args.warmup_s
+        d["zero"] = {"vy_m_s": -truth["vy_m_s"][keep]}
+        out[name] = d
+    shown = [e for e, _ in estimators if any(e in d for d in out.values())]
+    if not shown:
+        sys.exit("velest_eval: benchmark: no estimator CSVs in %s (give --estimator NAME=SUFFIX, or run `run`)"
+                 % args.out)
+    return out, shown
+
+
+def pooled(drives, est, col):
+    es = [d[est][col] for d in drives.values() if est in d and d[est].get(col) is not None and len(d[est][col])]
+    return rms(np.concatenate(es)) if es else float("nan")
+
+
+def benchmark_rows(label, drives, shown):
+    """One table row per estimator for a set of drives: states' RMSE, vy = 0, ratio, worst drive."""
+    rows = []
+    zero = pooled(drives, "zero", "vy_m_s")
+    for est in shown:
+        vals = [pooled(drives, est, col) for _, col, _ in STATES]
+        worst, worst_q = "", float("nan")
+        for name, d in drives.items():
+            if est in d:
+                q = rms(d[est]["vy_m_s"]) / max(rms(d["zero"]["vy_m_s"]), 1e-9)
+                if not np.isfinite(worst_q) or q > worst_q:
+                    worst, worst_q = name, q
+        rows.append([label, est, len(drives)] + vals + [zero, zero / vals[1] if vals[1] > 0 else float("nan"),
+                                                        worst, worst_q])
+    return rows
+
+
+def cmd_benchmark(args, extra):
+    scores, shown = benchmark_scores(args, extra)
+    groups = []
+    for d in scores.values():
+        if d["group"] not in groups:
+            groups.append(d["group"])
+    rows = []
+    for g in groups + ["all"]:
+        sel = {n: d for n, d in scores.items() if g in ("all", d["group"])}
+        rows += benchmark_rows(g, sel, shown)
+    by_rows = []
+    if args.by:
+        vals = {n: meta_value(d["meta"], args.by) for n, d in scores.items()}
+        have = sorted((v, n) for n, v in vals.items() if v is not None)
+        if not have:
+            sys.exit("velest_eval: benchmark: no drive's meta has %s" % args.by)
+        thirds = np.array_split(np.array([n for _, n in have], dtype=object), 3)
+        for part in thirds:
+            if not len(part):
+                continue
+            lo, hi = vals[part[0]], vals[part[-1]]
+            by_rows += benchmark_rows("%s %.4g-%.4g" % (args.by, lo, hi), {n: scores[n] for n in part}, shown)
+    head = ["group", "estimator", "drives"] + ["%s RMSE (%s)" % (l, u) for l, _, u in STATES] + \
+        ["vy = 0 RMSE", "vy = 0 / vy", "worst drive (vy / vy = 0)", "its vy / vy = 0"]
+    lines = ["# velest benchmark", "",
+             "Drives of `%s` (manifest.csv), RMSE against ground truth, first %.1f s of each drive excluded, pooled "
+             "over each group's drives. vy = 0 / vy: how many times better than no estimate at all; worst drive: "
+             "the drive whose vy RMSE is the largest share of its own vy = 0 RMSE (above 1: worse than vy = 0)."
+             % (args.dataset, args.warmup_s), "",
+             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    fmt = lambda r: "| " + " | ".join(  # noqa: E731
+        [str(r[0]), str(r[1]), str(r[2])] + ["%.3f" % v if np.isfinite(v) else "" for v in r[3:9]] +
+        ["%.1fx" % r[9] if np.isfinite(r[9]) else "", str(r[10]), "%.2f" % r[11] if np.isfinite(r[11]) else ""]) + " |"
+    lines += [fmt(r) for r in rows]
+    if by_rows:
+        lines += ["", "## By %s (the drives in three parts by the meta value)" % args.by, "",
+                  "| " + " | ".join(head) + " |", "|" + "---|" * len(head)] + [fmt(r) for r in by_rows]
+    os.makedirs(args.out, exist_ok=True)
+    with open(os.path.join(args.out, "benchmark.md"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    with open(os.path.join(args.out, "benchmark.csv"), "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["group", "estimator", "drives"] + [c for _, c, _ in STATES] +
+                   ["zero_vy", "zero_over_vy", "worst_drive", "worst_vy_over_zero"])
+        for r in rows + by_rows:
+            w.writerow(r[:3] + ["%.5f" % v for v in r[3:10]] + [r[10], "%.4f" % r[11]])
+    print("\n".join(lines))
+    print("velest_eval: wrote %s/benchmark.md and benchmark.csv" % args.out)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("command", choices=["run", "targets", "baselines", "table", "plots", "all"])
+    ap.add_argument("command", choices=["run", "targets", "baselines", "table", "plots", "all", "benchmark"])
     ap.add_argument("logs", nargs="*", help="drive logs <name>.log (next to <name>.truth.csv)")
     ap.add_argument("--dataset", help="dataset folder (manifest.csv from velest-sim, or <split>/ subfolders)")
     ap.add_argument("--split", default="test", help="train/test/validation/all (default test)")
@@ -724,8 +851,13 @@ def main():
     ap.add_argument("--warmup-s", type=float, default=1.0)
     ap.add_argument("--estimator", action="append", default=[], metavar="NAME=SUFFIX",
                     help="another estimator's per-drive CSV <out>/<name>.<SUFFIX>.csv (same columns), e.g. rnn1=rnn1")
+    ap.add_argument("--by", help="benchmark: also split the drives in three by this meta value "
+                                 "(a [variation] field such as mass_scale, or ambient_C, aggression)")
     args = ap.parse_args()
     extra = [tuple(e.split("=", 1)) if "=" in e else (e, e) for e in args.estimator]
+    if args.command == "benchmark":
+        cmd_benchmark(args, extra)
+        return
     drives = drives_of(args)
     if args.command in ("run", "all"):
         cmd_run(args, drives)

@@ -9,6 +9,8 @@ velest_module(sim STATIC
   src/drive.cpp
   src/calibration.cpp
   src/dataset.cpp
+  src/variation.cpp
+  src/benchmark.cpp
   src/files.cpp)
 # Deterministic numerics: no fast-math, no FP contraction (byte-identical datasets).
 target_link_libraries(velest_sim PRIVATE velest_numerics)

@@ -6,6 +6,8 @@
 #include <map>
 #include <stdexcept>
 
+#include "velest/sim/reserved_seeds.hpp"
+
 namespace velest::sim {
 namespace {
 
@@ -71,7 +73,7 @@ double surface_share(std::string_view split, SurfaceKind s) {
 
 }  // namespace
 
-std::vector<PlannedDrive> standard_plan(std::uint64_t seed) {
+std::vector<PlannedDrive> standard_plan(std::uint64_t seed, bool randomise) {
   std::vector<PlannedDrive> plan;
   for (std::size_t i = 0; i < kPlan.size(); ++i) {
     const Entry& e = kPlan[i];
@@ -93,16 +95,64 @@ std::vector<PlannedDrive> standard_plan(std::uint64_t seed) {
     d.t0_unix_s = kDefaultT0_unix_s + 3600.0 * static_cast<double>(i);
     // every drive: rare frame loss on the bus
     d.faults.push_back({FaultKind::kFrameLoss, -1, 0.0, 1e9, 0.0005});
+    if (randomise) {
+      d = with_variation(d, sample_variation(derive_seed(seed, 4000 + i)));
+    }
     p.spec = d;
     plan.push_back(p);
   }
   return plan;
 }
 
+void check_not_reserved(std::uint64_t seed, const std::vector<PlannedDrive>& plan) {
+  if (is_reserved_seed(seed)) {
+    throw std::invalid_argument(reserved_seed_message("dataset seed", seed));
+  }
+  for (const PlannedDrive& p : plan) {
+    const DriveSpec& d = p.spec;
+    if (is_reserved_seed(d.seed)) {
+      throw std::invalid_argument(reserved_seed_message("drive " + d.name + "'s seed", d.seed));
+    }
+    if (d.track == TrackKind::kAutocross && is_reserved_seed(d.track_seed)) {
+      throw std::invalid_argument(reserved_seed_message("drive " + d.name + "'s track seed", d.track_seed));
+    }
+    if (d.variation && is_reserved_seed(d.variation->seed)) {
+      throw std::invalid_argument(reserved_seed_message("drive " + d.name + "'s variation seed", d.variation->seed));
+    }
+  }
+}
+
+ManifestRow manifest_row(const DriveResult& r, std::size_t frames) {
+  std::string faults;
+  for (const Fault& f : r.faults) {
+    if (!faults.empty()) {
+      faults += ';';
+    }
+    faults += fault_label(f);
+  }
+  ManifestRow row{r.spec.name,
+                  r.spec.split,
+                  std::string(surface(r.spec.surface).name),
+                  r.track_name,
+                  r.duration_s,
+                  r.spec.ambient_C,
+                  r.spec.aggression,
+                  r.spec.seed,
+                  faults,
+                  frames,
+                  r.peak_ay_m_s2 / kGravity_m_s2,
+                  r.peak_beta_rear_rad * 180.0 / 3.141592653589793,
+                  "",
+                  r.spec.track == TrackKind::kAutocross ? r.spec.track_seed : 0,
+                  r.spec.variation ? r.spec.variation->seed : 0};
+  return row;
+}
+
 std::vector<ManifestRow> generate_dataset(const std::string& dir, std::uint64_t seed, const DriveWriter& writer,
-                                          bool verbose) {
+                                          bool verbose, bool randomise) {
+  std::vector<PlannedDrive> plan = standard_plan(seed, randomise);
+  check_not_reserved(seed, plan);
   std::filesystem::create_directories(dir);
-  std::vector<PlannedDrive> plan = standard_plan(seed);
   std::vector<DriveResult> done(plan.size());
   // 1. open-track drives (their length is set by the track)
   std::map<std::pair<std::string, int>, double> used;
@@ -155,16 +205,7 @@ std::vector<ManifestRow> generate_dataset(const std::string& dir, std::uint64_t 
   for (std::size_t i = 0; i < plan.size(); ++i) {
     const DriveResult& r = done[i];
     const std::size_t frames = writer(r, dir);
-    std::string faults;
-    for (const Fault& f : r.faults) {
-      if (!faults.empty()) {
-        faults += ';';
-      }
-      faults += fault_label(f);
-    }
-    rows.push_back({r.spec.name, r.spec.split, std::string(surface(r.spec.surface).name), r.track_name, r.duration_s,
-                    r.spec.ambient_C, r.spec.aggression, r.spec.seed, faults, frames, r.peak_ay_m_s2 / kGravity_m_s2,
-                    r.peak_beta_rear_rad * 180.0 / 3.141592653589793});
+    rows.push_back(manifest_row(r, frames));
     if (verbose) {
       std::printf("%-30s %-10s %-6s %8.2f s  %7zu frames  peak %.2f g  rear slip %.1f deg\n", r.spec.name.c_str(),
                   r.spec.split.c_str(), rows.back().surface.c_str(), r.duration_s, frames, rows.back().peak_ay_g,
@@ -178,6 +219,9 @@ std::vector<ManifestRow> generate_dataset(const std::string& dir, std::uint64_t 
   }
   std::fprintf(m, "# velest-sim standard dataset, seed %llu (mirrors Table I of Srinivasan et al. 2020)\n",
                static_cast<unsigned long long>(seed));
+  if (randomise) {
+    std::fprintf(m, "# randomised cars and sensors: each drive's values in its meta file's [variation]\n");
+  }
   std::fprintf(
       m, "drive,split,surface,track,duration_s,ambient_C,aggression,seed,frames,peak_ay_g,peak_beta_rear_deg,faults\n");
   for (const ManifestRow& r : rows) {

@@ -60,11 +60,31 @@ Track make_track(const DriveSpec& spec) {
   throw std::invalid_argument("unknown track kind");
 }
 
-DriveResult run_drive(const DriveSpec& spec, const CarParams& car, const SensorSpecs& sensors) {
+DriveSpec with_variation(DriveSpec d, const CarVariation& v) {
+  d.variation = v;
+  d.ambient_C = v.ambient_C;
+  d.aggression = v.aggression;
+  return d;
+}
+
+DriveResult run_drive(const DriveSpec& spec, const CarParams& given_car, const SensorSpecs& given_sensors) {
+  if (spec.variation &&
+      (spec.variation->ambient_C != spec.ambient_C || spec.variation->aggression != spec.aggression)) {
+    throw std::invalid_argument("drive " + spec.name + ": the variation's ambient " +
+                                std::to_string(spec.variation->ambient_C) + " C and aggression " +
+                                std::to_string(spec.variation->aggression) + " differ from the spec's " +
+                                std::to_string(spec.ambient_C) + " C and " + std::to_string(spec.aggression) +
+                                " (set both with with_variation)");
+  }
+  const CarParams car = spec.variation ? apply_variation(given_car, *spec.variation) : given_car;
+  const SensorSpecs sensors = spec.variation ? apply_variation(given_sensors, *spec.variation) : given_sensors;
   const Track track = make_track(spec);
   const Surface& surf = surface(spec.surface);
   Vehicle veh(car, surf, spec.ambient_C, derive_seed(spec.seed, 0xB0B));
   veh.set_pose(track.x(0), track.y(0), track.heading(0));
+  if (spec.variation) {
+    veh.set_tyre_temp(spec.variation->tyre_temp_C);
+  }
   DriverParams dp;
   dp.aggression = spec.aggression;
   dp.grip_estimate = 1.35 * surf.grip_scale;
@@ -244,7 +264,12 @@ void write_truth_csv(const DriveResult& r, const std::string& path) {
   std::fprintf(o, "# velest-sim truth v%d\n", kTruthFormatVersion);
   std::fprintf(o, "# drive: %s\n", sp.name.c_str());
   std::fprintf(o, "# seed: %llu\n", static_cast<unsigned long long>(sp.seed));
-  std::fprintf(o, "# car: %s\n", "velest-fs-reference");
+  if (sp.variation) {
+    std::fprintf(o, "# car: velest-fs-varied (variation seed %llu, see the meta file's [variation])\n",
+                 static_cast<unsigned long long>(sp.variation->seed));
+  } else {
+    std::fprintf(o, "# car: %s\n", "velest-fs-reference");
+  }
   std::fprintf(o, "# surface: %s\n", std::string(surface(sp.surface).name).c_str());
   std::fprintf(o, "# ambient_C: %.1f\n", sp.ambient_C);
   std::fprintf(o, "# track: %s (%s, %.1f m)\n", r.track_name.c_str(), std::string(track_kind_name(sp.track)).c_str(),
@@ -297,6 +322,13 @@ void write_meta(const DriveResult& r, const std::string& path, std::size_t frame
     std::fprintf(o, "%s\"%s\"", i == 0 ? "" : ", ", fault_label(r.faults[i]).c_str());
   }
   std::fprintf(o, "]\n");
+  if (sp.variation) {
+    // %.17g: the values read back exactly
+    std::fprintf(o, "\n[variation]\nseed = %llu\n", static_cast<unsigned long long>(sp.variation->seed));
+    for (const VariationField& v : variation_fields(*sp.variation)) {
+      std::fprintf(o, "%s = %.17g\n", std::string(v.name).c_str(), v.value);
+    }
+  }
   if (std::fflush(o) != 0) {
     throw std::runtime_error("write failed: " + path);
   }

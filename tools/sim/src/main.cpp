@@ -1,8 +1,11 @@
 // velest-sim: the vehicle simulator's command line.
 //   velest-sim drive   --out <prefix> [options]   one drive: <prefix>.truth.csv, .log, .meta.toml
-//   velest-sim dataset --out <dir> [--seed N]     the standard dataset (manifest.csv)
+//   velest-sim dataset --out <dir> [--seed N] [--randomise]   the standard dataset (manifest.csv)
+//   velest-sim benchmark --out <dir>              the held-out benchmark (benchmark.hpp)
+//   velest-sim reserved [heldout|benchmark]       the reserved held-out seeds (reserved_seeds.hpp)
 //   velest-sim track   --out <file.csv> [--seed N] [--length M]   a generated autocross layout
 //   velest-sim calibrate                          the calibration figures
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -12,9 +15,11 @@
 #include <string>
 #include <vector>
 
+#include "velest/sim/benchmark.hpp"
 #include "velest/sim/calibration.hpp"
 #include "velest/sim/dataset.hpp"
 #include "velest/sim/drive.hpp"
+#include "velest/sim/reserved_seeds.hpp"
 #include "velest/sim/track.hpp"
 
 namespace {
@@ -27,10 +32,13 @@ void usage() {
       "  velest-sim drive --out <prefix> [--track skidpad|acceleration|autocross|<file.csv>]\n"
       "                   [--track-seed N] [--length M] [--surface flat|gravel|bumpy|wet] [--temp C]\n"
       "                   [--duration S] [--aggression A] [--seed N] [--t0 UNIX_S] [--fault SPEC]...\n"
+      "                   [--vary N]   (a randomised car and sensors drawn from N; --temp, --aggression override)\n"
       "      SPEC: kind:stream@start[-end][:probability], kind = freeze|dropout|frame_loss|checksum_burst,\n"
       "            stream = imu1|imu2|inverter_fl|inverter_fr|inverter_rl|inverter_rr|steering|optical|gnss|all\n"
       "            e.g. freeze:imu2@149  dropout:inverter_rl@20-21.5  frame_loss:all@0-end:0.002\n"
-      "  velest-sim dataset --out <dir> [--seed N]\n"
+      "  velest-sim dataset --out <dir> [--seed N] [--randomise]   (seeds of `reserved` are refused)\n"
+      "  velest-sim benchmark --out <dir>\n"
+      "  velest-sim reserved [heldout|benchmark]\n"
       "  velest-sim track --out <file.csv> [--seed N] [--length M]\n"
       "  velest-sim calibrate\n",
       stderr);
@@ -112,6 +120,10 @@ Fault parse_fault(const std::string& spec) {
 int cmd_drive(const std::vector<std::string>& a) {
   DriveSpec d;
   std::string out;
+  bool vary = false;
+  bool temp_given = false;
+  bool aggression_given = false;
+  std::uint64_t vary_seed = 0;
   for (std::size_t i = 0; i < a.size(); ++i) {
     const std::string& o = a[i];
     if (i + 1 >= a.size()) {
@@ -143,10 +155,15 @@ int cmd_drive(const std::vector<std::string>& a) {
       d.surface = *s;
     } else if (o == "--temp") {
       d.ambient_C = number(o, v);
+      temp_given = true;
     } else if (o == "--duration") {
       d.duration_s = number(o, v);
     } else if (o == "--aggression") {
       d.aggression = number(o, v);
+      aggression_given = true;
+    } else if (o == "--vary") {
+      vary = true;
+      vary_seed = integer(o, v);
     } else if (o == "--seed") {
       d.seed = integer(o, v);
     } else if (o == "--t0") {
@@ -163,6 +180,17 @@ int cmd_drive(const std::vector<std::string>& a) {
   if (d.duration_s <= 0.0 || d.duration_s > 3600.0 || d.aggression < 0.5 || d.aggression > 1.5) {
     fail("drive: duration must be in (0, 3600] s and aggression in [0.5, 1.5]");
   }
+  if (vary) {
+    CarVariation var = sample_variation(vary_seed);
+    if (temp_given) {
+      var.ambient_C = d.ambient_C;
+      var.tyre_temp_C = std::max(var.tyre_temp_C, var.ambient_C);
+    }
+    if (aggression_given) {
+      var.aggression = d.aggression;
+    }
+    d = with_variation(d, var);
+  }
   const std::filesystem::path p(out);
   d.name = p.filename().string();
   const std::string dir = p.has_parent_path() ? p.parent_path().string() : ".";
@@ -178,20 +206,29 @@ int cmd_drive(const std::vector<std::string>& a) {
 int cmd_dataset(const std::vector<std::string>& a) {
   std::string out;
   std::uint64_t seed = 1;
-  for (std::size_t i = 0; i + 1 < a.size(); i += 2) {
+  bool randomise = false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (a[i] == "--randomise") {
+      randomise = true;
+      continue;
+    }
+    if (i + 1 >= a.size()) {
+      fail("option " + a[i] + " needs a value");
+    }
     if (a[i] == "--out") {
-      out = a[i + 1];
+      out = a[++i];
     } else if (a[i] == "--seed") {
       seed = integer(a[i], a[i + 1]);
+      ++i;
     } else {
       fail("unknown option " + a[i]);
     }
   }
-  if (a.size() % 2 != 0 || out.empty()) {
-    fail("dataset: --out <dir> [--seed N]");
+  if (out.empty()) {
+    fail("dataset: --out <dir> [--seed N] [--randomise]");
   }
   const auto t0 = std::chrono::steady_clock::now();
-  const auto rows = generate_dataset(out, seed, write_drive_files);
+  const auto rows = generate_dataset(out, seed, write_drive_files, true, randomise);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   double total = 0.0;
   for (const auto& r : rows) {
@@ -200,6 +237,43 @@ int cmd_dataset(const std::vector<std::string>& a) {
   std::printf("%zu drives, %.3f s of driving in %.2f s (%.0fx real time); manifest: %s/manifest.csv\n", rows.size(),
               total, wall, total / wall, out.c_str());
   return 0;
+}
+
+int cmd_benchmark(const std::vector<std::string>& a) {
+  if (a.size() != 2 || a[0] != "--out") {
+    fail("benchmark: --out <dir>");
+  }
+  const auto rows = generate_benchmark(a[1], write_drive_files);
+  double total = 0.0;
+  for (const auto& r : rows) {
+    total += r.duration_s;
+  }
+  std::printf("benchmark: %zu drives in %zu groups, %.1f s of driving; manifest: %s/manifest.csv\n", rows.size(),
+              kBenchmarkGroups.size(), total, a[1].c_str());
+  return 0;
+}
+
+/// The reserved seeds: all of them, or the first drive and track seed of a set and its size
+/// (what tools/eval/heldout.sh reads).
+int cmd_reserved(const std::vector<std::string>& a) {
+  const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+  if (a.empty()) {
+    std::printf(
+        "reserved %llu-%llu\nheldout drive seeds %llu-%llu, track seeds %llu-%llu\n"
+        "benchmark drive seeds %llu-%llu, track seeds %llu-%llu\n",
+        u(kReservedSeeds.first), u(kReservedSeeds.last), u(kHeldOutDriveSeeds.first), u(kHeldOutDriveSeeds.last),
+        u(kHeldOutTrackSeeds.first), u(kHeldOutTrackSeeds.last), u(kBenchmarkDriveSeeds.first),
+        u(kBenchmarkDriveSeeds.last), u(kBenchmarkTrackSeeds.first), u(kBenchmarkTrackSeeds.last));
+    return 0;
+  }
+  if (a.size() == 1 && (a[0] == "heldout" || a[0] == "benchmark")) {
+    const bool h = a[0] == "heldout";
+    const SeedRange drive = h ? kHeldOutDriveSeeds : kBenchmarkDriveSeeds;
+    const SeedRange track = h ? kHeldOutTrackSeeds : kBenchmarkTrackSeeds;
+    std::printf("%llu %llu %llu\n", u(drive.first), u(track.first), u(std::min(drive.size(), track.size())));
+    return 0;
+  }
+  fail("reserved: [heldout|benchmark]");
 }
 
 int cmd_track(const std::vector<std::string>& a) {
@@ -251,6 +325,12 @@ int main(int argc, char** argv) {
     }
     if (cmd == "dataset") {
       return cmd_dataset(args);
+    }
+    if (cmd == "benchmark") {
+      return cmd_benchmark(args);
+    }
+    if (cmd == "reserved") {
+      return cmd_reserved(args);
     }
     if (cmd == "track") {
       return cmd_track(args);

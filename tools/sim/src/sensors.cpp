@@ -107,13 +107,13 @@ SensorSuite::SensorSuite(const CarParams& car, const SensorSpecs& specs, const S
                     setup.normal(0.0, m.spec.gyro_temp_rad_s_per_C)};
     m.scale = {setup.normal(0.0, m.spec.scale_error), setup.normal(0.0, m.spec.scale_error),
                setup.normal(0.0, m.spec.scale_error)};
-    m.misalign = setup.normal(0.0, m.spec.misalignment_rad);
+    m.misalign = m.spec.mount_yaw_rad + setup.normal(0.0, m.spec.misalignment_rad);
   }
   for (std::size_t i = 0; i < kWheels; ++i) {
     torque_scale_[i] = setup.normal(0.0, specs.torque_scale_error);
     torque_offset_[i] = setup.normal(0.0, specs.torque_offset_Nm);
   }
-  steer_offset_ = setup.normal(0.0, specs.steering_offset_rad);
+  steer_offset_ = specs.steering_offset_mean_rad + setup.normal(0.0, specs.steering_offset_rad);
 }
 
 double SensorSuite::sensor_temp_C(double t_s) const {

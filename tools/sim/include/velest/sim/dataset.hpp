@@ -35,8 +35,14 @@ struct PlannedDrive {
   bool fill = false;
 };
 
-/// The plan of the standard dataset for `seed` (durations of fill drives unset).
-std::vector<PlannedDrive> standard_plan(std::uint64_t seed);
+/// The plan of the standard dataset for `seed` (durations of fill drives unset). `randomise`: every
+/// drive gets a randomised car and sensors (variation.hpp) drawn from the seed, with its ambient
+/// temperature and aggression; without it the drives are the reference car's, as always.
+std::vector<PlannedDrive> standard_plan(std::uint64_t seed, bool randomise = false);
+
+/// Throws std::invalid_argument (reserved_seed_message) when `seed` or a seed of a drive of its
+/// plan is one of the reserved held-out seeds (reserved_seeds.hpp).
+void check_not_reserved(std::uint64_t seed, const std::vector<PlannedDrive>& plan);
 
 struct ManifestRow {
   std::string drive, split, surface, track;
@@ -45,7 +51,13 @@ struct ManifestRow {
   std::string faults;
   std::size_t frames;
   double peak_ay_g, peak_beta_rear_deg;
+  std::string group;                 ///< the benchmark's group ("" in the dataset)
+  std::uint64_t track_seed = 0;      ///< autocross layouts (0: a fixed track)
+  std::uint64_t variation_seed = 0;  ///< the randomised car's (0: the reference car)
 };
+
+/// The manifest row of a finished drive.
+ManifestRow manifest_row(const DriveResult& r, std::size_t frames);
 
 /// Writes a drive's files to <dir>/<name>.{truth.csv,log,meta.toml}; returns the frame count.
 using DriveWriter = std::function<std::size_t(const DriveResult&, const std::string& dir)>;
@@ -53,7 +65,7 @@ using DriveWriter = std::function<std::size_t(const DriveResult&, const std::str
 /// Runs the plan (fill durations computed from the split/surface targets), writes every
 /// drive with `writer` and <dir>/manifest.csv. Returns the manifest rows.
 std::vector<ManifestRow> generate_dataset(const std::string& dir, std::uint64_t seed, const DriveWriter& writer,
-                                          bool verbose = true);
+                                          bool verbose = true, bool randomise = false);
 
 /// Writes the truth CSV, the meta file and (when the CAN layer is built in) the candump log.
 std::size_t write_drive_files(const DriveResult& r, const std::string& dir);

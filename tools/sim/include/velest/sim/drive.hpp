@@ -8,6 +8,7 @@
 ///   <name>.meta.toml   what the drive is (track, surface, temperature, seed, faults)
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,7 @@
 #include "velest/sim/sensors.hpp"
 #include "velest/sim/surface.hpp"
 #include "velest/sim/track.hpp"
+#include "velest/sim/variation.hpp"
 
 namespace velest::sim {
 
@@ -43,7 +45,13 @@ struct DriveSpec {
   std::vector<Fault> faults;
   double t0_unix_s = kDefaultT0_unix_s;
   std::string split;  ///< dataset split, for the meta file ("" for none)
+  /// A randomised car and sensors (variation.hpp), applied on top of run_drive's car and sensors;
+  /// none: the given car exactly. Its ambient_C and aggression must equal the spec's (with_variation).
+  std::optional<CarVariation> variation;
 };
+
+/// `d` with the variation `v`: its ambient temperature and aggression become the variation's.
+DriveSpec with_variation(DriveSpec d, const CarVariation& v);
 
 /// One row of the truth file (200 Hz grid).
 struct TruthRow {

@@ -83,7 +83,8 @@ struct ImuSpec {
   double gyro_lsb_rad_s;
   double accel_range_m_s2;
   double gyro_range_rad_s;
-  double latency_s;  ///< sampling to frame ready
+  double latency_s;            ///< sampling to frame ready
+  double mount_yaw_rad = 0.0;  ///< a known mounting yaw error on top of the random one (a varied car, variation.hpp)
 };
 
 struct ClockSpec {
@@ -115,8 +116,9 @@ struct SensorSpecs {
   double gnss_noise_m_s;
   double gnss_latency_s;  ///< receiver latency (velocity solution age)
   ClockSpec clock;
-  double bus_frame_s;  ///< one 8-byte frame on a 1 Mbit/s bus (with stuffing)
-  double rx_jitter_s;  ///< receiver time-stamping jitter, 1 sigma
+  double bus_frame_s;                     ///< one 8-byte frame on a 1 Mbit/s bus (with stuffing)
+  double rx_jitter_s;                     ///< receiver time-stamping jitter, 1 sigma
+  double steering_offset_mean_rad = 0.0;  ///< a known offset on top of the random one (a varied car)
 };
 
 inline constexpr SensorSpecs kDefaultSensors{

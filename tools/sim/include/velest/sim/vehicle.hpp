@@ -71,6 +71,8 @@ class Vehicle {
   /// Places the car (at rest unless speeds are given), e.g. at the start of a track.
   void set_pose(double x_m, double y_m, double psi_rad);
   void set_speed(double vx_m_s);
+  /// Every tyre at this temperature (default: the ambient's).
+  void set_tyre_temp(double temp_C) { s_.tyre_temp_C.fill(temp_C); }
 
  private:
   void update_bumps(double dt_s);
