@@ -19,6 +19,10 @@ if(NOT CMAKE_CROSSCOMPILING AND TARGET velest-nn AND EXISTS /usr/bin/python3)
   add_test(NAME test_nn_train_max_minutes COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/train/test_max_minutes.py)
   set_tests_properties(test_nn_train_max_minutes PROPERTIES LABELS "integration" TIMEOUT 300
     ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+  # train.py under torchrun, 2 local processes (DistributedDataParallel, gloo): the loss curve of one
+  # process at the same global batch within 1e-5 relative (~45 s).
+  add_test(NAME test_nn_train_distributed COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/train/test_distributed.py)
+  set_tests_properties(test_nn_train_distributed PROPERTIES LABELS "integration;slow" TIMEOUT 600)
   # The training tools' modules import each other without a cycle.
   add_test(NAME test_nn_train_imports COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/train/test_imports.py)
   set_tests_properties(test_nn_train_imports PROPERTIES LABELS "unit" TIMEOUT 60)

@@ -34,6 +34,16 @@ e.g. to fine-tune the committed models with a variance head; with
 --freeze-mean only the variance head trains, and the GRU layers and the mean
 head stay the starting file's bit for bit (the committed models' variance heads
 were trained so: tools/train/README.md says why).
+
+Distributed: under torchrun (torch.distributed.run) with several processes, on
+one machine or many, train.py trains one model with PyTorch's
+DistributedDataParallel (--backend auto: NCCL when the processes have GPUs,
+else gloo). --batch stays the global batch: every process draws the same
+permutation, takes every WORLD_SIZE-th window of each batch, and the loss is the
+global batch's (its sums all-reduced), so the run follows the one-process run at
+the same batch (tools/train/test_distributed.py). Rank 0 writes the files.
+
+    torchrun --standalone --nproc_per_node 2 tools/train/train.py --data ... --out out/rnn1
 """
 
 from __future__ import annotations
@@ -110,6 +120,8 @@ def parse_args(argv=None):
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--device", default="auto", help="auto | cpu | cuda")
+    ap.add_argument("--backend", choices=("auto", "gloo", "nccl"), default="auto",
+                    help="under torchrun: the process group's backend (auto: nccl on GPUs, else gloo)")
     ap.add_argument("--out", required=True)
     ap.add_argument("--resume", help="a last.pt checkpoint to continue from")
     ap.add_argument("--quiet", action="store_true", help="one line per epoch, no progress bar")
@@ -273,8 +285,9 @@ def gaussian_nll_after_warmup(mean, log_var, target, warmup, beta=0.0):
 
 
 class Progress:
-    def __init__(self, quiet):
-        self.tty = sys.stderr.isatty() and not quiet
+    def __init__(self, quiet, silent=False):
+        self.tty = sys.stderr.isatty() and not quiet and not silent
+        self.silent = silent  # another process than rank 0 of a distributed run: prints nothing
 
     def batch(self, epoch, epochs, i, n, loss):
         if self.tty:
@@ -286,7 +299,8 @@ class Progress:
     def epoch(self, text):
         if self.tty:
             sys.stderr.write("\r" + " " * 78 + "\r")
-        print(text, flush=True)
+        if not self.silent:
+            print(text, flush=True)
 
 
 def evaluate(model, vx, vy, warmup, batch, device):
@@ -336,12 +350,111 @@ def evaluate_drives(model, drives, warmup, device, nll_out=None):
     return math.sqrt(float((sse.sum() / count.sum().clamp_min(1)).item())), per
 
 
+class Distributed:
+    """The process group under torchrun (WORLD_SIZE > 1), or a single process (world 1, rank 0)."""
+
+    def __init__(self, a):
+        self.world = int(os.environ.get("WORLD_SIZE", "1"))
+        self.rank = int(os.environ.get("RANK", "0"))
+        self.local_rank = int(os.environ.get("LOCAL_RANK", "0"))
+        self.on = self.world > 1
+        self.dev = torch.device("cpu")
+        if self.on:
+            import torch.distributed as dist
+            cuda = a.device != "cpu" and torch.cuda.is_available()
+            backend = a.backend if a.backend != "auto" else ("nccl" if cuda else "gloo")
+            if backend == "nccl" and not cuda:
+                raise SystemExit("train: --backend nccl needs CUDA GPUs")
+            if cuda:
+                torch.cuda.set_device(self.local_rank)
+            dist.init_process_group(backend)
+            self.dist, self.backend = dist, backend
+
+    def device(self, a):
+        if a.device == "auto" and torch.cuda.is_available():
+            self.dev = torch.device("cuda", self.local_rank) if self.on else torch.device("cuda")
+        else:
+            self.dev = torch.device("cpu" if a.device == "auto" else a.device)
+        return self.dev
+
+    def shard(self, idx):
+        """This process's part of a global batch: every world-th index from its rank."""
+        return idx[self.rank :: self.world]
+
+    def sum(self, t):
+        """The tensor summed over every process (a detached copy)."""
+        t = t.detach().clone().to(self.dev)
+        if self.on:
+            self.dist.all_reduce(t)
+        return t
+
+    def barrier(self):
+        if self.on:
+            self.dist.barrier()
+
+    def close(self):
+        if self.on:
+            self.dist.destroy_process_group()
+
+
+class _Forward(torch.nn.Module):
+    """The normalised forward pass as forward(), so that DistributedDataParallel's hooks see it."""
+
+    def __init__(self, model, variance):
+        super().__init__()
+        self.model, self.variance = model, variance
+
+    def forward(self, x):
+        return self.model.forward_normalised_dist(x) if self.variance else self.model.forward_normalised(x)
+
+
+def distributed_loss(a, step, xb, yb, n_valid, dd):
+    """The global batch's loss from this process's part of it: (the value, the same on every process;
+    a surrogate whose gradient, averaged over the processes as DistributedDataParallel does, is the
+    gradient of that value). The losses are functions of sums over the batch, so the sums are
+    all-reduced. `n_valid`: how many of xb's windows belong to the batch (0: xb is one stand-in window,
+    so that this process still joins the all-reduce of the gradients)."""
+    w = a.warmup
+    weight = 1.0 if n_valid else 0.0
+    if a.variance:
+        mean, log_var = step(xb)
+        m, lv, y = mean[:, w:], log_var[:, w:].clamp(-20.0, 20.0), yb[:, w:]
+        nll = 0.5 * (lv + (y - m) ** 2 * torch.exp(-lv))
+        if a.beta > 0:
+            nll = nll * torch.exp(a.beta * lv.detach())
+        local = weight * nll.sum()
+        totals = dd.sum(torch.stack([local.double(), torch.tensor(weight * nll.numel(), dtype=torch.float64,
+                                                                  device=local.device)]))
+        value = totals[0] / totals[1]
+        return float(value), dd.world * local / totals[1].float()
+    se = (step(xb)[:, w:] - yb[:, w:]) ** 2
+    if a.loss == "output_rmse":
+        local = weight * se.sum(dim=(0, 1))
+        count = weight * se.shape[0] * se.shape[1]
+        totals = dd.sum(torch.cat([local.double(), torch.tensor([count], dtype=torch.float64, device=local.device)]))
+        per = torch.sqrt(totals[:-1] / totals[-1]).float()
+        surrogate = dd.world * (local / (2.0 * per.clamp_min(1e-12) * totals[-1].float())).mean()
+        return float(per.mean()), surrogate
+    local = weight * se.sum()
+    totals = dd.sum(torch.stack([local.double(), torch.tensor(weight * se.numel(), dtype=torch.float64,
+                                                              device=local.device)]))
+    value = torch.sqrt(totals[0] / totals[1]).float()
+    return float(value), dd.world * local / (2.0 * value.clamp_min(1e-12) * totals[1].float())
+
+
 def train(a) -> dict:
+    dd = Distributed(a)
+    try:
+        return _train(a, dd)
+    finally:
+        dd.close()
+
+
+def _train(a, dd) -> dict:
     torch.manual_seed(a.seed)
     np.random.seed(a.seed)
     torch.set_num_threads(a.threads)
-    device = torch.device("cuda" if (a.device == "auto" and torch.cuda.is_available()) else
-                          ("cpu" if a.device == "auto" else a.device))
+    device = dd.device(a)
     if device.type == "cpu":
         torch.use_deterministic_algorithms(True)
     rate, norm, tx, ty, vx, vy, n_train, n_val, val_drives, ranges, val_files = build_dataset(a)
@@ -358,6 +471,11 @@ def train(a) -> dict:
         for name, prm in model.named_parameters():
             prm.requires_grad_(name.startswith("var_head."))
     trainable = [prm for prm in model.parameters() if prm.requires_grad]
+    step = None
+    if dd.on:
+        from torch.nn.parallel import DistributedDataParallel
+        step = DistributedDataParallel(_Forward(model, a.variance),
+                                       device_ids=[device.index] if device.type == "cuda" else None)
     opt = torch.optim.Adam(trainable, lr=a.lr)
     steps_per_epoch = math.ceil(len(tx) / a.batch)
     total_steps = steps_per_epoch * a.epochs
@@ -368,7 +486,8 @@ def train(a) -> dict:
             return a.lr
         return a.lr_min + 0.5 * (a.lr - a.lr_min) * (1 + math.cos(math.pi * min(step, total_steps) / total_steps))
     out = pathlib.Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
+    if dd.rank == 0:
+        out.mkdir(parents=True, exist_ok=True)
     config = {k: v for k, v in vars(a).items() if k not in ("resume",)}
     start, best, best_epoch, history = 1, float("inf"), 0, []
     gen = torch.Generator().manual_seed(a.seed)
@@ -378,18 +497,22 @@ def train(a) -> dict:
         opt.load_state_dict(ck["optimizer"])
         gen.set_state(ck["generator"])
         start, best, best_epoch, history = ck["epoch"] + 1, ck["best"], ck["best_epoch"], ck["history"]
-    print(f"train: {n_train} drives ({len(tx)} windows of {a.window}) + {n_val or 'time-split'} validation "
-          f"({len(vx)} windows), {rate:g} Hz; {a.features} -> {a.outputs} ({a.target}); GRU {a.hidden} "
-          f"{a.activation}; {device}", flush=True)
-    prog = Progress(a.quiet)
+    if dd.rank == 0:
+        print(f"train: {n_train} drives ({len(tx)} windows of {a.window}) + {n_val or 'time-split'} validation "
+              f"({len(vx)} windows), {rate:g} Hz; {a.features} -> {a.outputs} ({a.target}); GRU {a.hidden} "
+              f"{a.activation}; {device}" + (f"; {dd.world} processes ({dd.backend}), global batch {a.batch}"
+                                             if dd.on else ""), flush=True)
+    prog = Progress(a.quiet, silent=dd.rank != 0)
     started = time.monotonic()
     for epoch in range(start, a.epochs + 1):
         if a.max_minutes > 0 and history[start - 1:]:
             elapsed = time.monotonic() - started
-            if elapsed + history[-1][3] > 60 * a.max_minutes:
-                print(f"train: wall-time limit: --max-minutes {a.max_minutes:g} reached after epoch {epoch - 1} "
-                      f"({elapsed / 60:.2f} min; the next epoch would end past it); exporting the best epoch",
-                      flush=True)
+            # every process stops when one would (their clocks differ by a little)
+            if dd.sum(torch.tensor(float(elapsed + history[-1][3] > 60 * a.max_minutes))) > 0:
+                if dd.rank == 0:
+                    print(f"train: wall-time limit: --max-minutes {a.max_minutes:g} reached after epoch "
+                          f"{epoch - 1} ({elapsed / 60:.2f} min; the next epoch would end past it); exporting the "
+                          "best epoch", flush=True)
                 break
         t0 = time.time()
         model.train()
@@ -401,9 +524,21 @@ def train(a) -> dict:
             xb, yb = tx[idx], ty[idx]  # copies (index tensor), so augmenting leaves tx alone
             if a.augment_freeze > 0:
                 augment_freeze(xb, a.augment_freeze, groups, gen)
-            xb, yb = xb.to(device), yb.to(device)
             for g in opt.param_groups:
                 g["lr"] = lr_at((epoch - 1) * nb + i)
+            if dd.on:  # this process's part of the global batch (augmented as a whole, as one process does)
+                part = dd.shard(torch.arange(len(xb)))
+                n_valid = len(part)
+                xs, ys = (xb[part], yb[part]) if n_valid else (xb[:1], yb[:1])
+                value, surrogate = distributed_loss(a, step, xs.to(device), ys.to(device), n_valid, dd)
+                opt.zero_grad(set_to_none=True)
+                surrogate.backward()
+                torch.nn.utils.clip_grad_norm_(trainable, a.clip)
+                opt.step()
+                running += value
+                prog.batch(epoch, a.epochs, i + 1, nb, running / (i + 1))
+                continue
+            xb, yb = xb.to(device), yb.to(device)
             if a.variance:
                 mean, log_var = model.forward_normalised_dist(xb)
                 loss = gaussian_nll_after_warmup(mean, log_var, yb, a.warmup, a.beta)
@@ -430,18 +565,23 @@ def train(a) -> dict:
         if improved:
             best, best_epoch = val_loss, epoch
         history.append((epoch, train_loss, val_loss, seconds))
-        ck = {"config": config, "model": model.state_dict(), "optimizer": opt.state_dict(),
-              "generator": gen.get_state(), "epoch": epoch, "best": best, "best_epoch": best_epoch,
-              "history": history, "sample_rate_hz": rate}
-        torch.save(ck, out / "last.pt")
-        if improved:
-            torch.save(ck, out / "best.pt")
+        if dd.rank == 0:
+            ck = {"config": config, "model": model.state_dict(), "optimizer": opt.state_dict(),
+                  "generator": gen.get_state(), "epoch": epoch, "best": best, "best_epoch": best_epoch,
+                  "history": history, "sample_rate_hz": rate}
+            torch.save(ck, out / "last.pt")
+            if improved:
+                torch.save(ck, out / "best.pt")
         phys = " ".join(f"{o} {r * s:.3g}" for o, r, s in zip(a.outputs, val_per, norm["out_std"]))
         prog.epoch(f"epoch {epoch:4d} train {train_loss:.4f} val {val_loss:.4f}{' *' if improved else '  '} "
                    f"(val RMSE {phys}) lr {opt.param_groups[0]['lr']:.3g} {seconds:.2f} s")
         if epoch - best_epoch >= a.patience:
-            print(f"train: early stop: no better validation for {a.patience} epochs")
+            if dd.rank == 0:
+                print(f"train: early stop: no better validation for {a.patience} epochs")
             break
+    if dd.rank != 0:  # rank 0 writes the history and exports the best epoch
+        dd.barrier()
+        return {"history": history, "best": best, "best_epoch": best_epoch, "model": None, "rate": rate}
     with open(out / "history.csv", "w") as f:
         f.write("epoch,train_loss,val_loss,seconds\n")
         for h in history:
@@ -458,6 +598,7 @@ def train(a) -> dict:
     export(best_model, a.features, a.outputs, rate, out / "model.vnn")
     print(f"train: best validation {best:.4f} at epoch {best_epoch}; {len(history)} epochs, "
           f"{sum(h[3] for h in history) / 60:.1f} min; exported {out / 'model.vnn'}")
+    dd.barrier()
     return {"history": history, "best": best, "best_epoch": best_epoch, "model": best_model, "rate": rate}
 
 
