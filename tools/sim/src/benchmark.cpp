@@ -56,8 +56,9 @@ std::vector<BenchmarkDrive> benchmark_plan() {
         d.aggression = 1.0 + 0.05 * kd;
       } else {
         if (group == "competition") {
-          // technical layouts: short, so that hairpins and slaloms make most of the lap
-          d.track_length_m = 220.0 + 30.0 * kd;
+          // layouts by the Formula Student rules (make_fs_rules): hairpins, slaloms, chicanes
+          d.track = TrackKind::kFsRules;
+          d.track_length_m = 300.0 + 60.0 * kd;
           v.aggression = 1.1;
         } else if (group == "hot") {
           v.ambient_C = 55.0 + 2.5 * kd;

@@ -113,7 +113,7 @@ void check_not_reserved(std::uint64_t seed, const std::vector<PlannedDrive>& pla
     if (is_reserved_seed(d.seed)) {
       throw std::invalid_argument(reserved_seed_message("drive " + d.name + "'s seed", d.seed));
     }
-    if (d.track == TrackKind::kAutocross && is_reserved_seed(d.track_seed)) {
+    if (uses_track_seed(d.track) && is_reserved_seed(d.track_seed)) {
       throw std::invalid_argument(reserved_seed_message("drive " + d.name + "'s track seed", d.track_seed));
     }
     if (d.variation && is_reserved_seed(d.variation->seed)) {
@@ -143,7 +143,7 @@ ManifestRow manifest_row(const DriveResult& r, std::size_t frames) {
                   r.peak_ay_m_s2 / kGravity_m_s2,
                   r.peak_beta_rear_rad * 180.0 / 3.141592653589793,
                   "",
-                  r.spec.track == TrackKind::kAutocross ? r.spec.track_seed : 0,
+                  uses_track_seed(r.spec.track) ? r.spec.track_seed : 0,
                   r.spec.variation ? r.spec.variation->seed : 0};
   return row;
 }

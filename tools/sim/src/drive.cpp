@@ -42,6 +42,8 @@ std::string_view track_kind_name(TrackKind k) {
       return "autocross";
     case TrackKind::kCsv:
       return "csv";
+    case TrackKind::kFsRules:
+      return "fs-rules";
   }
   return "?";
 }
@@ -56,6 +58,8 @@ Track make_track(const DriveSpec& spec) {
       return make_autocross(spec.track_seed, spec.track_length_m);
     case TrackKind::kCsv:
       return load_track_csv(spec.track_csv);
+    case TrackKind::kFsRules:
+      return make_fs_rules(spec.track_seed, spec.track_length_m);
   }
   throw std::invalid_argument("unknown track kind");
 }

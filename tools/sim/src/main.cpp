@@ -29,7 +29,8 @@ using namespace velest::sim;
 void usage() {
   std::fputs(
       "usage:\n"
-      "  velest-sim drive --out <prefix> [--track skidpad|acceleration|autocross|<file.csv>]\n"
+      "  velest-sim drive --out <prefix> [--track skidpad|acceleration|autocross|fs-rules|<file.csv>]\n"
+      "                   [--layout procedural|fs-rules]   (autocross: the procedural or the FS-rules generator)\n"
       "                   [--track-seed N] [--length M] [--surface flat|gravel|bumpy|wet] [--temp C]\n"
       "                   [--duration S] [--aggression A] [--seed N] [--t0 UNIX_S] [--fault SPEC]...\n"
       "                   [--vary N]   (a randomised car and sensors drawn from N; --temp, --aggression override)\n"
@@ -39,7 +40,7 @@ void usage() {
       "  velest-sim dataset --out <dir> [--seed N] [--randomise]   (seeds of `reserved` are refused)\n"
       "  velest-sim benchmark --out <dir>\n"
       "  velest-sim reserved [heldout|benchmark]\n"
-      "  velest-sim track --out <file.csv> [--seed N] [--length M]\n"
+      "  velest-sim track --out <file.csv> [--seed N] [--length M] [--layout procedural|fs-rules]\n"
       "  velest-sim calibrate\n",
       stderr);
 }
@@ -65,6 +66,14 @@ std::uint64_t integer(const std::string& opt, const std::string& v) {
     fail("option " + opt + ": not an integer: '" + v + "'");
   }
   return n;
+}
+
+/// --layout procedural|fs-rules: true for the Formula Student rules generator.
+bool layout_is_fs_rules(const std::string& v) {
+  if (v != "procedural" && v != "fs-rules") {
+    fail("unknown layout '" + v + "' (procedural, fs-rules)");
+  }
+  return v == "fs-rules";
 }
 
 Fault parse_fault(const std::string& spec) {
@@ -121,6 +130,7 @@ int cmd_drive(const std::vector<std::string>& a) {
   DriveSpec d;
   std::string out;
   bool vary = false;
+  bool fs_layout = false;
   bool temp_given = false;
   bool aggression_given = false;
   std::uint64_t vary_seed = 0;
@@ -138,10 +148,17 @@ int cmd_drive(const std::vector<std::string>& a) {
       } else if (v == "acceleration") {
         d.track = TrackKind::kAcceleration;
       } else if (v == "autocross" || v == "trackdrive") {
-        d.track = TrackKind::kAutocross;
+        d.track = fs_layout ? TrackKind::kFsRules : TrackKind::kAutocross;
+      } else if (v == "fs-rules") {
+        d.track = TrackKind::kFsRules;
       } else {
         d.track = TrackKind::kCsv;
         d.track_csv = v;
+      }
+    } else if (o == "--layout") {
+      fs_layout = layout_is_fs_rules(v);
+      if (d.track == TrackKind::kAutocross || d.track == TrackKind::kFsRules) {
+        d.track = fs_layout ? TrackKind::kFsRules : TrackKind::kAutocross;
       }
     } else if (o == "--track-seed") {
       d.track_seed = integer(o, v);
@@ -280,6 +297,7 @@ int cmd_track(const std::vector<std::string>& a) {
   std::string out;
   std::uint64_t seed = 1;
   double length = 450.0;
+  bool fs_layout = false;
   for (std::size_t i = 0; i + 1 < a.size(); i += 2) {
     if (a[i] == "--out") {
       out = a[i + 1];
@@ -287,6 +305,8 @@ int cmd_track(const std::vector<std::string>& a) {
       seed = integer(a[i], a[i + 1]);
     } else if (a[i] == "--length") {
       length = number(a[i], a[i + 1]);
+    } else if (a[i] == "--layout") {
+      fs_layout = layout_is_fs_rules(a[i + 1]);
     } else {
       fail("unknown option " + a[i]);
     }
@@ -294,7 +314,7 @@ int cmd_track(const std::vector<std::string>& a) {
   if (out.empty()) {
     fail("track: --out <file.csv> is required");
   }
-  const Track t = make_autocross(seed, length);
+  const Track t = fs_layout ? make_fs_rules(seed, length) : make_autocross(seed, length);
   t.write_csv(out);
   std::printf("%s: %s, %.1f m, min radius %.1f m\n", out.c_str(), t.name().c_str(), t.length_m(),
               1.0 / t.max_abs_curvature());

@@ -1,6 +1,7 @@
 #include "velest/sim/track.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -300,6 +301,248 @@ Track make_autocross(std::uint64_t seed, double target_length_m) {
     }
   }
   throw std::runtime_error("make_autocross: no valid layout for seed " + std::to_string(seed));
+}
+
+std::string_view layout_element_name(LayoutElementKind k) {
+  switch (k) {
+    case LayoutElementKind::kStraight:
+      return "straight";
+    case LayoutElementKind::kTurn:
+      return "turn";
+    case LayoutElementKind::kHairpin:
+      return "hairpin";
+    case LayoutElementKind::kSlalom:
+      return "slalom";
+    case LayoutElementKind::kChicane:
+      return "chicane";
+    case LayoutElementKind::kDecreasingTurn:
+      return "decreasing_turn";
+    case LayoutElementKind::kEsses:
+      return "esses";
+    case LayoutElementKind::kClosing:
+      return "closing";
+  }
+  return "?";
+}
+
+namespace {
+
+double polyline_length(const std::vector<TrackPoint>& p, std::size_t from) {
+  double len = 0.0;
+  for (std::size_t i = std::max<std::size_t>(from, 1); i < p.size(); ++i) {
+    len += std::hypot(p[i].x_m - p[i - 1].x_m, p[i].y_m - p[i - 1].y_m);
+  }
+  return len;
+}
+
+/// The longest run of the closed track's centreline with |curvature| below `flat` [m].
+double longest_flat_run_m(const Track& t, double flat) {
+  const std::size_t n = t.size();
+  std::size_t start = 0;
+  while (start < n && std::abs(t.curvature(start)) < flat) {
+    ++start;
+  }
+  if (start == n) {
+    return t.length_m();
+  }
+  double longest = 0.0;
+  double run = 0.0;
+  for (std::size_t k = 1; k <= n; ++k) {  // from a curved sample once round the loop
+    if (std::abs(t.curvature((start + k) % n)) < flat) {
+      run += t.ds_m();
+      longest = std::max(longest, run);
+    } else {
+      run = 0.0;
+    }
+  }
+  return longest;
+}
+
+/// Emits one element with the turtle; returns what the rules constrain of it.
+LayoutElement fs_element(Turtle& t, Rng& rng, LayoutElementKind kind, double dir, double half_width) {
+  const FsLayoutRules& rules = kFsLayoutRules;
+  const std::size_t before = t.pts.size() - 1;
+  LayoutElement e{kind, 0.0, 0.0, 0.0, 0.0};
+  switch (kind) {
+    case LayoutElementKind::kStraight:
+      t.straight(rng.uniform(10.0, 0.75 * rules.max_straight_m));
+      break;
+    case LayoutElementKind::kTurn: {
+      // competition layouts favour tight turns: radii skewed towards the small end
+      const double u = rng.uniform();
+      const double r = 6.0 + (0.5 * rules.max_turn_diameter_m - 6.0) * u * std::sqrt(u);
+      t.arc(r, dir * rng.uniform(0.5, 2.4));
+      e.min_radius_m = e.max_radius_m = r;
+      break;
+    }
+    case LayoutElementKind::kHairpin: {
+      const double outside = rng.uniform(0.5 * rules.min_hairpin_outside_diameter_m, 6.5);
+      const double r = std::max(kFsMinCentrelineRadiusM, outside - half_width);
+      t.arc(r, dir * kPi * rng.uniform(0.9, 1.05));
+      e.min_radius_m = e.max_radius_m = r;
+      break;
+    }
+    case LayoutElementKind::kSlalom: {
+      const double spacing = rng.uniform(rules.min_slalom_spacing_m, rules.max_slalom_spacing_m);
+      const double k = kPi / spacing;
+      const double amp = std::min(1.2, 1.0 / ((kFsMinCentrelineRadiusM + 0.5) * k * k));
+      const double r = 1.0 / (amp * k * k);  // peak curvature of the weave
+      const double ang = 2.0 * std::asin(std::min(1.0, spacing / (2.0 * r)));
+      const int cones = 4 + static_cast<int>(rng.below(3));
+      for (int i = 0; i < cones; ++i) {
+        t.arc(r, (i % 2 == 0 ? 1.0 : -1.0) * dir * ang * (i == 0 || i == cones - 1 ? 0.5 : 1.0));
+      }
+      e.min_radius_m = e.max_radius_m = r;
+      e.cone_spacing_m = spacing;
+      break;
+    }
+    case LayoutElementKind::kChicane: {
+      const double r = rng.uniform(7.0, 14.0);
+      const double a = rng.uniform(0.35, 0.7);
+      t.arc(r, dir * a);
+      t.arc(r, -2.0 * dir * a);
+      t.arc(r, dir * a);
+      e.min_radius_m = e.max_radius_m = r;
+      break;
+    }
+    case LayoutElementKind::kDecreasingTurn: {
+      const double r0 = rng.uniform(14.0, 0.5 * rules.max_turn_diameter_m);
+      const double total = rng.uniform(1.6, 2.8);
+      const std::array<double, 3> radii{r0, 0.7 * r0, std::max(kFsMinCentrelineRadiusM + 1.0, 0.45 * r0)};
+      for (const double r : radii) {
+        t.arc(r, dir * total / 3.0);
+      }
+      e.min_radius_m = radii[2];
+      e.max_radius_m = r0;
+      break;
+    }
+    case LayoutElementKind::kEsses: {
+      const double r1 = rng.uniform(8.0, 16.0);
+      const double r2 = rng.uniform(8.0, 16.0);
+      t.arc(r1, dir * rng.uniform(0.8, 1.6));
+      t.arc(r2, -dir * rng.uniform(0.8, 1.6));
+      e.min_radius_m = std::min(r1, r2);
+      e.max_radius_m = std::max(r1, r2);
+      break;
+    }
+    case LayoutElementKind::kClosing:
+      break;
+  }
+  e.length_m = polyline_length(t.pts, before + 1);
+  return e;
+}
+
+/// Drives the turtle to within `within` of (tx, ty): a turn towards it, then a straight towards it, as
+/// often as needed (a chicane where a straight would follow a straight). False when it does not get there.
+bool fs_home(Turtle& t, Rng& rng, double tx, double ty, double within, double half_width,
+             std::vector<LayoutElement>& els) {
+  for (int hop = 0; hop < 8; ++hop) {
+    const double dist = std::hypot(tx - t.x, ty - t.y);
+    if (dist <= within) {
+      return true;
+    }
+    const double dh = wrap_angle(std::atan2(ty - t.y, tx - t.x) - t.h);
+    if (std::abs(dh) > 0.15) {
+      const std::size_t before = t.pts.size() - 1;
+      const double r = rng.uniform(6.0, 15.0);
+      t.arc(r, dh);
+      els.push_back({LayoutElementKind::kTurn, polyline_length(t.pts, before + 1), r, r, 0.0});
+    } else if (els.back().kind == LayoutElementKind::kStraight) {
+      els.push_back(fs_element(t, rng, LayoutElementKind::kChicane, rng.uniform() < 0.5 ? 1.0 : -1.0, half_width));
+    }
+    const double run = std::min(std::hypot(tx - t.x, ty - t.y) - 0.5 * within, 60.0);
+    if (run > 5.0 && std::abs(wrap_angle(std::atan2(ty - t.y, tx - t.x) - t.h)) < 0.3) {
+      const std::size_t before = t.pts.size() - 1;
+      t.straight(run);
+      els.push_back({LayoutElementKind::kStraight, polyline_length(t.pts, before + 1), 0.0, 0.0, 0.0});
+    }
+  }
+  return std::hypot(tx - t.x, ty - t.y) <= within;
+}
+
+}  // namespace
+
+FsLayout make_fs_rules_layout(std::uint64_t seed, double target_length_m) {
+  target_length_m = std::clamp(target_length_m, 200.0, 1500.0);
+  const FsLayoutRules& rules = kFsLayoutRules;
+  Rng rng(derive_seed(seed, 0xF5F5));
+  for (int attempt = 0; attempt < 3000; ++attempt) {
+    Turtle t;
+    const double half = rng.uniform(0.5 * rules.min_width_m, 2.0);  // 3-4 m wide
+    t.w = half;
+    t.pts.push_back({0.0, 0.0, half, half});
+    std::vector<LayoutElement> els;
+    t.straight(rng.uniform(10.0, 25.0));  // the start straight (the closing join continues it)
+    els.push_back({LayoutElementKind::kStraight, polyline_length(t.pts, 1), 0.0, 0.0, 0.0});
+    // every layout has each technical element once, at a random place
+    std::array<LayoutElementKind, 5> must{LayoutElementKind::kHairpin, LayoutElementKind::kSlalom,
+                                          LayoutElementKind::kChicane, LayoutElementKind::kDecreasingTurn,
+                                          LayoutElementKind::kEsses};
+    for (std::size_t i = must.size() - 1; i > 0; --i) {
+      std::swap(must[i], must[rng.below(i + 1)]);
+    }
+    std::size_t next_must = 0;
+    int hairpins = 0;
+    int slaloms = 0;
+    double length = els.back().length_m;
+    while (length < 0.8 * target_length_m || next_must < must.size()) {
+      const double done = length / target_length_m;
+      const double p_left = std::clamp(0.5 + (2.0 * kPi * done - t.h) / kPi, 0.1, 0.9);
+      const double dir = rng.uniform() < p_left ? 1.0 : -1.0;
+      LayoutElementKind kind = LayoutElementKind::kTurn;
+      if (next_must < must.size() && (rng.uniform() < 0.35 || length >= 0.8 * target_length_m)) {
+        kind = must[next_must++];
+      } else {
+        const double u = rng.uniform();
+        if (u < 0.28) {
+          kind = LayoutElementKind::kStraight;
+        } else if (u < 0.62) {
+          kind = LayoutElementKind::kTurn;
+        } else if (u < 0.74) {
+          kind = hairpins < 3 ? LayoutElementKind::kHairpin : LayoutElementKind::kTurn;
+        } else if (u < 0.84) {
+          kind = LayoutElementKind::kChicane;
+        } else if (u < 0.93) {
+          kind = LayoutElementKind::kEsses;
+        } else {
+          kind = slaloms < 2 ? LayoutElementKind::kSlalom : LayoutElementKind::kDecreasingTurn;
+        }
+      }
+      if (kind == LayoutElementKind::kStraight && els.back().kind == LayoutElementKind::kStraight) {
+        kind = LayoutElementKind::kTurn;  // two straights in a row would be one longer than drawn
+      }
+      hairpins += kind == LayoutElementKind::kHairpin ? 1 : 0;
+      slaloms += kind == LayoutElementKind::kSlalom ? 1 : 0;
+      els.push_back(fs_element(t, rng, kind, dir, half));
+      length += els.back().length_m;
+    }
+    // home in on the start with turns and straights (no long sweeper back to it): first to a point
+    // 70 m behind the start line, then to one 35 m behind it, then a smooth join along the start heading
+    if (!fs_home(t, rng, -70.0, 0.0, 20.0, half, els) || !fs_home(t, rng, -35.0, 0.0, 8.0, half, els)) {
+      continue;
+    }
+    const double close_h = 2.0 * kPi * std::round(t.h / (2.0 * kPi));
+    const std::size_t before = t.pts.size() - 1;
+    hermite(t, -10.0, 0.0, close_h);
+    t.straight(9.0);
+    t.pts.pop_back();
+    els.push_back({LayoutElementKind::kClosing, polyline_length(t.pts, before + 1), 0.0, 0.0, 0.0});
+    if (self_intersects(t.pts, 7.0)) {
+      continue;
+    }
+    Track tr("fs-rules-" + std::to_string(seed), t.pts, true);
+    const double min_radius = 1.0 / std::max(1e-9, tr.max_abs_curvature());
+    if (min_radius < kFsMinCentrelineRadiusM || tr.length_m() > 1.5 * target_length_m ||
+        longest_flat_run_m(tr, 1.0 / 150.0) > rules.max_straight_m) {
+      continue;
+    }
+    return {tr, els, 2.0 * half};
+  }
+  throw std::runtime_error("make_fs_rules_layout: no valid layout for seed " + std::to_string(seed));
+}
+
+Track make_fs_rules(std::uint64_t seed, double target_length_m) {
+  return make_fs_rules_layout(seed, target_length_m).track;
 }
 
 Track load_track_csv(const std::string& path, int closed) {

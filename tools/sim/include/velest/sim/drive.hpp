@@ -27,13 +27,17 @@ inline constexpr double kSimStep_s = 0.001;
 /// Unix time of t = 0 of a drive unless the spec sets one (2026-06-01T10:00:00Z).
 inline constexpr double kDefaultT0_unix_s = 1780308000.0;
 
-enum class TrackKind : std::uint8_t { kSkidpad, kAcceleration, kAutocross, kCsv };
+/// kAutocross: the procedural layouts (make_autocross); kFsRules: by the Formula Student rules
+/// (make_fs_rules, `--layout fs-rules`).
+enum class TrackKind : std::uint8_t { kSkidpad, kAcceleration, kAutocross, kCsv, kFsRules };
 std::string_view track_kind_name(TrackKind k);
+/// True for the generated closed layouts, whose shape comes from DriveSpec::track_seed.
+constexpr bool uses_track_seed(TrackKind k) { return k == TrackKind::kAutocross || k == TrackKind::kFsRules; }
 
 struct DriveSpec {
   std::string name = "drive";
   TrackKind track = TrackKind::kAutocross;
-  std::uint64_t track_seed = 1;   ///< autocross layout
+  std::uint64_t track_seed = 1;   ///< autocross / fs-rules layout
   double track_length_m = 450.0;  ///< autocross target length
   std::string track_csv;          ///< kCsv: path of the centreline CSV
   SurfaceKind surface = SurfaceKind::kFlat;

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace velest::sim {
@@ -74,6 +75,56 @@ Track make_acceleration();
 /// A closed, cone-bounded Formula Student style track: straights, sweepers, hairpins
 /// (radius >= 4.5 m), a slalom; length roughly `target_length_m` (200..1500 m).
 Track make_autocross(std::uint64_t seed, double target_length_m = 450.0);
+/// The Formula Student rules' limits for autocross and trackdrive layouts [fsrules D7/D8], which
+/// make_fs_rules_layout keeps (test_sim_track checks every one on generated layouts).
+struct FsLayoutRules {
+  double max_straight_m = 80.0;                 ///< straights: no longer than 80 m
+  double max_turn_diameter_m = 50.0;            ///< constant turns: up to 50 m diameter (centreline)
+  double min_hairpin_outside_diameter_m = 9.0;  ///< hairpins: at least 9 m outside diameter
+  double min_slalom_spacing_m = 7.5;            ///< slalom cones in a straight line, 7.5-12 m apart
+  double max_slalom_spacing_m = 12.0;
+  double min_width_m = 3.0;  ///< track width
+};
+inline constexpr FsLayoutRules kFsLayoutRules{};
+/// The smallest centreline radius velest-sim's car drives (23 deg of steering at the road wheels,
+/// 1.53 m wheelbase: 3.6 m at the rear axle) with a margin [m]; tighter than the rules' hairpin.
+inline constexpr double kFsMinCentrelineRadiusM = 4.0;
+
+enum class LayoutElementKind : std::uint8_t {
+  kStraight,
+  kTurn,            ///< a constant-radius turn
+  kHairpin,         ///< about 180 deg at the tightest radius
+  kSlalom,          ///< cones in a straight line, the path weaves through them
+  kChicane,         ///< a quick left-right (or right-left) with no net change of heading
+  kDecreasingTurn,  ///< one turn in three arcs, each tighter than the last
+  kEsses,           ///< two turns in opposite directions, back to back
+  kClosing,         ///< the join back to the start (a smooth curve and a straight)
+};
+std::string_view layout_element_name(LayoutElementKind k);
+
+/// One element of a generated layout, with what the rules constrain of it.
+struct LayoutElement {
+  LayoutElementKind kind;
+  double length_m;        ///< along the centreline
+  double min_radius_m;    ///< the tightest centreline radius (0 for a straight)
+  double max_radius_m;    ///< the widest constant radius of its arcs (0 for a straight)
+  double cone_spacing_m;  ///< slalom: the cones' spacing (else 0)
+};
+
+struct FsLayout {
+  Track track;
+  std::vector<LayoutElement> elements;
+  double width_m;  ///< the track's width (both edges)
+};
+
+/// A closed layout by the Formula Student rules (kFsLayoutRules), in proportions like those of
+/// competition trackdrives: short straights, many tight constant turns, two or three hairpins, a
+/// slalom, chicanes, esses and a decreasing-radius turn in every layout (the technical low-speed
+/// sections); width 3-4 m; length roughly `target_length_m` (200..1500 m). Deterministic in the seed.
+FsLayout make_fs_rules_layout(std::uint64_t seed, double target_length_m = 450.0);
+/// make_fs_rules_layout's track.
+Track make_fs_rules(std::uint64_t seed, double target_length_m = 450.0);
+
 /// Loads a CSV of centreline points: columns x_m,y_m[,w_left_m,w_right_m] (default
 /// widths 1.5 m), '#' comments and an optional header line. Closed when the first
 /// and last points are within 1 m or `closed` is forced. Throws std::runtime_error
