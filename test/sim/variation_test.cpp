@@ -137,6 +137,32 @@ TEST(Variation, TheSimulationUsesIt) {
   EXPECT_THROW((void)run_drive(bad), std::invalid_argument);
 }
 
+TEST(Variation, TheTruthIsAtTheReferenceCarsCog) {
+  // a CoG 10 % of lf further back: the truth stays at the point the ECU's car file calls the CoG, so
+  // the rear axle's lateral velocity is vy - lr r with the reference car's lr (not the varied car's)
+  CarVariation back;
+  back.ambient_C = 25.0;
+  back.tyre_temp_C = 25.0;
+  back.cog_x_scale = 1.1;
+  const DriveResult r = run_drive(with_variation(short_drive(), back));
+  const double lr_ref = kDefaultCar.lr_m();
+  const double lr_true = apply_variation(kDefaultCar, back).lr_m();
+  ASSERT_NEAR(lr_ref - lr_true, 0.1 * kDefaultCar.lf_m(), 1e-12);
+  double worst = 0.0;
+  double moved = 0.0;  // how far the true CoG's vy is from the reference point's: r dx
+  std::size_t n = 0;
+  for (const TruthRow& w : r.truth) {
+    if (w.vx > 3.0) {
+      worst = std::max(worst, std::abs(std::tan(w.beta_rear) * w.vx - (w.vy - lr_ref * w.r)));
+      moved = std::max(moved, std::abs(w.r * (lr_ref - lr_true)));
+      ++n;
+    }
+  }
+  ASSERT_GT(n, 100U);
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_GT(moved, 0.03);  // the check above tells the two points apart
+}
+
 TEST(Variation, MetaRoundTripsExactly) {
   const fs::path dir = fs::temp_directory_path() / "velest_variation_test";
   fs::create_directories(dir);

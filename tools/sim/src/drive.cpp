@@ -82,6 +82,9 @@ DriveResult run_drive(const DriveSpec& spec, const CarParams& given_car, const S
   }
   const CarParams car = spec.variation ? apply_variation(given_car, *spec.variation) : given_car;
   const SensorSpecs sensors = spec.variation ? apply_variation(given_sensors, *spec.variation) : given_sensors;
+  // The truth is the state at the reference car's CoG, the point the ECU's car file calls the CoG:
+  // a varied car's own CoG lies ref_dx behind it (an estimator cannot know where the true one is).
+  const double ref_dx = car.lf_m() - given_car.lf_m();
   const Track track = make_track(spec);
   const Surface& surf = surface(spec.surface);
   Vehicle veh(car, surf, spec.ambient_C, derive_seed(spec.seed, 0xB0B));
@@ -180,10 +183,20 @@ DriveResult run_drive(const DriveSpec& spec, const CarParams& given_car, const S
       row.ay = o.ay_m_s2;
       row.beta = beta;
       row.beta_rear = beta_rear;
+      if (ref_dx != 0.0) {  // rigid body: v_P = v + r x p, a_P = a + r_dot x p - r^2 p, p = (ref_dx, 0)
+        row.vy = s.vy_m_s + s.r_rad_s * ref_dx;
+        row.ax = o.ax_m_s2 - s.r_rad_s * s.r_rad_s * ref_dx;
+        row.ay = o.ay_m_s2 + o.r_dot_rad_s2 * ref_dx;
+        row.beta = v > 0.5 ? std::atan2(row.vy, row.vx) : 0.0;
+      }
       row.slip = o.kappa;
       row.x = s.x_m;
       row.y = s.y_m;
       row.psi = s.psi_rad;
+      if (ref_dx != 0.0) {
+        row.x += ref_dx * std::cos(s.psi_rad);
+        row.y += ref_dx * std::sin(s.psi_rad);
+      }
       std::uint32_t mask = 0;
       switch (driver.phase()) {
         case DriverPhase::kStandstill:
