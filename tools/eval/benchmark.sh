@@ -25,4 +25,4 @@ for log in "$drives"/*.log; do
   done
 done
 /usr/bin/python3 tools/eval/velest_eval.py benchmark --dataset "$drives" --out "$out" \
-  --estimator rnn1=gru --estimator mkf=mkf --estimator fused=fused
+  --estimator network=gru --estimator mkf=mkf --estimator fused=fused
