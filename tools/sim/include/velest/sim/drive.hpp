@@ -8,6 +8,7 @@
 ///   <name>.meta.toml   what the drive is (track, surface, temperature, seed, faults)
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,7 @@
 #include "velest/sim/sensors.hpp"
 #include "velest/sim/surface.hpp"
 #include "velest/sim/track.hpp"
+#include "velest/sim/variation.hpp"
 
 namespace velest::sim {
 
@@ -25,13 +27,17 @@ inline constexpr double kSimStep_s = 0.001;
 /// Unix time of t = 0 of a drive unless the spec sets one (2026-06-01T10:00:00Z).
 inline constexpr double kDefaultT0_unix_s = 1780308000.0;
 
-enum class TrackKind : std::uint8_t { kSkidpad, kAcceleration, kAutocross, kCsv };
+/// kAutocross: the procedural layouts (make_autocross); kFsRules: by the Formula Student rules
+/// (make_fs_rules, `--layout fs-rules`).
+enum class TrackKind : std::uint8_t { kSkidpad, kAcceleration, kAutocross, kCsv, kFsRules };
 std::string_view track_kind_name(TrackKind k);
+/// True for the generated closed layouts, whose shape comes from DriveSpec::track_seed.
+constexpr bool uses_track_seed(TrackKind k) { return k == TrackKind::kAutocross || k == TrackKind::kFsRules; }
 
 struct DriveSpec {
   std::string name = "drive";
   TrackKind track = TrackKind::kAutocross;
-  std::uint64_t track_seed = 1;   ///< autocross layout
+  std::uint64_t track_seed = 1;   ///< autocross / fs-rules layout
   double track_length_m = 450.0;  ///< autocross target length
   std::string track_csv;          ///< kCsv: path of the centreline CSV
   SurfaceKind surface = SurfaceKind::kFlat;
@@ -43,7 +49,13 @@ struct DriveSpec {
   std::vector<Fault> faults;
   double t0_unix_s = kDefaultT0_unix_s;
   std::string split;  ///< dataset split, for the meta file ("" for none)
+  /// A randomised car and sensors (variation.hpp), applied on top of run_drive's car and sensors;
+  /// none: the given car exactly. Its ambient_C and aggression must equal the spec's (with_variation).
+  std::optional<CarVariation> variation;
 };
+
+/// `d` with the variation `v`: its ambient temperature and aggression become the variation's.
+DriveSpec with_variation(DriveSpec d, const CarVariation& v);
 
 /// One row of the truth file (200 Hz grid).
 struct TruthRow {
