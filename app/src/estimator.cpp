@@ -179,6 +179,8 @@ void Estimator::reset() noexcept {
   fused_into_ = {};
   gated_run_ = {};
   gru_valid_steps_ = 0;
+  gru_stale_run_ = 0;
+  gru_recovering_ = 0;
   gru_has_ = {};
   cycle_ = 0;
   out_ = Estimate{};
@@ -415,8 +417,33 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
       ++counters_.gru_refused_input;
     }
     fresh = gru_inputs_fresh(f);
+    // After n network steps on a held (stale) input, the hidden state has
+    // integrated n steps of a frozen reading: the network is treated as
+    // stale for as many fresh steps again (at most its warm-up) while its
+    // state forgets them. All four inverters silent for 5 s, then back:
+    // the first fresh output was 1.2 m/s off in vx, fused at a std of 0.25.
     if (!fresh) {
       ++counters_.gru_stale_input;
+      gru_stale_run_ = std::min(gru_stale_run_ + 1, config_.gru_warmup_steps);
+      gru_recovering_ = gru_stale_run_;
+    } else {
+      if (gru_stale_run_ >= config_.gru_warmup_steps) {
+        // Blind for a warm-up or longer: start its state over from zero (as
+        // after a gap), so that it warms up as from the start of a drive.
+        std::visit(
+            [](auto& net) {
+              if constexpr (!std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
+                net.reset();
+              }
+            },
+            model_);
+      }
+      gru_stale_run_ = 0;
+      if (gru_recovering_ > 0) {
+        --gru_recovering_;
+        ++counters_.gru_recovering;
+        fresh = false;
+      }
     }
   }
   if (gru_cycle) {

@@ -335,11 +335,54 @@ TEST(Fusion, AStaleInputSkipsTheUpdateUntilItIsFreshAgain) {
   // 50 ms after the last frame the inverter's inputs are stale
   EXPECT_GE(count(fused, app::NetworkUpdate::kStaleInput, 10.2, 11.9), 335U);  // all 340 cycles
   EXPECT_EQ(count(fused, app::NetworkUpdate::kApplied, 10.2, 11.9), 0U);
-  EXPECT_GT(count(fused, app::NetworkUpdate::kApplied, 12.5, 17.0), static_cast<std::size_t>(0.9 * 4.5 / 0.005));
+  // Back at 12 s: as many fresh network steps as it was blind (at most its
+  // warm-up, 1 s) still count as stale while its state forgets the held input.
+  EXPECT_EQ(count(fused, app::NetworkUpdate::kApplied, 12.0, 12.95), 0U);
+  EXPECT_GE(fused.counters.gru_recovering, 200U);  // (and any frame-loss blips elsewhere)
+  EXPECT_GT(count(fused, app::NetworkUpdate::kApplied, 13.1, 17.0), static_cast<std::size_t>(0.9 * 3.9 / 0.005));
   EXPECT_EQ(fused.counters.fused_stale_input, count(fused, app::NetworkUpdate::kStaleInput));
   for (std::size_t k = static_cast<std::size_t>(10.2 / 0.005); k < static_cast<std::size_t>(11.9 / 0.005); ++k) {
     ASSERT_EQ(fused.est[k].source, drv::EstimatorSource::kMkf);
   }
+}
+
+// All four inverters silent for 5 s, then back: the network stepped 5 s on
+// held wheel speeds and torques, and its first outputs after their return are
+// off. They must not enter the filter until its state has forgotten them; no
+// valid vx or vy in the 2 s after the return is off by more than 3 of its std.
+// (The sample drive is 25 s long: silent 10-15 s.)
+TEST(Fusion, ANetworkBackFromStaleInputsIsNotFusedUntilItRecovers) {
+  app::GruModel model;
+  load(model, bundled(), "fused_recover.vnn");
+  const FusionRun clean = run(model, app::OutputPolicy::kFused);
+  const FusionRun fused = run(model, app::OutputPolicy::kFused, {}, [](const drv::CandumpRecord& r, double t) {
+    const auto id = r.frame.arbitration_id();
+    return std::find(drv::Inverter::kIds.begin(), drv::Inverter::kIds.end(), id) != drv::Inverter::kIds.end() &&
+           t > 10.0 && t < 15.0;
+  });
+  const auto& truth = sample().truth;
+  // The largest |error| / std of a valid state in [from, to) s.
+  const auto worst = [&truth](const FusionRun& r, std::size_t i, double from, double to) {
+    const auto& col = truth.columns[*truth.column(i == 0 ? "vx_m_s" : "vy_m_s")];
+    double w = 0.0;
+    for (auto k = static_cast<std::size_t>(from / 0.005); k < static_cast<std::size_t>(to / 0.005); ++k) {
+      if (r.est[k].valid[i]) {
+        w = std::max(w, std::fabs(r.est[k].value[i] - col[k]) / r.est[k].std_dev[i]);
+      }
+    }
+    return w;
+  };
+  const double vx = worst(fused, 0, 15.0, 17.0);
+  const double vy = worst(fused, 1, 15.0, 17.0);
+  const double vy_clean = worst(clean, 1, 15.0, 17.0);
+  std::printf(
+      "2 s after the inverters' return, largest |error| / std of a valid state: vx %.2f, vy %.2f "
+      "(without the fault: vy %.2f)\n",
+      vx, vy, vy_clean);
+  EXPECT_LE(vx, 3.0);
+  EXPECT_LE(vy, std::max(3.0, 1.1 * vy_clean));  // the network's own vy error there is the fault-free one's
+  EXPECT_EQ(count(fused, app::NetworkUpdate::kApplied, 15.0, 15.95), 0U);
+  EXPECT_GT(count(fused, app::NetworkUpdate::kApplied, 16.1, 18.0), 300U);
 }
 
 TEST(Fusion, TheGateRejectsANetworkTheDynamicsContradict) {

@@ -32,9 +32,13 @@
 /// rate that divides the loop's (100 Hz in the 200 Hz loop) steps every n-th
 /// cycle, on the zero-order hold at the instants velest-features sampled;
 /// its outputs hold in between and gru_warmup_steps counts its own steps.
-/// The GRU keeps running on held values while it is not selected, so its
-/// hidden state stays current and it can take over again as soon as its
-/// inputs are fresh.
+/// The GRU keeps running on held values while it is not selected. Its state
+/// then integrates frozen readings, so after n network steps with a stale
+/// input it counts as stale for n more fresh ones (at most its warm-up), and
+/// after a warm-up or more of them its state starts over from zero and warms
+/// up again (counters: gru_recovering). Measured on the sample drive, all
+/// four inverters silent 5 s: without this the first fused vy after their
+/// return was 4.4 of its std off (test_fusion).
 
 #include <array>
 #include <cstdint>
@@ -137,6 +141,7 @@ struct EstimatorCounters {
   std::uint64_t gru_steps{0};
   std::uint64_t gru_refused_input{0};    ///< a network input was not finite: the network did not step
   std::uint64_t gru_stale_input{0};      ///< cycles with a network input older than the limit
+  std::uint64_t gru_recovering{0};       ///< fresh cycles still counted stale: the state forgets a held input
   std::uint64_t fallback_to_mkf{0};      ///< kGruWithFallback cycles that sent the MKF
   std::uint64_t gru_imu_substituted{0};  ///< network steps with a frozen IMU's inputs from the other IMU
   std::uint64_t resets{0};               ///< reset() calls (log gaps, clock jumps)
@@ -229,6 +234,8 @@ class Estimator {
   std::array<bool, nn::kOutputCount> fused_into_{};          ///< Estimate::fused_into of the last network step
   std::array<std::uint32_t, nn::kOutputCount> gated_run_{};  ///< per state: network steps in a row the gate rejected
   std::uint32_t gru_valid_steps_{0};
+  std::uint32_t gru_stale_run_{0};                ///< network steps in a row with a stale input (at most the warm-up)
+  std::uint32_t gru_recovering_{0};               ///< fresh steps still to go before the network counts as fresh again
   std::uint32_t gru_decimation_{1};               ///< loop cycles per network step
   std::array<bool, nn::kOutputCount> gru_has_{};  ///< the states the network estimates
   std::uint64_t cycle_{0};
