@@ -4,7 +4,8 @@
 # velest_app too.
 configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/include/velest/app/version.hpp @ONLY)
 
-velest_module(app STATIC src/config_reader.cpp src/car.cpp src/frontend.cpp src/estimator.cpp src/app_config.cpp src/outputs.cpp src/pipeline.cpp src/startup.cpp src/can_layouts.cpp src/log_time.cpp)
+velest_module(app STATIC src/config_reader.cpp src/car.cpp src/frontend.cpp src/estimator.cpp src/app_config.cpp src/outputs.cpp src/pipeline.cpp src/startup.cpp src/can_layouts.cpp src/log_time.cpp
+  src/fixed_format.cpp)
 target_compile_definitions(velest_app PRIVATE VELEST_DEFAULT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(velest_app PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>)
 target_link_libraries(velest_app PUBLIC velest_drivers velest_estimation velest_nn velest_platform

@@ -32,8 +32,8 @@ std::size_t Pipeline::cycle(estimation::TimeNs t_ns, std::array<drivers::CanFram
   // receiver (and the bench test) knows which instant each one reports, even
   // when a late cycle sends it after later instants; a skipped one shows as a
   // counter jump.
-  const auto index = static_cast<std::uint64_t>(t_ns / estimation::kGridPeriodNs);
-  if (index % diagnostics_every_ == 0) {
+  if (diagnostics_due(t_ns)) {
+    const auto index = static_cast<std::uint64_t>(t_ns / estimation::kGridPeriodNs);
     // decode errors: the loop's (receive thread) plus this pipeline's own decoder's
     DiagnosticsInput d = diag_;
     d.decode_errors += decoder_.total_errors();

@@ -11,6 +11,7 @@
 #include <optional>
 #include <vector>
 
+#include "velest/app/fixed_format.hpp"
 #include "velest/app/log_time.hpp"
 #include "velest/app/pipeline.hpp"
 #include "velest/drivers/candump.hpp"
@@ -36,6 +37,7 @@ class CsvSink {
     if (f_ == nullptr) {
       return false;
     }
+    (void)std::setvbuf(f_, nullptr, _IOFBF, std::size_t{1} << 20U);  // a write per MiB of rows, not per 4 KiB
     std::fprintf(f_, "# velest replay estimates v1\n# t0_unix_s: %.6f\n", static_cast<double>(t0) * 1e-9);
     std::fprintf(f_,
                  "t_s,source,vx_m_s,vy_m_s,yaw_rate_rad_s,ax_m_s2,ay_m_s2,valid,vx_std,vy_std,yaw_rate_std,ax_std,"
@@ -52,25 +54,24 @@ class CsvSink {
     for (std::size_t i = 0; i < e.valid.size(); ++i) {
       valid |= (e.valid[i] ? 1U : 0U) << i;
     }
-    std::fprintf(f_, "%.3f,%u", static_cast<double>(e.t_ns - t0_) * 1e-9, static_cast<unsigned>(e.source));
-    for (const double v : e.value) {
-      std::fprintf(f_, ",%.6f", v);
-    }
-    std::fprintf(f_, ",%u", valid);
-    for (const double v : e.std_dev) {
-      std::fprintf(f_, ",%.6f", v);
-    }
-    for (const double v : e.mkf) {
-      std::fprintf(f_, ",%.6f", v);
-    }
-    for (const double v : e.gru) {
-      std::fprintf(f_, ",%.6f", v);
-    }
-    std::fprintf(f_, ",%d", e.gru_usable ? 1 : 0);
-    for (const double v : e.gru_std) {
-      std::fprintf(f_, ",%.6f", v);
-    }
-    std::fprintf(f_, ",%u\n", static_cast<unsigned>(e.network));
+    // The columns of printf's "%.3f,%u" then "%.6f" per value; CsvRow writes the same text.
+    CsvRow row{f_};
+    row.fixed(static_cast<double>(e.t_ns - t0_) * 1e-9, 3);
+    row.uint(static_cast<unsigned>(e.source));
+    const auto values = [&row](const auto& vs) noexcept {
+      for (const double v : vs) {
+        row.fixed(v, 6);
+      }
+    };
+    values(e.value);
+    row.uint(valid);
+    values(e.std_dev);
+    values(e.mkf);
+    values(e.gru);
+    row.uint(e.gru_usable ? 1U : 0U);
+    values(e.gru_std);
+    row.uint(static_cast<unsigned>(e.network));
+    row.end();
   }
   bool close() {
     if (f_ == nullptr) {
@@ -133,7 +134,9 @@ platform::LoopExit replay_loop(Clock& clock, TimeNs grid0_log, TimeNs offset, dr
       pipe.on_frame(r.frame, r.timestamp_ns);
       fed_any = true;
     });
-    pipe.diagnostics().timing = telemetry.summary();
+    if (pipe.diagnostics_due(t)) {
+      pipe.diagnostics().timing = telemetry.summary();
+    }
     pipe.diagnostics().loop_state = drivers::LoopState::kRunning;
     const std::size_t n = pipe.cycle(t, out);
     csv.row(pipe.estimator().estimate());

@@ -172,7 +172,9 @@ int run_command(const RunOptions& o) {
     (void)feed.feed_until(t, *pipe);
     const drivers::RxCounters c = rx.counters();
     DiagnosticsInput& d = pipe->diagnostics();
-    d.timing = telemetry.summary();
+    if (pipe->diagnostics_due(t)) {
+      d.timing = telemetry.summary();
+    }
     d.loop_state = c.state == drivers::BusState::kActive || c.state == drivers::BusState::kUnknown
                        ? state
                        : drivers::LoopState::kDegraded;

@@ -1,6 +1,8 @@
 #include "velest/estimation/mkf.hpp"
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 #include "velest/estimation/tyre_model.hpp"
@@ -43,6 +45,11 @@ UpdateResult observe_states(State& x, Covariance& P, const std::array<int, kStat
     R(k, k) = o.variance[i];
   }
   return kf_update<kStateDim, K>(x, P, H, z, R, kChi2_999[K - 1]);
+}
+
+/// a and b are the same double, bit for bit: a pure function gives the same result for both.
+bool same_bits(double a, double b) noexcept {
+  return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
 }
 
 template <class T>
@@ -504,9 +511,12 @@ void MixedKalmanFilter::update_wheel_heading(const ZohFrame& f, std::size_t w, d
       out << u * c0 + v * s0 - speed0;
       return out;
     }
-    const double sr = slip_ratio_clamped(sc, torque0 + n(2), radius, load);
+    // Each noise sigma point moves one sensor: the others' terms are the nominal ones, bit for bit.
+    const double torque = torque0 + n(2);
+    const double sr = same_bits(torque, torque0) ? sr0 : slip_ratio_clamped(sc, torque, radius, load);
     const double d = delta + n(1);
-    out << u * std::cos(d) + v * std::sin(d) - (omega0 + n(0)) * radius / (sr + 1.0);
+    const bool d0 = same_bits(d, delta);
+    out << u * (d0 ? c0 : std::cos(d)) + v * (d0 ? s0 : std::sin(d)) - (omega0 + n(0)) * radius / (sr + 1.0);
     return out;
   };
   double gate = cfg_.gate_1dof;
@@ -545,7 +555,8 @@ void MixedKalmanFilter::update_tyres(const ZohFrame& f) noexcept {
       wheel_loads(slip_now_, geo_.lf_m(), geo_.lr_m(), geo_.track_m(), x_(kVx), x_(kAx), x_(kAy));
   const double m = slip_now_.mass_kg;
   const double iz = tc.yaw_inertia_kg_m2;
-  const TyreBalance b0 = tyre_balance(tc, geo_, x_(kVx), x_(kVy), x_(kR), delta, torque, fz);
+  const TyreForces forces{tc, geo_, delta, torque, fz};
+  const TyreBalance b0 = forces.at(x_(kVx), x_(kVy), x_(kR));
   // Friction utilisation: how close the measured acceleration is to what the tyres can give.
   const double util =
       b0.peak_n > 0.0 ? std::fmin(m * std::hypot(x_(kAx), x_(kAy)) / b0.peak_n, tc.util_max) : tc.util_max;
@@ -556,8 +567,12 @@ void MixedKalmanFilter::update_tyres(const ZohFrame& f) noexcept {
   R(0, 0) = sf * sf;
   R(1, 1) = sm * sm;
   const double rdot = rdot_;
+  // The forces depend on vx, vy and r only: the centre sigma point and the ones that move only ax
+  // or ay (the Cholesky factor's last columns are zero in the first rows) have b0's inputs bit for bit.
+  const State x0 = x_;
   auto h = [&](const State& xs, const Vec<0>& /*n*/) noexcept -> Vec<2> {
-    const TyreBalance b = tyre_balance(tc, geo_, xs(kVx), xs(kVy), xs(kR), delta, torque, fz);
+    const bool at_x0 = same_bits(xs(kVx), x0(kVx)) && same_bits(xs(kVy), x0(kVy)) && same_bits(xs(kR), x0(kR));
+    const TyreBalance b = at_x0 ? b0 : forces.at(xs(kVx), xs(kVy), xs(kR));
     Vec<2> out;
     out << m * xs(kAy) - b.fy_n, iz * rdot - b.mz_nm;
     return out;

@@ -36,6 +36,7 @@ endif()
 velest_add_test(test_ring_feed LABELS unit SOURCES ring_feed_test.cpp LIBS velest_app velest_alloc_counter)
 velest_add_test(test_rx_loop_threads LABELS "integration;threads" SOURCES rx_loop_threads_test.cpp LIBS velest_app)
 velest_add_test(test_log_time LABELS unit SOURCES log_time_test.cpp LIBS velest_app)
+velest_add_test(test_fixed_format LABELS unit SOURCES fixed_format_test.cpp LIBS velest_app)
 # The default MKF through all inverters silent for 5 s, every stream silent for 5 s and an hour's gap in
 # the log (velest-sim drives, velest replay --output mkf): no state flagged valid with an error above 3
 # of its standard deviations, every state valid again within 1 s of the sensors' return. The simulator's

@@ -47,6 +47,11 @@ class Pipeline {
 
   /// Set by the loop before a cycle: timing and bus figures for diagnostics.
   DiagnosticsInput& diagnostics() noexcept { return diag_; }
+  /// Whether the cycle at `t_ns` sends diagnostics (and reads diagnostics()): the loop
+  /// need not gather its timing summary (a pass over the histograms) in the other cycles.
+  [[nodiscard]] bool diagnostics_due(estimation::TimeNs t_ns) const noexcept {
+    return static_cast<std::uint64_t>(t_ns / estimation::kGridPeriodNs) % diagnostics_every_ == 0;
+  }
   [[nodiscard]] const Estimator& estimator() const noexcept { return estimator_; }
   [[nodiscard]] const drivers::Decoder& decoder() const noexcept { return decoder_; }
   [[nodiscard]] std::uint64_t cycles() const noexcept { return cycles_; }

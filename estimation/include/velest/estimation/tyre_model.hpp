@@ -12,6 +12,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
 
 #include "velest/estimation/mkf_config.hpp"
 #include "velest/estimation/mkf_model.hpp"
@@ -62,41 +63,93 @@ struct TyreBalance {
   double peak_n{0.0};  ///< sum of the wheels' friction limits mu D(Fz) Fz (N)
 };
 
+/// The tyres' forces at any (vx, vy, r) for one front road-wheel angle, wheel torques and normal loads:
+/// what depends only on those (each wheel's friction limit, its longitudinal force after the friction
+/// circle, the share of grip left for the lateral force, the steering rotation) is computed once, so
+/// that the sigma points of an unscented update evaluate only the slip angles and the Magic Formula.
+/// at() gives bit for bit what tyre_balance() gives (the same operations in the same order).
+class TyreForces {
+ public:
+  VELEST_RT TyreForces(const MkfTyreConfig& t, const VehicleGeometry& g, double delta_rad,
+                       const std::array<double, kNumWheels>& torque_nm,
+                       const std::array<double, kNumWheels>& fz_n) noexcept
+      : b_{t.mf_b}, c_{t.mf_c}, e_{t.mf_e} {
+    const double cd = std::cos(delta_rad);
+    const double sd = std::sin(delta_rad);
+    for (std::size_t i = 0; i < kNumWheels; ++i) {
+      Wheel& w = wheel_[i];
+      const bool front = is_front(i);
+      w.p = g.wheel_m[i];
+      w.steer = front ? delta_rad : 0.0;
+      w.limit = peak_friction(t, fz_n[i]) * fz_n[i];
+      peak_n_ += w.limit;
+      w.fx = torque_nm[i] / g.wheel_radius_m[i];
+      // Friction circle: the longitudinal force uses part of the grip.
+      if (!(std::fabs(w.fx) < w.limit)) {
+        w.fx = std::copysign(w.limit, w.fx);
+        w.grip_left = Wheel::kNone;
+      } else if (w.limit > 0.0) {
+        const double q = w.fx / w.limit;
+        w.share = std::sqrt(1.0 - q * q);
+        w.grip_left = Wheel::kShare;
+      }
+      w.c = front ? cd : 1.0;
+      w.s = front ? sd : 0.0;
+    }
+  }
+
+  /// The balance at (vx, vy, r).
+  VELEST_RT [[nodiscard]] TyreBalance at(double vx_m_s, double vy_m_s, double r_rad_s) const noexcept {
+    TyreBalance b;
+    b.peak_n = peak_n_;
+    for (const Wheel& w : wheel_) {
+      const double u = vx_m_s - r_rad_s * w.p.y;
+      const double v = vy_m_s + r_rad_s * w.p.x;
+      double fy = 0.0;
+      if (w.grip_left != Wheel::kNone) {
+        // lateral_force(): the pure lateral force at the slip angle.
+        const double alpha = w.steer - std::atan2(v, u);
+        const double bx = b_ * alpha;
+        const double shape = std::sin(c_ * std::atan(bx - e_ * (bx - std::atan(bx))));
+        fy = w.limit * shape;
+        if (w.grip_left == Wheel::kShare) {
+          fy *= w.share;
+        }
+      }
+      const double fbx = w.fx * w.c - fy * w.s;
+      const double fby = w.fx * w.s + fy * w.c;
+      b.fy_n += fby;
+      b.mz_nm += w.p.x * fby - w.p.y * fbx;
+    }
+    return b;
+  }
+
+ private:
+  struct Wheel {
+    enum GripLeft : std::uint8_t { kAll, kShare, kNone };  // lateral force whole, times share, none
+    Vec2 p{};
+    double steer{0.0};
+    double limit{0.0};
+    double fx{0.0};
+    double share{1.0};
+    double c{1.0};
+    double s{0.0};
+    GripLeft grip_left{kAll};
+  };
+  double b_;
+  double c_;
+  double e_;
+  double peak_n_{0.0};
+  std::array<Wheel, kNumWheels> wheel_{};
+};
+
 /// The tyres' car-frame lateral force and yaw moment at (vx, vy, r) with front road-wheel angle delta,
 /// wheel torques (N m, wheel side; 0 for an unknown one) and normal loads (N).
 VELEST_RT inline TyreBalance tyre_balance(const MkfTyreConfig& t, const VehicleGeometry& g, double vx_m_s,
                                           double vy_m_s, double r_rad_s, double delta_rad,
                                           const std::array<double, kNumWheels>& torque_nm,
                                           const std::array<double, kNumWheels>& fz_n) noexcept {
-  TyreBalance b;
-  const double cd = std::cos(delta_rad);
-  const double sd = std::sin(delta_rad);
-  for (std::size_t i = 0; i < kNumWheels; ++i) {
-    const Vec2& p = g.wheel_m[i];
-    const double u = vx_m_s - r_rad_s * p.y;
-    const double w = vy_m_s + r_rad_s * p.x;
-    const bool front = is_front(i);
-    const double alpha = (front ? delta_rad : 0.0) - std::atan2(w, u);
-    const double limit = peak_friction(t, fz_n[i]) * fz_n[i];
-    b.peak_n += limit;
-    double fx = torque_nm[i] / g.wheel_radius_m[i];
-    double fy = lateral_force(t, alpha, fz_n[i]);
-    // Friction circle: the longitudinal force uses part of the grip.
-    if (!(std::fabs(fx) < limit)) {
-      fx = std::copysign(limit, fx);
-      fy = 0.0;
-    } else if (limit > 0.0) {
-      const double q = fx / limit;
-      fy *= std::sqrt(1.0 - q * q);
-    }
-    const double c = front ? cd : 1.0;
-    const double s = front ? sd : 0.0;
-    const double fbx = fx * c - fy * s;
-    const double fby = fx * s + fy * c;
-    b.fy_n += fby;
-    b.mz_nm += p.x * fby - p.y * fbx;
-  }
-  return b;
+  return TyreForces{t, g, delta_rad, torque_nm, fz_n}.at(vx_m_s, vy_m_s, r_rad_s);
 }
 
 }  // namespace velest::estimation
