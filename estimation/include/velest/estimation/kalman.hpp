@@ -43,6 +43,42 @@ VELEST_RT inline void symmetrize(Mat<N, N>& P) noexcept {
   P = 0.5 * (P + Pt);
 }
 
+/// S^-1 B for the Cholesky factor of a 1x1 or 2x2 S and a right-hand side of C columns: the operations
+/// Eigen 3.4's triangular_solve_matrix does in llt.solve(B) for these sizes (a reciprocal of each diagonal
+/// element, multiplied; forward, then backward substitution), so the result is the same bit for bit, without
+/// its run-time blocking and packing (a third of a KF update's instructions). Larger S: llt.solve(B).
+template <int Nz, int C>
+VELEST_RT inline Mat<Nz, C> solve_columns(const Eigen::LLT<Mat<Nz, Nz>>& llt, const Mat<Nz, C>& B) noexcept {
+  const Mat<Nz, Nz>& L = llt.matrixLLT();
+  if constexpr (Nz == 1) {
+    const double a = 1.0 / L(0, 0);
+    Mat<1, C> X;
+    for (int c = 0; c < C; ++c) {
+      X(0, c) = (B(0, c) * a) * a;
+    }
+    return X;
+  } else if constexpr (Nz == 2) {
+    const double a0 = 1.0 / L(0, 0);
+    const double a1 = 1.0 / L(1, 1);
+    const double l10 = L(1, 0);
+    Mat<2, C> X;
+    for (int c = 0; c < C; ++c) {
+      const double y0 = B(0, c) * a0;  // L y = b
+      double y1 = B(1, c);
+      y1 -= y0 * l10;
+      y1 *= a1;
+      const double x1 = (y1 - 0.0) * a1;  // L' x = y, with Eigen's zero-started dot products
+      double b = 0.0;
+      b += l10 * x1;
+      X(1, c) = x1;
+      X(0, c) = (y0 - b) * a0;
+    }
+    return X;
+  } else {
+    return llt.solve(B);
+  }
+}
+
 /// Linear KF update of (x, P) with z = H x + v, v ~ N(0, R). `gate` is the
 /// chi-square threshold on the NIS (<= 0: no gating). Joseph form keeps P
 /// positive semi-definite.
@@ -66,7 +102,8 @@ VELEST_RT UpdateResult kf_update(Vec<Nx>& x, Mat<Nx, Nx>& P, const Mat<Nz, Nx>& 
     return res;
   }
   // K = P H' S^-1, computed as (S^-1 H P)' since S and P are symmetric.
-  const Mat<Nx, Nz> K = llt.solve(H * P).transpose();
+  const Mat<Nz, Nx> HP = H * P;
+  const Mat<Nx, Nz> K = solve_columns<Nz, Nx>(llt, HP).transpose();
   const Mat<Nx, Nx> IKH = Mat<Nx, Nx>::Identity() - K * H;
   x += K * nu;
   P = IKH * P * IKH.transpose() + K * R * K.transpose();
@@ -161,7 +198,8 @@ VELEST_RT UpdateResult ukf_update(Vec<Nx>& x, Mat<Nx, Nx>& P, const Mat<Nn, Nn>&
     res.outcome = UpdateOutcome::kGated;
     return res;
   }
-  const Mat<Nx, Nz> K = llt.solve(Pxz.transpose()).transpose();
+  const Mat<Nz, Nx> PzxT = Pxz.transpose();
+  const Mat<Nx, Nz> K = solve_columns<Nz, Nx>(llt, PzxT).transpose();
   x += K * nu;
   P -= K * S * K.transpose();
   symmetrize<Nx>(P);
