@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs every Google Benchmark program of the bench build, then counts
 # instructions per benchmark with callgrind (repeatable on noisy machines).
-#   tools/bench.sh [build-dir] [benchmark-filter]
+#   tools/bench.sh [build-dir] [benchmark-filter]     (build/release for the release preset)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build/bench}
@@ -38,4 +38,8 @@ if command -v valgrind >/dev/null && [ -x "$mkf" ]; then
       "$mkf" --count-steps=$model $n 2>&1 | sed -n 's/.*Collected : //p')
     echo "mkf step ($model): $((ir / n)) instructions per step (callgrind, $n steps at the sensors' rates)"
   done
+fi
+# Replay speed of a 600 s drive, x real time, and the replay's instructions per cycle (tools/bench_replay.sh).
+if [ -x "$build/app/velest" ] && [ -x "$build/tools/sim/velest-sim" ]; then
+  tools/bench_replay.sh "$build"
 fi
