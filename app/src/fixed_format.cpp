@@ -11,21 +11,38 @@ constexpr std::array<double, 10> kPow10{{1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7,
 constexpr std::array<std::uint64_t, 10> kPow10u{
     {1, 10, 100, 1'000, 10'000, 100'000, 1'000'000, 10'000'000, 100'000'000, 1'000'000'000}};
 
+// "00" to "99".
+constexpr std::array<char, 200> kPairs = [] {
+  std::array<char, 200> t{};
+  for (std::size_t i = 0; i < 100; ++i) {
+    t[2 * i] = static_cast<char>('0' + i / 10);
+    t[2 * i + 1] = static_cast<char>('0' + i % 10);
+  }
+  return t;
+}();
+
 // Digits of n, most significant first, at least `width` of them (zero-padded). Returns the end.
 char* put_digits(std::uint64_t n, int width, char* out) noexcept {
   std::array<char, 20> d{};
-  int k = 0;
-  do {
-    d[static_cast<std::size_t>(k++)] = static_cast<char>('0' + n % 10);
-    n /= 10;
-  } while (n > 0);
-  for (int i = k; i < width; ++i) {
+  std::size_t k = d.size();
+  while (n >= 100) {
+    const std::uint64_t q = n / 100;
+    k -= 2;
+    std::memcpy(&d[k], &kPairs[2 * (n - q * 100)], 2);
+    n = q;
+  }
+  if (n >= 10) {
+    k -= 2;
+    std::memcpy(&d[k], &kPairs[2 * n], 2);
+  } else {
+    d[--k] = static_cast<char>('0' + n);
+  }
+  const std::size_t len = d.size() - k;
+  for (auto i = static_cast<std::size_t>(width); i > len; --i) {
     *out++ = '0';
   }
-  while (k > 0) {
-    *out++ = d[static_cast<std::size_t>(--k)];
-  }
-  return out;
+  std::memcpy(out, &d[k], len);
+  return out + len;
 }
 
 }  // namespace
@@ -41,8 +58,8 @@ std::size_t format_fixed(double v, int decimals, char* out) noexcept {
   // standard library's exact conversion writes them (std::to_chars rounds as printf does).
   const double a = std::fabs(v);
   const double s = a * kPow10[d];
-  if (s < 0x1p52) {  // also false for NaN
-    const double r = std::nearbyint(s);
+  if (s < 0x1p52) {                          // also false for NaN
+    const double r = (s + 0x1p52) - 0x1p52;  // s rounded to an integer, ties to even (as nearbyint, without the call)
     const double margin = 0.5 - std::fabs(s - r);
     if (margin > s * 0x1p-52 + 0x1p-60) {
       const auto n = static_cast<std::uint64_t>(r);
