@@ -21,28 +21,36 @@ constexpr std::array<char, 200> kPairs = [] {
   return t;
 }();
 
-// Digits of n, most significant first, at least `width` of them (zero-padded). Returns the end.
-char* put_digits(std::uint64_t n, int width, char* out) noexcept {
-  std::array<char, 20> d{};
-  std::size_t k = d.size();
-  while (n >= 100) {
+// The decimal digits of n: their number.
+std::size_t digit_count(std::uint64_t n) noexcept {
+  std::size_t k = 1;
+  while (n >= 10) {
+    n /= 10;
+    ++k;
+  }
+  return k;
+}
+
+// n as exactly `len` digits (zero-padded; n < 10^len), written backwards from out + len. Returns out + len.
+char* put_digits_exactly(std::uint64_t n, std::size_t len, char* out) noexcept {
+  char* p = out + len;
+  while (p - out >= 2) {
     const std::uint64_t q = n / 100;
-    k -= 2;
-    std::memcpy(&d[k], &kPairs[2 * (n - q * 100)], 2);
+    p -= 2;
+    std::memcpy(p, &kPairs[2 * (n - q * 100)], 2);
     n = q;
   }
-  if (n >= 10) {
-    k -= 2;
-    std::memcpy(&d[k], &kPairs[2 * n], 2);
-  } else {
-    d[--k] = static_cast<char>('0' + n);
+  if (p != out) {
+    *--p = static_cast<char>('0' + n);
   }
-  const std::size_t len = d.size() - k;
-  for (auto i = static_cast<std::size_t>(width); i > len; --i) {
-    *out++ = '0';
-  }
-  std::memcpy(out, &d[k], len);
   return out + len;
+}
+
+// Digits of n, most significant first, at least `width` of them (zero-padded). Returns the end.
+char* put_digits(std::uint64_t n, int width, char* out) noexcept {
+  const std::size_t k = digit_count(n);
+  const auto w = static_cast<std::size_t>(width);
+  return put_digits_exactly(n, k > w ? k : w, out);
 }
 
 }  // namespace
@@ -70,7 +78,7 @@ std::size_t format_fixed(double v, int decimals, char* out) noexcept {
       p = put_digits(n / kPow10u[d], 1, p);
       if (d > 0) {
         *p++ = '.';
-        p = put_digits(n % kPow10u[d], decimals, p);
+        p = put_digits_exactly(n % kPow10u[d], d, p);
       }
       return static_cast<std::size_t>(p - out);
     }
