@@ -10,18 +10,21 @@ constexpr std::int64_t kNsPerSec = 1'000'000'000;
 constexpr std::size_t kMaxSecondsDigits = 10;
 constexpr std::int64_t kMaxSeconds = 9'000'000'000;  // keeps seconds * 1e9 inside int64 (year 2255)
 
-int hex_value(char c) noexcept {
-  if (c >= '0' && c <= '9') {
-    return c - '0';
+// The value of each hex digit, -1 for any other character (a lookup, not three range tests per character).
+constexpr std::array<std::int8_t, 256> kHexValue = [] {
+  std::array<std::int8_t, 256> t{};
+  t.fill(-1);
+  for (int c = 0; c < 10; ++c) {
+    t[static_cast<std::size_t>('0' + c)] = static_cast<std::int8_t>(c);
   }
-  if (c >= 'a' && c <= 'f') {
-    return c - 'a' + 10;
+  for (int c = 0; c < 6; ++c) {
+    t[static_cast<std::size_t>('a' + c)] = static_cast<std::int8_t>(10 + c);
+    t[static_cast<std::size_t>('A' + c)] = static_cast<std::int8_t>(10 + c);
   }
-  if (c >= 'A' && c <= 'F') {
-    return c - 'A' + 10;
-  }
-  return -1;
-}
+  return t;
+}();
+
+int hex_value(char c) noexcept { return kHexValue[static_cast<unsigned char>(c)]; }
 
 bool is_space(char c) noexcept { return c == ' ' || c == '\t'; }
 
