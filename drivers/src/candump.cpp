@@ -14,12 +14,12 @@ constexpr std::int64_t kMaxSeconds = 9'000'000'000;  // keeps seconds * 1e9 insi
 constexpr std::array<std::int8_t, 256> kHexValue = [] {
   std::array<std::int8_t, 256> t{};
   t.fill(-1);
-  for (int c = 0; c < 10; ++c) {
-    t[static_cast<std::size_t>('0' + c)] = static_cast<std::int8_t>(c);
+  for (std::size_t c = 0; c < 10; ++c) {
+    t['0' + c] = static_cast<std::int8_t>(c);
   }
-  for (int c = 0; c < 6; ++c) {
-    t[static_cast<std::size_t>('a' + c)] = static_cast<std::int8_t>(10 + c);
-    t[static_cast<std::size_t>('A' + c)] = static_cast<std::int8_t>(10 + c);
+  for (std::size_t c = 0; c < 6; ++c) {
+    t['a' + c] = static_cast<std::int8_t>(10 + c);
+    t['A' + c] = static_cast<std::int8_t>(10 + c);
   }
   return t;
 }();
