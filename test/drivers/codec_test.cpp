@@ -352,3 +352,57 @@ TEST(Codec, NoAllocationOnTheCyclicPath) {
   EXPECT_EQ(c.count(), 0U);
   EXPECT_GT(ok, 3000U);
 }
+
+// velest-can-2.0: road and race cars to 100 m/s. The velocity frames carry vx
+// to +-130 m/s at the 0.002 m/s of velest-can-1.0 (which stopped at 60), and
+// the inverters' motor speed +-130000 rpm at 1 rpm (was +-20000: 34.6 m/s at
+// fs-car.toml's gear ratio 14 and 0.231 m radius; 100 m/s there is 57,870 rpm).
+TEST(Codec, SpeedsTo100MpsRoundTripAtTheLowSpeedResolution) {
+  EXPECT_LE(row(MessageKind::kInverter).signals[0].factor, 1.0);
+  EXPECT_GE(phys_max(row(MessageKind::kInverter).signals[0]), 120000.0);
+  EXPECT_LE(phys_min(row(MessageKind::kInverter).signals[0]), -120000.0);
+  for (const MessageKind k :
+       {MessageKind::kOpticalVelocity, MessageKind::kGnssVelocity, MessageKind::kEstimateVelocity}) {
+    EXPECT_LE(row(k).signals[0].factor, 0.002) << kind_name(k);
+    EXPECT_GE(phys_max(row(k).signals[0]), 100.0) << kind_name(k);
+    EXPECT_LE(phys_min(row(k).signals[0]), -100.0) << kind_name(k);
+  }
+  Encoder enc;
+  Decoder dec;
+  // a drive from standstill to 100 m/s and back down to -1 m/s, in steps finer than the LSB
+  for (int i = -1000; i <= 100000; i += (i < 2000 ? 1 : 97)) {
+    const float v = 0.001F * static_cast<float>(i);
+    const float rpm = 578.7F * v;  // fs-car.toml: 60 * 14 / (2 pi 0.231) rpm per m/s
+    DecodeResult r =
+        dec.decode(enc.encode(Inverter{.instance = 1, .motor_speed_rpm = rpm, .motor_torque_nm = -12.34F}));
+    ASSERT_TRUE(r.ok()) << v << " m/s: " << to_string(r.status);
+    EXPECT_NEAR(r.get<Inverter>()->motor_speed_rpm, rpm, 0.5F + 1e-6F * std::abs(rpm)) << v;
+    EXPECT_NEAR(r.get<Inverter>()->motor_torque_nm, -12.34F, 0.005F) << v;
+    r = dec.decode(enc.encode(OpticalVelocity{.vx_mps = v, .vy_mps = -0.5F * v / 10.0F, .quality_pct = 97.0F}));
+    ASSERT_TRUE(r.ok()) << v;
+    EXPECT_NEAR(r.get<OpticalVelocity>()->vx_mps, v, 0.001F + 1e-6F * std::abs(v)) << v;
+    EXPECT_NEAR(r.get<OpticalVelocity>()->vy_mps, -0.05F * v, 0.001F + 1e-6F * std::abs(v)) << v;
+    EXPECT_FLOAT_EQ(r.get<OpticalVelocity>()->quality_pct, 97.0F);
+    r = dec.decode(enc.encode(GnssVelocity{.vx_mps = v,
+                                           .vy_mps = 1.0F,
+                                           .speed_std_mps = 0.05F,
+                                           .fix_type = GnssFixType::kRtkFixed,
+                                           .num_satellites = 23}));
+    ASSERT_TRUE(r.ok()) << v;
+    EXPECT_NEAR(r.get<GnssVelocity>()->vx_mps, v, 0.001F + 1e-6F * std::abs(v)) << v;
+    EXPECT_EQ(r.get<GnssVelocity>()->fix_type, GnssFixType::kRtkFixed);
+    EXPECT_EQ(r.get<GnssVelocity>()->num_satellites, 23);
+    r = dec.decode(enc.encode(EstimateVelocity{.vx_mps = v,
+                                               .vy_mps = -2.0F,
+                                               .yaw_rate_radps = 0.5F,
+                                               .vx_valid = true,
+                                               .vy_valid = false,
+                                               .yaw_rate_valid = true}));
+    ASSERT_TRUE(r.ok()) << v;
+    EXPECT_NEAR(r.get<EstimateVelocity>()->vx_mps, v, 0.001F + 1e-6F * std::abs(v)) << v;
+    EXPECT_NEAR(r.get<EstimateVelocity>()->yaw_rate_radps, 0.5F, 0.0001F);
+    EXPECT_TRUE(r.get<EstimateVelocity>()->vx_valid);
+    EXPECT_FALSE(r.get<EstimateVelocity>()->vy_valid);
+    EXPECT_TRUE(r.get<EstimateVelocity>()->yaw_rate_valid);
+  }
+}

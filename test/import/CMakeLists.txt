@@ -18,6 +18,13 @@ if(NOT CMAKE_CROSSCOMPILING AND TARGET velest-import)
             $<TARGET_FILE:velest-import>)
   set_tests_properties(test_import_help PROPERTIES LABELS unit TIMEOUT 30)
 endif()
+# A velest-can-1.0 log converted by velest-import candump with drivers/legacy/velest-can-1.0.dbc
+# is byte for byte the sample drive in today's layout.
+if(NOT CMAKE_CROSSCOMPILING AND TARGET velest-import)
+  add_test(NAME test_import_legacy_layout
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/legacy_layout.sh $<TARGET_FILE:velest-import> ${CMAKE_CURRENT_BINARY_DIR}/legacy_layout)
+  set_tests_properties(test_import_legacy_layout PROPERTIES LABELS integration TIMEOUT 60)
+endif()
 # The worked example (tools/import/README.md) with a 3-epoch budget: import, splits, training, replay, table.
 # Release host builds only (its C++ tools are covered under the sanitizers by the tests above).
 if(NOT CMAKE_CROSSCOMPILING AND NOT VELEST_SANITIZE AND EXISTS /usr/bin/python3)

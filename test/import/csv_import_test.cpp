@@ -289,3 +289,64 @@ TEST(ImportCsvErrors, OneSensorsColumnsMustBeInOneFile) {
 }
 
 }  // namespace
+
+// velest-can-2.0: a road car's drive from standstill to 100 m/s (360 km/h)
+// imports with the default car file (velest-can-1.0 refused wheel speeds above
+// 34.6 m/s, and the velocity sensors above 60 m/s), and decodes back through
+// the app's frontend within half the low-speed resolution of velest-can-1.0:
+// 1 motor rpm (0.0017 m/s at the wheel) and 0.002 m/s.
+TEST(ImportCsv, ADriveTo100MetresPerSecondRoundTripsAtTheLowSpeedResolution) {
+  Scratch dir{"to_100_mps"};
+  const auto car = vi::testing::reference_car();
+  const auto m = vi::parse_mapping(
+      "[csv]\ntime_column = \"t\"\n[signals]\n"
+      "wheel_speed_fl = { column = \"w\", unit = \"km/h\" }\nwheel_speed_fr = { column = \"w\", unit = \"km/h\" }\n"
+      "wheel_speed_rl = { column = \"w\", unit = \"km/h\" }\nwheel_speed_rr = { column = \"w\", unit = \"km/h\" }\n"
+      "[reference_sensors]\noptical_vx = { column = \"v\", unit = \"m/s\" }\n"
+      "optical_vy = { column = \"vy\", unit = \"m/s\" }\n"
+      "gnss_vx = { column = \"v\", unit = \"m/s\" }\ngnss_vy = { column = \"vy\", unit = \"m/s\" }\n",
+      "m.toml");
+  std::vector<double> v;  // 1 mm/s steps to 2 m/s, then 0.1 m/s steps to 100 m/s
+  for (int k = 0; k <= 2000; ++k) {
+    v.push_back(0.001 * k);
+  }
+  for (int k = 21; k <= 1000; ++k) {
+    v.push_back(0.1 * k);
+  }
+  std::ostringstream csv;
+  csv.precision(10);
+  csv << "t,w,v,vy\n";
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    csv << 0.01 * static_cast<double>(k) << ',' << v[k] * 3.6 << ',' << v[k] << ',' << -0.02 * v[k] << '\n';
+  }
+  const vi::ImportedDrive d = vi::import_csv(m, car, {dir.write("log.csv", csv.str())}, 100.0);
+  velest::drivers::Decoder dec;
+  velest::app::SensorFrontend fe{car};
+  velest::estimation::ZeroOrderHold zoh;
+  std::size_t k = 0;
+  double worst_wheel = 0.0;
+  double worst_vx = 0.0;
+  for (std::size_t i = 0; i < d.frames.size(); ++i) {
+    const auto r = dec.decode(d.frames[i].frame);
+    ASSERT_TRUE(r.ok()) << velest::drivers::to_string(r.status);
+    (void)fe.push(r.message, d.frames[i].t_ns, zoh);
+    if (i + 1 < d.frames.size() && d.frames[i + 1].t_ns == d.frames[i].t_ns) {
+      continue;  // the row's other frames
+    }
+    const auto& f = zoh.tick(d.frames[i].t_ns);
+    ASSERT_LT(k, v.size());
+    for (std::size_t w = 0; w < velest::estimation::kNumWheels; ++w) {
+      worst_wheel =
+          std::max(worst_wheel, std::abs(f.wheel[w].value.omega_rad_s * car.geometry.wheel_radius_m[w] - v[k]));
+    }
+    for (const auto& h : f.velocity) {
+      worst_vx = std::max(worst_vx, std::abs(h.value.vx_m_s - v[k]));
+      EXPECT_NEAR(h.value.vy_m_s, -0.02 * v[k], 0.0011) << v[k];
+    }
+    ++k;
+  }
+  EXPECT_EQ(k, v.size());
+  const double rpm_at_wheel_m_s = 2.0 * std::numbers::pi / 60.0 / car.gear_ratio * car.geometry.wheel_radius_m[0];
+  EXPECT_LE(worst_wheel, 0.5 * rpm_at_wheel_m_s + 1e-5);
+  EXPECT_LE(worst_vx, 0.001 + 1e-4);
+}

@@ -3,7 +3,7 @@
 #pragma once
 /// @file
 /// velest's CAN messages as typed structs in physical units, generated from drivers/velest.dbc
-/// (version "velest-can-1.0"). The bit layout lives in default_layout() (velest_db_layout.cpp);
+/// (version "velest-can-2.0"). The bit layout lives in default_layout() (velest_db_layout.cpp);
 /// encode/decode are in codec.hpp.
 
 #include <array>
@@ -14,7 +14,7 @@
 
 namespace velest::drivers {
 
-inline constexpr std::string_view kDbcVersion = "velest-can-1.0";
+inline constexpr std::string_view kDbcVersion = "velest-can-2.0";
 
 enum class GnssFixType : std::uint8_t {
   kNoFix = 0,
@@ -111,7 +111,7 @@ struct Inverter {
   static constexpr bool kSentByVelest = false;  ///< DBC sender VELEST
   static constexpr std::array<std::uint32_t, kInstances> kIds{0x110, 0x111, 0x112, 0x113};
   std::uint8_t instance{};  ///< which frame: 0 INVERTER_FL, 1 INVERTER_FR, 2 INVERTER_RL, 3 INVERTER_RR
-  float motor_speed_rpm{};  ///< Motor shaft speed from the motor encoder, positive for forward travel. [rpm] (-20000..20000)
+  float motor_speed_rpm{};  ///< Motor shaft speed from the motor encoder, positive for forward travel. [rpm] (-130000..130000)
   float motor_torque_nm{};  ///< Motor torque derived by the inverter from the measured phase current, positive driving. [Nm] (-40..40, resolution 0.01)
   friend constexpr bool operator==(const Inverter&, const Inverter&) = default;
 };
@@ -138,7 +138,7 @@ struct OpticalVelocity {
   static constexpr std::uint32_t kCycleMs = 10;
   static constexpr std::size_t kSignals = 3;
   static constexpr bool kSentByVelest = false;  ///< DBC sender VELEST
-  float vx_mps{};  ///< Ground velocity along x at the sensor's mounting point. [m/s] (-60..60, resolution 0.002)
+  float vx_mps{};  ///< Ground velocity along x at the sensor's mounting point. [m/s] (-130..130, resolution 0.002)
   float vy_mps{};  ///< Ground velocity along y at the sensor's mounting point. [m/s] (-30..30, resolution 0.002)
   float quality_pct{};  ///< Signal quality reported by the sensor. [%] (0..100)
   friend constexpr bool operator==(const OpticalVelocity&, const OpticalVelocity&) = default;
@@ -153,7 +153,7 @@ struct GnssVelocity {
   static constexpr std::uint32_t kCycleMs = 50;
   static constexpr std::size_t kSignals = 5;
   static constexpr bool kSentByVelest = false;  ///< DBC sender VELEST
-  float vx_mps{};  ///< vx_mps [m/s] (-60..60, resolution 0.002)
+  float vx_mps{};  ///< vx_mps [m/s] (-130..130, resolution 0.002)
   float vy_mps{};  ///< vy_mps [m/s] (-30..30, resolution 0.002)
   float speed_std_mps{};  ///< Receiver's 1-sigma speed accuracy estimate. [m/s] (0..2.55, resolution 0.01)
   GnssFixType fix_type{};  ///< fix_type (0..5)
@@ -170,7 +170,7 @@ struct EstimateVelocity {
   static constexpr std::uint32_t kCycleMs = 5;
   static constexpr std::size_t kSignals = 6;
   static constexpr bool kSentByVelest = true;  ///< DBC sender VELEST
-  float vx_mps{};  ///< vx_mps [m/s] (-60..60, resolution 0.002)
+  float vx_mps{};  ///< vx_mps [m/s] (-130..130, resolution 0.002)
   float vy_mps{};  ///< vy_mps [m/s] (-30..30, resolution 0.002)
   float yaw_rate_radps{};  ///< yaw_rate_radps [rad/s] (-6..6, resolution 0.0002)
   bool vx_valid{};  ///< vx_valid (0..1)
