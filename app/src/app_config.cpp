@@ -148,6 +148,8 @@ AppConfig read(ConfigReader& r, std::vector<std::string>& errors) {
   c.estimator.gru_warmup_steps =
       static_cast<std::uint32_t>(r.integer_or(e, "gru_warmup_steps", 0, 100000, c.estimator.gru_warmup_steps));
   c.estimator.gru_max_input_age_ns = ms(r, e, "gru_max_input_age_ms", 1, 10000, c.estimator.gru_max_input_age_ns);
+  c.estimator.gru_max_velocity_age_ns =
+      ms(r, e, "gru_max_velocity_age_ms", 1, 10000, c.estimator.gru_max_velocity_age_ns);
   c.estimator.gru_substitute_frozen_imu = r.boolean_or(e, "gru_substitute_frozen_imu", true);
   c.diagnostics_every = static_cast<std::uint32_t>(r.integer_or(e, "diagnostics_every", 1, 10000, 20));
   c.max_gap_ns = static_cast<TimeNs>(

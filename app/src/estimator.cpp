@@ -79,6 +79,10 @@ nn::SignalSet signals_of(const drivers::CanLayout& input) noexcept {
       {Signal::wheel_speed_rl, K::kInverter, 2, 0},
       {Signal::wheel_speed_rr, K::kInverter, 3, 0},
       {Signal::steering_angle, K::kSteering, 0, 0},
+      {Signal::optical_vx, K::kOpticalVelocity, 0, 0},
+      {Signal::optical_vy, K::kOpticalVelocity, 0, 1},
+      {Signal::gnss_vx, K::kGnssVelocity, 0, 0},
+      {Signal::gnss_vy, K::kGnssVelocity, 0, 1},
   }};
   nn::SignalSet out;
   for (const Where& w : kWhere) {
@@ -115,12 +119,18 @@ std::optional<std::string> load_gru(const std::string& path, float rate_hz, GruM
   };
   // The first network shape that accepts the file.
   std::optional<std::string> first_error;
+  // A file with more inputs than the 13-input networks take goes to the wider
+  // ones; the error of the first shape tried is the one reported.
+  const bool wide = spec.inputs.size() > nn::Rnn1::kMaxIn;
   for (int shape = 0; shape < 2; ++shape) {
     std::optional<std::string> err;
     if (precision == GruPrecision::kFloat) {
-      err = shape == 0 ? try_load(model.emplace<nn::Rnn1>()) : try_load(model.emplace<nn::Rnn2>());
+      err = wide ? (shape == 0 ? try_load(model.emplace<Rnn1AllSignals>()) : try_load(model.emplace<Rnn2AllSignals>()))
+                 : (shape == 0 ? try_load(model.emplace<nn::Rnn1>()) : try_load(model.emplace<nn::Rnn2>()));
     } else {
-      err = shape == 0 ? try_load(model.emplace<nn::FixedRnn1>()) : try_load(model.emplace<nn::FixedRnn2>());
+      err = wide ? (shape == 0 ? try_load(model.emplace<FixedRnn1AllSignals>())
+                               : try_load(model.emplace<FixedRnn2AllSignals>()))
+                 : (shape == 0 ? try_load(model.emplace<nn::FixedRnn1>()) : try_load(model.emplace<nn::FixedRnn2>()));
     }
     if (!err) {
       return std::nullopt;
@@ -196,8 +206,8 @@ bool Estimator::gru_inputs_fresh(const estimation::ZohFrame& f) const noexcept {
         }
       },
       model_);
-  const TimeNs limit = config_.gru_max_input_age_ns;
   for (const Signal s : inputs) {
+    TimeNs limit = config_.gru_max_input_age_ns;
     TimeNs age = estimation::kNeverNs;
     switch (s) {
       case Signal::imu1_ax:
@@ -228,6 +238,16 @@ bool Estimator::gru_inputs_fresh(const estimation::ZohFrame& f) const noexcept {
         break;
       case Signal::steering_angle:
         age = f.steering.age_ns;
+        break;
+      case Signal::optical_vx:
+      case Signal::optical_vy:
+        age = f.velocity[estimation::index(estimation::VelocitySource::kOptical)].age_ns;
+        limit = config_.gru_max_velocity_age_ns;
+        break;
+      case Signal::gnss_vx:
+      case Signal::gnss_vy:
+        age = f.velocity[estimation::index(estimation::VelocitySource::kGnss)].age_ns;
+        limit = config_.gru_max_velocity_age_ns;
         break;
     }
     if (age > limit) {

@@ -73,6 +73,12 @@ void fill_signals(const estimation::ZohFrame& f, nn::SignalFrame& out) noexcept 
     put(kSpeed[w], h.valid(), h.value.omega_rad_s);
   }
   put(Signal::steering_angle, f.steering.valid(), f.steering.value.delta_rad);
+  const auto& opt = f.velocity[estimation::index(VelocitySource::kOptical)];
+  const auto& gnss = f.velocity[estimation::index(VelocitySource::kGnss)];
+  put(Signal::optical_vx, opt.valid(), opt.value.vx_m_s);
+  put(Signal::optical_vy, opt.valid(), opt.value.vy_m_s);
+  put(Signal::gnss_vx, gnss.valid(), gnss.value.vx_m_s);
+  put(Signal::gnss_vy, gnss.valid(), gnss.value.vy_m_s);
 }
 
 }  // namespace velest::app

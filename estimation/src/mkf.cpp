@@ -266,6 +266,12 @@ void MixedKalmanFilter::calibrate(const ZohFrame& f) noexcept {
       moving = true;
     }
   }
+  // With no wheel speed (a car without them, or all silent) standstill cannot be seen: as when it moved
+  // off, the calibration ends with what it has (the IMUs stay uncalibrated) instead of waiting for ever
+  // with the IMU updates off (the yaw rate and accelerations were held at 0 on such a car).
+  if (!any_healthy_wheel()) {
+    moving = true;
+  }
   cal_moving_run_ = moving ? cal_moving_run_ + 1 : 0;
   const bool still = !moving && standstill(f);
   if (still) {

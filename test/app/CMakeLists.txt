@@ -46,6 +46,14 @@ if(NOT CMAKE_CROSSCOMPILING AND TARGET velest-sim AND EXISTS /usr/bin/python3)
   set_tests_properties(app_mkf_faults PROPERTIES LABELS "integration" TIMEOUT 300)
 endif()
 
+# A car without wheel speeds: the sample drive without its inverter frames. The MKF sends the yaw rate,
+# ax and ay valid from the IMUs, and never vx or vy valid with an error above 3 std.
+if(NOT CMAKE_CROSSCOMPILING AND EXISTS /usr/bin/python3)
+  add_test(NAME app_no_wheel_speeds COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/no_wheels_test.py
+    $<TARGET_FILE:velest> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/no_wheels)
+  set_tests_properties(app_no_wheel_speeds PROPERTIES LABELS "integration" TIMEOUT 120)
+endif()
+
 # libFuzzer targets: the TOML configuration and replay's --cycles-at file (the fuzz preset, .ci/fuzz.sh).
 velest_add_fuzzer(fuzz_config SOURCES fuzz/fuzz_config.cpp LIBS velest_app)
 velest_add_fuzzer(fuzz_cycles_at SOURCES fuzz/fuzz_cycles_at.cpp LIBS velest_app)

@@ -119,6 +119,17 @@ TEST(SensorFrontend, ImusSteeringAndReferencesLandInTheirChannels) {
   EXPECT_NEAR(s[nn::index(nn::Signal::steering_angle)], -0.2F, 1e-4F);
   EXPECT_TRUE(std::isnan(s[nn::index(nn::Signal::wheel_speed_fl)])) << "never received: NaN, not 0";
   EXPECT_TRUE(std::isnan(s[nn::index(nn::Signal::torque_rr)]));
+  // the velocity sensors are network signals too (at the sensor's mount, as received)
+  EXPECT_NEAR(s[nn::index(nn::Signal::optical_vx)], 12.5F, 2e-3F);
+  EXPECT_NEAR(s[nn::index(nn::Signal::optical_vy)], -0.75F, 2e-3F);
+  EXPECT_TRUE(std::isnan(s[nn::index(nn::Signal::gnss_vx)])) << "no GNSS frame yet";
+  drv::GnssVelocity g{};
+  g.vx_mps = 98.5F;  // velest-can-2.0: above 1.0's 60 m/s
+  g.vy_mps = 1.25F;
+  EXPECT_EQ(fe.push(over_the_bus(g), 11, zoh), InputKind::kReference);
+  velest::app::fill_signals(zoh.tick(15), s);
+  EXPECT_NEAR(s[nn::index(nn::Signal::gnss_vx)], 98.5F, 2e-3F);
+  EXPECT_NEAR(s[nn::index(nn::Signal::gnss_vy)], 1.25F, 2e-3F);
 }
 
 TEST(SensorFrontend, OwnOutputsAreNotInputs) {

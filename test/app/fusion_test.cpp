@@ -374,3 +374,91 @@ TEST(Fusion, TheGateRejectsANetworkTheDynamicsContradict) {
   EXPECT_LE(rejected.diag.back().gated, rejected.counters.fused_state_gated);
   EXPECT_EQ(fused.diag.back().out_of_range, 0U);
 }
+
+namespace {
+
+// The committed RNN-1 with `extra` appended to its inputs, their input weights
+// zero: the same network, reading a velocity sensor it ignores.
+nn::ModelSpec with_inputs(nn::ModelSpec spec, std::initializer_list<nn::Signal> extra) {
+  auto& l = spec.layers[0];
+  const std::size_t in = l.input_size;
+  const std::size_t n = in + extra.size();
+  std::vector<float> w(3 * l.hidden_size * n, 0.0F);
+  for (std::size_t row = 0; row < 3 * l.hidden_size; ++row) {
+    std::copy_n(l.w_ih.begin() + static_cast<std::ptrdiff_t>(row * in), in,
+                w.begin() + static_cast<std::ptrdiff_t>(row * n));
+  }
+  l.w_ih = w;
+  l.input_size = n;
+  for (const nn::Signal s : extra) {
+    spec.inputs.push_back(s);
+    spec.input_mean.push_back(0.0F);
+    spec.input_std.push_back(10.0F);
+    spec.input_min.push_back(-130.0F);
+    spec.input_max.push_back(130.0F);
+  }
+  return spec;
+}
+
+}  // namespace
+
+// A network on a velocity sensor (issue 17): 15 inputs, the paper's 13 and
+// GNSS vx, vy, run in the app's wider network; with the GNSS inputs' weights
+// zero it is the committed RNN-1, cycle for cycle. GNSS silent for 2 s: its
+// inputs are stale from gru_max_velocity_age_ms on and the update is skipped
+// (MKF), the same drive with the 13-input network is not affected, and normal
+// 20 Hz GNSS running is never stale.
+TEST(Fusion, AStaleVelocitySensorInputSkipsTheUpdate) {
+  const nn::ModelSpec spec = with_inputs(bundled(), {nn::Signal::gnss_vx, nn::Signal::gnss_vy});
+  ASSERT_EQ(spec.inputs.size(), 15U);
+  // The 13-input network refuses it with its architecture error, naming both.
+  static nn::Rnn1 narrow;
+  const auto e = narrow.load(spec, "gnss.vnn");
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, nn::LoadErrorCode::architecture);
+  EXPECT_NE(e->message.find("the file holds GRU(15->64)"), std::string::npos) << e->message;
+  EXPECT_NE(e->message.find("this network is GRU(<=13-><=64)"), std::string::npos) << e->message;
+  app::GruModel model;
+  load(model, spec, "fused_gnss.vnn");
+  ASSERT_TRUE(std::holds_alternative<app::Rnn1AllSignals>(model));
+  app::GruModel paper;
+  load(paper, bundled(), "fused_rnn1_paper.vnn");
+  ASSERT_TRUE(std::holds_alternative<nn::Rnn1>(paper));
+
+  const FusionRun same = run(model, app::OutputPolicy::kFused);
+  const FusionRun base = run(paper, app::OutputPolicy::kFused);
+  // The wider network starts stepping at the first GNSS sample (a NaN input
+  // before it), the other one earlier: their hidden states agree from a few
+  // seconds on.
+  double worst = 0.0;
+  for (std::size_t k = static_cast<std::size_t>(5.0 / 0.005); k < same.est.size(); ++k) {
+    for (std::size_t i = 0; i < 2; ++i) {
+      if (std::isfinite(base.est[k].gru[i])) {
+        worst = std::max(worst, std::fabs(same.est[k].gru[i] - base.est[k].gru[i]));
+      }
+    }
+  }
+  std::printf("15-input network with zero GNSS weights against RNN-1, from 5 s: max |vx, vy difference| %.2g m/s\n",
+              worst);
+  EXPECT_LT(worst, 1e-3);
+  EXPECT_EQ(same.counters.fused_stale_input, base.counters.fused_stale_input);
+
+  const auto gnss = drv::GnssVelocity::kId;
+  const Drop silent = [gnss](const drv::CandumpRecord& r, double t) {
+    return r.frame.arbitration_id() == gnss && t > 10.0 && t < 12.0;
+  };
+  const FusionRun fused = run(model, app::OutputPolicy::kFused, {}, silent);
+  const FusionRun unaffected = run(paper, app::OutputPolicy::kFused, {}, silent);
+  std::printf("GNSS silent 10-12 s: %zu cycles stale (13-input network: %zu); 2-10 s %zu\n",
+              count(fused, app::NetworkUpdate::kStaleInput, 10.2, 11.9),
+              count(unaffected, app::NetworkUpdate::kStaleInput, 10.2, 11.9),
+              count(fused, app::NetworkUpdate::kStaleInput, 2.0, 10.0));
+  EXPECT_GE(count(fused, app::NetworkUpdate::kStaleInput, 10.2, 11.9), 335U);  // all 340 cycles
+  EXPECT_EQ(count(fused, app::NetworkUpdate::kApplied, 10.2, 11.9), 0U);
+  for (std::size_t k = static_cast<std::size_t>(10.2 / 0.005); k < static_cast<std::size_t>(11.9 / 0.005); ++k) {
+    ASSERT_EQ(fused.est[k].source, drv::EstimatorSource::kMkf);
+  }
+  EXPECT_EQ(count(unaffected, app::NetworkUpdate::kStaleInput, 10.2, 11.9), 0U);
+  EXPECT_EQ(count(fused, app::NetworkUpdate::kStaleInput, 2.0, 10.0), 0U);
+  EXPECT_GT(count(fused, app::NetworkUpdate::kApplied, 12.5, 17.0), static_cast<std::size_t>(0.9 * 4.5 / 0.005));
+}

@@ -19,6 +19,15 @@ if(NOT CMAKE_CROSSCOMPILING AND TARGET velest-nn AND EXISTS /usr/bin/python3)
   add_test(NAME test_nn_train_max_minutes COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/train/test_max_minutes.py)
   set_tests_properties(test_nn_train_max_minutes PROPERTIES LABELS "integration" TIMEOUT 300
     ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+  # A network on velocity sensors: train.py on the paper's 13 inputs plus gnss_vx, gnss_vy, and velest
+  # replay runs the 15-input model on the sample drive (~20 s).
+  if(TARGET velest)
+    add_test(NAME test_nn_train_velocity_inputs
+      COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/train/test_velocity_inputs.py $<TARGET_FILE:velest>
+              ${PROJECT_SOURCE_DIR})
+    set_tests_properties(test_nn_train_velocity_inputs PROPERTIES LABELS "integration" TIMEOUT 300
+      ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+  endif()
   # The training tools' modules import each other without a cycle.
   add_test(NAME test_nn_train_imports COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/train/test_imports.py)
   set_tests_properties(test_nn_train_imports PROPERTIES LABELS "unit" TIMEOUT 60)

@@ -186,3 +186,36 @@ TEST_F(FeaturesMatchApp, WithoutSubstitutionTheFrozenValuesStay) {
 }
 
 }  // namespace
+
+namespace {
+
+// The velocity sensors are feature columns like the other signals (issue 17):
+// the sample drive's optical (100 Hz) and GNSS (20 Hz) vx, vy follow the true
+// velocity at the CG to within what the yaw rate adds at their mounts, held
+// between samples.
+TEST_F(FeaturesMatchApp, TheVelocitySensorsAreFeatureColumns) {
+  const nn::FeatureTable t = features("velocity.vfeat", 200);
+  const auto vx = t.column("truth.vx");
+  const auto vy = t.column("truth.vy");
+  ASSERT_TRUE(vx && vy);
+  double worst_vx = 0.0;
+  double worst_vy = 0.0;
+  std::size_t gnss_changes = 0;
+  for (std::size_t k = 200; k < t.rows(); ++k) {
+    for (const Signal s : {Signal::optical_vx, Signal::gnss_vx}) {
+      worst_vx = std::max(worst_vx, std::fabs(static_cast<double>(t.at(k, col(t, s)) - t.at(k, *vx))));
+    }
+    for (const Signal s : {Signal::optical_vy, Signal::gnss_vy}) {
+      worst_vy = std::max(worst_vy, std::fabs(static_cast<double>(t.at(k, col(t, s)) - t.at(k, *vy))));
+    }
+    gnss_changes += t.at(k, col(t, Signal::gnss_vx)) != t.at(k - 1, col(t, Signal::gnss_vx)) ? 1U : 0U;
+  }
+  std::printf("velocity sensors against the truth: vx within %.3f m/s, vy within %.3f m/s; GNSS changed %zu times\n",
+              worst_vx, worst_vy, gnss_changes);
+  EXPECT_LT(worst_vx, 2.5);  // NaN fails too
+  EXPECT_LT(worst_vy, 2.5);
+  const double seconds = static_cast<double>(t.rows() - 200) / 200.0;
+  EXPECT_NEAR(static_cast<double>(gnss_changes), 20.0 * seconds, 2.0 * seconds);  // held between 20 Hz samples
+}
+
+}  // namespace

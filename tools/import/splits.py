@@ -19,7 +19,7 @@ DATASET.toml (tools/import/README.md):
 
 Every entry becomes OUT/<split>_<name>[_<start>-<end>].vfeat, made by velest-features (the app's own
 decode + zero-order hold) at rate_hz and cut to the range. A signal that a drive's <drive>.meta.toml
-does not list under `signals` (the import did not map it; its frame carries 0 there) is set to NaN, so
+does not list under `signals` or `reference_sensors` (the import did not map it; its frame carries 0 there) is set to NaN, so
 training a model on it fails loudly instead of learning from zeros. DIR/manifest.<config>.csv
 (drive, split, time range; <config> is DATASET.toml's name) and DIR/manifest.csv (the same, of the
 last config written) are written too, so that `velest_eval.py --dataset DIR --split test
@@ -148,6 +148,7 @@ def main(argv=None):
             meta_toml = read_meta(base + ".meta.toml")
             have = meta_toml.get("signals")  # imported drives list theirs; simulated drives have all
             if have is not None:
+                have = list(have) + list(meta_toml.get("reference_sensors", []))  # network inputs too
                 for i, c in enumerate(t.columns):
                     if c in vf.SIGNALS and c not in have:
                         data[:, i] = np.nan

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Synthetic drives for developing and testing the training pipeline before
 the simulator's data exists: a kinematic car on a random smooth path, with
-sensor noise and biases, written as feature files (all 15 signals, target.* =
+sensor noise and biases, written as feature files (every signal, target.* =
 truth.* = the true states). Not a vehicle model: just learnable dynamics
 with the right shapes and units.
 
@@ -58,6 +58,15 @@ def drive(seconds: float, rate_hz: float, rng) -> vf.FeatureTable:
         cols[f"torque_r{side}"] = 0.6 * torque + 2 * rng.normal(size=n)
         cols[f"wheel_speed_f{side}"] = v_side / WHEEL_RADIUS_M * (1 + 0.5 * slip) + 0.2 * rng.normal(size=n)
         cols[f"wheel_speed_r{side}"] = v_side / WHEEL_RADIUS_M * (1 + slip) + 0.2 * rng.normal(size=n)
+    # The velocity sensors: optical at every step, GNSS held for 10 steps (20 Hz at
+    # 200 Hz). Their noise has its own generator, so the other columns are the
+    # same as before they existed.
+    vrng = np.random.default_rng(int(rng.bit_generator.state["state"]["state"] % (1 << 63)))
+    hold = np.arange(n) // 10 * 10
+    cols["optical_vx"] = vx + 0.02 * vrng.normal(size=n)
+    cols["optical_vy"] = vy + 0.02 * vrng.normal(size=n)
+    cols["gnss_vx"] = (vx + 0.05 * vrng.normal(size=n))[hold]
+    cols["gnss_vy"] = (vy + 0.05 * vrng.normal(size=n))[hold]
     states = {"vx": vx, "vy": vy, "yaw_rate": yaw, "ax": ax, "ay": ay}
     names, units = vf.standard_columns(vf.SIGNALS, vf.OUTPUTS, vf.OUTPUTS)
     data = np.stack([cols[s] for s in vf.SIGNALS] + [states[o] for o in vf.OUTPUTS] * 2, axis=1)

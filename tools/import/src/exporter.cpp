@@ -78,6 +78,12 @@ Origin origin_of(const ColumnMap& c) {
       return {Source::kWheel, 3};
     case Signal::steering_angle:
       return {Source::kSteering, 0};
+    case Signal::optical_vx:  // the mapping has them as [reference_sensors] only
+    case Signal::optical_vy:
+      return {Source::kOptical, 0};
+    case Signal::gnss_vx:
+    case Signal::gnss_vy:
+      return {Source::kGnss, 0};
   }
   return {};
 }

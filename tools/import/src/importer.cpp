@@ -110,6 +110,14 @@ Slot slot_of(Signal s) noexcept {
       return {Group::kInvRr, 1};
     case Signal::steering_angle:
       return {Group::kSteering, 0};
+    case Signal::optical_vx:  // the mapping has them as [reference_sensors] only
+      return {Group::kOptical, 0};
+    case Signal::optical_vy:
+      return {Group::kOptical, 1};
+    case Signal::gnss_vx:
+      return {Group::kGnss, 0};
+    case Signal::gnss_vy:
+      return {Group::kGnss, 1};
   }
   return {Group::kSteering, 0};
 }
@@ -398,6 +406,12 @@ Mapping parse_mapping(std::string_view text, const std::string& origin) {
         if (!s) {
           fail_at(origin, c.line,
                   "[signals]." + key + ": velest has no signal of that name (see nn/include/velest/nn/features.hpp)");
+        }
+        if (nn::is_velocity_sensor(*s)) {
+          fail_at(origin, c.line,
+                  "[signals]." + key +
+                      ": a velocity sensor is mapped under [reference_sensors] (a network takes it as an input from "
+                      "there too)");
         }
         c.target = Target::kSignal;
         c.signal = *s;

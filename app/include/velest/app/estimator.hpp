@@ -70,6 +70,10 @@ struct EstimatorConfig {
   OutputPolicy policy{OutputPolicy::kFused};
   std::uint32_t gru_warmup_steps{200};
   estimation::TimeNs gru_max_input_age_ns{50'000'000};
+  /// The same for a velocity sensor the network takes as an input (optical_*,
+  /// gnss_*): GNSS reports at 20 Hz, so its held sample is up to 50 ms old
+  /// plus its latency in normal running; stale after two samples missed.
+  estimation::TimeNs gru_max_velocity_age_ns{120'000'000};
   /// While the MKF finds one IMU frozen (repeating identical readings) and the
   /// other healthy, the network's inputs of the frozen one get the healthy
   /// one's readings (a frozen IMU otherwise feeds it a constant it never saw).
@@ -150,10 +154,22 @@ struct EstimatorCounters {
   std::uint64_t fused_high_variance{0};        ///< skipped: every fused state's predicted std above its bound
 };
 
+/// The paper's shapes with room for every signal velest decodes (nn::kSignalCount:
+/// the velocity sensors beside the paper's 13), for a model on more than 13
+/// inputs. Separate types, so that a model on up to 13 inputs keeps the
+/// 13-input networks' cost (a step's input matvec scales with the capacity).
+using Rnn1AllSignals = nn::GruNetwork<nn::kSignalCount, nn::Rnn1::kMaxOut, 64>;
+using Rnn2AllSignals = nn::GruNetwork<nn::kSignalCount, nn::Rnn2::kMaxOut, 32, 32>;
+using FixedRnn1AllSignals = nn::FixedGruNetwork<nn::kSignalCount, nn::FixedRnn1::kMaxOut, 64>;
+using FixedRnn2AllSignals = nn::FixedGruNetwork<nn::kSignalCount, nn::FixedRnn2::kMaxOut, 32, 32>;
+
 /// The networks this build can run (shapes are compile-time, see nn/gru.hpp
 /// and nn/gru_fixed.hpp): float or fixed point (int16 weights and
-/// activations, int32 accumulation), one layer of 64 or two of 32.
-using GruModel = std::variant<std::monostate, nn::Rnn1, nn::Rnn2, nn::FixedRnn1, nn::FixedRnn2>;
+/// activations, int32 accumulation), one layer of 64 or two of 32, on up to
+/// 13 inputs or (the *AllSignals) on any subset of the signals. load_gru
+/// takes the first that accepts the file, the 13-input ones first.
+using GruModel = std::variant<std::monostate, nn::Rnn1, nn::Rnn2, nn::FixedRnn1, nn::FixedRnn2, Rnn1AllSignals,
+                              Rnn2AllSignals, FixedRnn1AllSignals, FixedRnn2AllSignals>;
 
 enum class GruPrecision : std::uint8_t { kFloat, kFixed };
 

@@ -22,9 +22,10 @@ class SensorFrontend {
  public:
   explicit SensorFrontend(const CarConfig& car) noexcept;
 
-  /// Converts `msg`, received at `t_ns`, and pushes it into `zoh`. Reference
-  /// velocity sensors are pushed too (the reference MKF uses them; the
-  /// baseline MKF and the network never read them).
+  /// Converts `msg`, received at `t_ns`, and pushes it into `zoh`. Velocity
+  /// sensors are pushed too: the reference MKF uses them, the baseline MKF
+  /// never reads them, and a network reads them where its weights file names
+  /// them as inputs (nn::Signal::optical_vx ... gnss_vy).
   VELEST_RT InputKind push(const drivers::Message& msg, estimation::TimeNs t_ns,
                            estimation::ZeroOrderHold& zoh) noexcept;
 

@@ -11,9 +11,15 @@
 ///   checks the parsed names against `velest-nn names`, which prints them from
 ///   this file.
 ///
-/// Units are SI: m/s^2, rad/s, N m, rad (wheel speeds are wheel angular
+/// Units are SI: m/s^2, rad/s, N m, rad, m/s (wheel speeds are wheel angular
 /// speeds from the motor encoders, rad/s). Vehicle frame: x forward, y left,
 /// z up (ISO 8855); positive yaw rate turns left.
+///
+/// The velocity sensors (optical_*, gnss_*: OPTICAL_VELOCITY and
+/// GNSS_VELOCITY of velest.dbc, the ground velocity at the sensor's mounting
+/// point, not moved to the CG) are signals like the others: a car that has one
+/// may train a network on it. The paper's networks do not (kPaperFeatures),
+/// and more than 13 inputs run in the app's wider networks (app::GruModel).
 ///
 /// The paper's 13 inputs (3 per IMU, 2 torques, 4 wheel speeds, steering):
 /// the two torques are the REAR pair (torque_rl, torque_rr). Reasons: under
@@ -51,8 +57,12 @@ enum class Signal : std::uint8_t {
   wheel_speed_rl,
   wheel_speed_rr,
   steering_angle,
+  optical_vx,
+  optical_vy,
+  gnss_vx,
+  gnss_vy,
 };
-inline constexpr std::size_t kSignalCount = 15;
+inline constexpr std::size_t kSignalCount = 19;
 
 /// States the network can estimate.
 enum class Output : std::uint8_t { vx, vy, yaw_rate, ax, ay };
@@ -88,6 +98,10 @@ inline constexpr std::array<SignalInfo, kSignalCount> kSignals{{
     {Signal::wheel_speed_rl, "wheel_speed_rl", "rad/s"},
     {Signal::wheel_speed_rr, "wheel_speed_rr", "rad/s"},
     {Signal::steering_angle, "steering_angle", "rad"},
+    {Signal::optical_vx,     "optical_vx",     "m/s"},
+    {Signal::optical_vy,     "optical_vy",     "m/s"},
+    {Signal::gnss_vx,        "gnss_vx",        "m/s"},
+    {Signal::gnss_vy,        "gnss_vy",        "m/s"},
 }};
 // END velest signal table
 
@@ -132,6 +146,11 @@ inline constexpr std::string_view kTruthPrefix = "truth.";
 [[nodiscard]] constexpr std::string_view name(Output o) noexcept { return kOutputs[index(o)].name; }
 [[nodiscard]] constexpr std::string_view unit(Signal s) noexcept { return kSignals[index(s)].unit; }
 [[nodiscard]] constexpr std::string_view unit(Output o) noexcept { return kOutputs[index(o)].unit; }
+
+/// A velocity sensor's signal (optical_*, gnss_*), as opposed to the car's own sensors.
+[[nodiscard]] constexpr bool is_velocity_sensor(Signal s) noexcept {
+  return s == Signal::optical_vx || s == Signal::optical_vy || s == Signal::gnss_vx || s == Signal::gnss_vy;
+}
 
 [[nodiscard]] constexpr std::optional<Signal> signal_from_name(std::string_view n) noexcept {
   for (const auto& s : kSignals) {
