@@ -117,3 +117,15 @@ TEST(ImportMapping, BadMappingsNameTheirLine) {
 }
 
 }  // namespace
+
+// The velocity sensors are network signals (nn/features.hpp) but map under
+// [reference_sensors] only, where the reference pipeline finds them too.
+TEST(ImportMapping, AVelocitySensorUnderSignalsPointsToReferenceSensors) {
+  EXPECT_THAT(mapping_error(std::string{kHead} + "gnss_vx = { column = \"Vx\", unit = \"km/h\" }\n"),
+              HasSubstr("team.toml:5: [signals].gnss_vx: a velocity sensor is mapped under [reference_sensors]"));
+  const auto m = parse_mapping(std::string{kHead} + "imu1_ax = { column = \"AccX\", unit = \"g\" }\n" +
+                                   "[reference_sensors]\ngnss_vx = { column = \"Vx\", unit = \"km/h\" }\n",
+                               "team.toml");
+  ASSERT_EQ(m.columns.size(), 2U);
+  EXPECT_EQ(m.columns[1].target, velest::import::Target::kRefSensor);
+}

@@ -17,6 +17,7 @@
 //     of velest's DBC (the re-quantisation) for every signal.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -82,6 +83,12 @@ nn::FeatureTable read(const std::string& path) {
 
 bool same(float a, float b) { return a == b || (std::isnan(a) && std::isnan(b)); }
 
+// The car's own signals: every one but the velocity sensors (a drive lists those as reference_sensors).
+std::size_t own_signal_count() {
+  return static_cast<std::size_t>(std::count_if(nn::kAllSignals.begin(), nn::kAllSignals.end(),
+                                                [](nn::Signal s) { return !nn::is_velocity_sensor(s); }));
+}
+
 TEST(ImportRoundTrip, OneRowPerFrameGivesBitIdenticalFeatures) {
   Scratch dir{"roundtrip"};
   const auto car = vi::testing::reference_car();
@@ -89,7 +96,7 @@ TEST(ImportRoundTrip, OneRowPerFrameGivesBitIdenticalFeatures) {
   const auto m = vi::parse_mapping(kSiMapping, "si.toml");
   vi::export_csv(m, car, {sample + ".log", "", dir.path("team.csv"), 0.0});
   const vi::ImportedDrive d = vi::import_csv(m, car, {dir.path("team.csv")}, 200.0);
-  EXPECT_EQ(d.signals.size(), nn::kSignalCount);
+  EXPECT_EQ(d.signals.size(), own_signal_count());
   vi::write_drive(d, dir.path("imported"), "test", "si.toml", car);
   for (const int rate : {200, 100}) {
     SCOPED_TRACE(rate);
@@ -196,7 +203,7 @@ TEST(ImportCandump, TeamDbcLogReencodedInVelestsDbc) {
 
   const vi::CandumpImport c = vi::import_candump(dir.path("team.log"), config, 200.0, nullptr);
   EXPECT_EQ(c.decode_errors, 0U);
-  EXPECT_EQ(c.drive.signals.size(), nn::kSignalCount);
+  EXPECT_EQ(c.drive.signals.size(), own_signal_count());
   EXPECT_EQ(c.drive.ref_sensors.size(), 2U);  // the team's optical sensor, no GNSS
   vi::write_drive(c.drive, dir.path("imported"), "train", "", car);
   features(dir.path("team.log"), sample + ".truth.csv", dir.path("team.vfeat"), 200, config);

@@ -905,7 +905,7 @@ CandumpImport import_candump(const std::string& log, const std::string& config_p
   d.rate_hz = rate_hz;
   const nn::SignalSet carried = app::signals_of(layouts.input);  // what velest itself would build
   for (const auto& info : nn::kSignals) {
-    if (carried.contains(info.signal)) {
+    if (carried.contains(info.signal) && !nn::is_velocity_sensor(info.signal)) {  // those: ref_sensors
       d.signals.push_back(info.signal);
     }
   }

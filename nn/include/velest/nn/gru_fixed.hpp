@@ -372,7 +372,7 @@ struct LayerChain<In, H, Rest...> {
 }  // namespace fixed
 
 template <std::size_t MaxIn, std::size_t MaxOut, std::size_t... Hidden>
-class FixedGruNetwork {
+class FixedGruNetwork {  // NOLINT(clang-analyzer-optin.performance.Padding): 32 B of 60 kB at 19 inputs
  public:
   static_assert(sizeof...(Hidden) >= 1 && sizeof...(Hidden) <= kMaxLayers);
   static_assert(MaxIn >= 1 && MaxIn <= kSignalCount && MaxOut >= 1 && MaxOut <= kOutputCount);
