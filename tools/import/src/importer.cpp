@@ -110,6 +110,14 @@ Slot slot_of(Signal s) noexcept {
       return {Group::kInvRr, 1};
     case Signal::steering_angle:
       return {Group::kSteering, 0};
+    case Signal::optical_vx:  // the mapping has them as [reference_sensors] only
+      return {Group::kOptical, 0};
+    case Signal::optical_vy:
+      return {Group::kOptical, 1};
+    case Signal::gnss_vx:
+      return {Group::kGnss, 0};
+    case Signal::gnss_vy:
+      return {Group::kGnss, 1};
   }
   return {Group::kSteering, 0};
 }
@@ -398,6 +406,12 @@ Mapping parse_mapping(std::string_view text, const std::string& origin) {
         if (!s) {
           fail_at(origin, c.line,
                   "[signals]." + key + ": velest has no signal of that name (see nn/include/velest/nn/features.hpp)");
+        }
+        if (nn::is_velocity_sensor(*s)) {
+          fail_at(origin, c.line,
+                  "[signals]." + key +
+                      ": a velocity sensor is mapped under [reference_sensors] (a network takes it as an input from "
+                      "there too)");
         }
         c.target = Target::kSignal;
         c.signal = *s;
@@ -891,7 +905,7 @@ CandumpImport import_candump(const std::string& log, const std::string& config_p
   d.rate_hz = rate_hz;
   const nn::SignalSet carried = app::signals_of(layouts.input);  // what velest itself would build
   for (const auto& info : nn::kSignals) {
-    if (carried.contains(info.signal)) {
+    if (carried.contains(info.signal) && !nn::is_velocity_sensor(info.signal)) {  // those: ref_sensors
       d.signals.push_back(info.signal);
     }
   }
