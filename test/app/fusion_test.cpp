@@ -518,5 +518,6 @@ TEST(Fusion, AStaleVelocitySensorInputSkipsTheUpdate) {
   }
   EXPECT_EQ(count(unaffected, app::NetworkUpdate::kStaleInput, 10.2, 11.9), 0U);
   EXPECT_EQ(count(fused, app::NetworkUpdate::kStaleInput, 2.0, 10.0), 0U);
-  EXPECT_GT(count(fused, app::NetworkUpdate::kApplied, 12.5, 17.0), static_cast<std::size_t>(0.9 * 4.5 / 0.005));
+  // back at 12 s, after a warm-up (1 s) of recovery
+  EXPECT_GT(count(fused, app::NetworkUpdate::kApplied, 13.1, 17.0), static_cast<std::size_t>(0.9 * 3.9 / 0.005));
 }
