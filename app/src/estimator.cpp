@@ -79,6 +79,10 @@ nn::SignalSet signals_of(const drivers::CanLayout& input) noexcept {
       {Signal::wheel_speed_rl, K::kInverter, 2, 0},
       {Signal::wheel_speed_rr, K::kInverter, 3, 0},
       {Signal::steering_angle, K::kSteering, 0, 0},
+      {Signal::optical_vx, K::kOpticalVelocity, 0, 0},
+      {Signal::optical_vy, K::kOpticalVelocity, 0, 1},
+      {Signal::gnss_vx, K::kGnssVelocity, 0, 0},
+      {Signal::gnss_vy, K::kGnssVelocity, 0, 1},
   }};
   nn::SignalSet out;
   for (const Where& w : kWhere) {
@@ -115,12 +119,18 @@ std::optional<std::string> load_gru(const std::string& path, float rate_hz, GruM
   };
   // The first network shape that accepts the file.
   std::optional<std::string> first_error;
+  // A file with more inputs than the 13-input networks take goes to the wider
+  // ones; the error of the first shape tried is the one reported.
+  const bool wide = spec.inputs.size() > nn::Rnn1::kMaxIn;
   for (int shape = 0; shape < 2; ++shape) {
     std::optional<std::string> err;
     if (precision == GruPrecision::kFloat) {
-      err = shape == 0 ? try_load(model.emplace<nn::Rnn1>()) : try_load(model.emplace<nn::Rnn2>());
+      err = wide ? (shape == 0 ? try_load(model.emplace<Rnn1AllSignals>()) : try_load(model.emplace<Rnn2AllSignals>()))
+                 : (shape == 0 ? try_load(model.emplace<nn::Rnn1>()) : try_load(model.emplace<nn::Rnn2>()));
     } else {
-      err = shape == 0 ? try_load(model.emplace<nn::FixedRnn1>()) : try_load(model.emplace<nn::FixedRnn2>());
+      err = wide ? (shape == 0 ? try_load(model.emplace<FixedRnn1AllSignals>())
+                               : try_load(model.emplace<FixedRnn2AllSignals>()))
+                 : (shape == 0 ? try_load(model.emplace<nn::FixedRnn1>()) : try_load(model.emplace<nn::FixedRnn2>()));
     }
     if (!err) {
       return std::nullopt;
@@ -176,8 +186,11 @@ void Estimator::reset() noexcept {
   gru_out_ = {};
   gru_var_ = {};
   last_network_ = NetworkUpdate::kNone;
+  fused_into_ = {};
   gated_run_ = {};
   gru_valid_steps_ = 0;
+  gru_stale_run_ = 0;
+  gru_recovering_ = 0;
   gru_has_ = {};
   cycle_ = 0;
   out_ = Estimate{};
@@ -196,8 +209,8 @@ bool Estimator::gru_inputs_fresh(const estimation::ZohFrame& f) const noexcept {
         }
       },
       model_);
-  const TimeNs limit = config_.gru_max_input_age_ns;
   for (const Signal s : inputs) {
+    TimeNs limit = config_.gru_max_input_age_ns;
     TimeNs age = estimation::kNeverNs;
     switch (s) {
       case Signal::imu1_ax:
@@ -229,6 +242,16 @@ bool Estimator::gru_inputs_fresh(const estimation::ZohFrame& f) const noexcept {
       case Signal::steering_angle:
         age = f.steering.age_ns;
         break;
+      case Signal::optical_vx:
+      case Signal::optical_vy:
+        age = f.velocity[estimation::index(estimation::VelocitySource::kOptical)].age_ns;
+        limit = config_.gru_max_velocity_age_ns;
+        break;
+      case Signal::gnss_vx:
+      case Signal::gnss_vy:
+        age = f.velocity[estimation::index(estimation::VelocitySource::kGnss)].age_ns;
+        limit = config_.gru_max_velocity_age_ns;
+        break;
     }
     if (age > limit) {
       return false;
@@ -248,6 +271,7 @@ NetworkUpdate Estimator::fuse_network(bool fresh) noexcept {
       },
       model_);
   NetworkUpdate result = NetworkUpdate::kNotReady;
+  fused_into_.fill(false);
   estimation::StateObservation obs{};
   bool any = false;
   if (out_.gru_ran && has_variance && gru_valid_steps_ > config_.gru_warmup_steps) {
@@ -325,6 +349,11 @@ NetworkUpdate Estimator::fuse_network(bool fresh) noexcept {
       result = gated ? NetworkUpdate::kGated : high ? NetworkUpdate::kHighVariance : NetworkUpdate::kNotReady;
     } else {
       const estimation::UpdateResult r = mkf_.update_observation(obs);
+      if (r.applied()) {
+        for (std::size_t i = 0; i < nn::kOutputCount; ++i) {
+          fused_into_[i] = std::isfinite(obs.value[i]);
+        }
+      }
       result = r.applied()                                      ? NetworkUpdate::kApplied
                : r.outcome == estimation::UpdateOutcome::kGated ? NetworkUpdate::kGated
                                                                 : NetworkUpdate::kNotReady;
@@ -408,8 +437,33 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
       ++counters_.gru_refused_input;
     }
     fresh = gru_inputs_fresh(f);
+    // After n network steps on a held (stale) input, the hidden state has
+    // integrated n steps of a frozen reading: the network is treated as
+    // stale for as many fresh steps again (at most its warm-up) while its
+    // state forgets them. All four inverters silent for 5 s, then back:
+    // the first fresh output was 1.2 m/s off in vx, fused at a std of 0.25.
     if (!fresh) {
       ++counters_.gru_stale_input;
+      gru_stale_run_ = std::min(gru_stale_run_ + 1, config_.gru_warmup_steps);
+      gru_recovering_ = gru_stale_run_;
+    } else {
+      if (gru_stale_run_ >= config_.gru_warmup_steps) {
+        // Blind for a warm-up or longer: start its state over from zero (as
+        // after a gap), so that it warms up as from the start of a drive.
+        std::visit(
+            [](auto& net) {
+              if constexpr (!std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
+                net.reset();
+              }
+            },
+            model_);
+      }
+      gru_stale_run_ = 0;
+      if (gru_recovering_ > 0) {
+        --gru_recovering_;
+        ++counters_.gru_recovering;
+        fresh = false;
+      }
     }
   }
   if (gru_cycle) {
@@ -427,6 +481,7 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
     }
   }
   out_.network = config_.policy == OutputPolicy::kFused ? last_network_ : NetworkUpdate::kNone;
+  out_.fused_into = fused_into_;
 
   // Selection.
   const bool mkf_valid = m.initialised;
@@ -466,6 +521,23 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
       send_mkf();
       if (mkf_valid && last_network_ == NetworkUpdate::kApplied) {
         out_.source = drivers::EstimatorSource::kFused;
+      }
+      // A state the network's value went into is reported no more certain
+      // than the network itself. The filter's covariance takes the network's
+      // 200 updates a second as independent, but its errors are correlated
+      // over seconds (a braking phase, a corner), so repeated updates add
+      // little information and the posterior std collapses below the error
+      // (held-out vx: 52% within 1 std, 78% within 2). Whatever the
+      // correlation, a fusion of two estimates cannot honestly claim more
+      // than the better input (covariance intersection); the filter follows
+      // the network where it is the better one, so its std is the floor. The
+      // valid bit follows the std so floored.
+      for (std::size_t i = 0; i < nn::kOutputCount; ++i) {
+        const double sd = out_.gru_std[i];
+        if (fused_into_[i] && sd > out_.std_dev[i]) {
+          out_.std_dev[i] = sd;
+          out_.valid[i] = out_.valid[i] && sd < mkf_.config().validity.max_std[i];
+        }
       }
       break;
     case OutputPolicy::kGruWithFallback:

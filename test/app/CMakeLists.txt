@@ -1,7 +1,7 @@
 velest_add_test(test_config_reader LABELS unit SOURCES config_reader_test.cpp LIBS velest_app)
 velest_add_test(test_frontend LABELS unit SOURCES frontend_test.cpp LIBS velest_app velest_alloc_counter)
-velest_add_test(test_pipeline LABELS integration SOURCES pipeline_test.cpp LIBS velest_app velest_grid_csv velest_alloc_counter)
-velest_add_test(test_fusion LABELS integration SOURCES fusion_test.cpp LIBS velest_app velest_grid_csv velest_alloc_counter)
+velest_add_test(test_pipeline LABELS integration SOURCES pipeline_test.cpp LIBS velest_app velest_test_sample velest_alloc_counter)
+velest_add_test(test_fusion LABELS integration SOURCES fusion_test.cpp LIBS velest_app velest_test_sample velest_alloc_counter)
 
 velest_add_test(test_can_layouts LABELS unit SOURCES can_layouts_test.cpp LIBS velest_app)
 
@@ -36,6 +36,7 @@ endif()
 velest_add_test(test_ring_feed LABELS unit SOURCES ring_feed_test.cpp LIBS velest_app velest_alloc_counter)
 velest_add_test(test_rx_loop_threads LABELS "integration;threads" SOURCES rx_loop_threads_test.cpp LIBS velest_app)
 velest_add_test(test_log_time LABELS unit SOURCES log_time_test.cpp LIBS velest_app)
+velest_add_test(test_fixed_format LABELS unit SOURCES fixed_format_test.cpp LIBS velest_app)
 # The default MKF through all inverters silent for 5 s, every stream silent for 5 s and an hour's gap in
 # the log (velest-sim drives, velest replay --output mkf): no state flagged valid with an error above 3
 # of its standard deviations, every state valid again within 1 s of the sensors' return. The simulator's
@@ -44,6 +45,14 @@ if(NOT CMAKE_CROSSCOMPILING AND TARGET velest-sim AND EXISTS /usr/bin/python3)
   add_test(NAME app_mkf_faults COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mkf_faults_test.py
     $<TARGET_FILE:velest-sim> $<TARGET_FILE:velest> ${CMAKE_CURRENT_BINARY_DIR}/mkf_faults)
   set_tests_properties(app_mkf_faults PROPERTIES LABELS "integration" TIMEOUT 300)
+endif()
+
+# A car without wheel speeds: the sample drive without its inverter frames. The MKF sends the yaw rate,
+# ax and ay valid from the IMUs, and never vx or vy valid with an error above 3 std.
+if(NOT CMAKE_CROSSCOMPILING AND EXISTS /usr/bin/python3)
+  add_test(NAME app_no_wheel_speeds COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/no_wheels_test.py
+    $<TARGET_FILE:velest> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/no_wheels)
+  set_tests_properties(app_no_wheel_speeds PROPERTIES LABELS "integration" TIMEOUT 120)
 endif()
 
 # libFuzzer targets: the TOML configuration and replay's --cycles-at file (the fuzz preset, .ci/fuzz.sh).

@@ -16,6 +16,8 @@
 #include <vector>
 
 #include "grid_csv.hpp"
+#include "sample_drive.hpp"
+#include "test_paths.hpp"
 #include "velest/app/pipeline.hpp"
 #include "velest/app/startup.hpp"
 #include "velest/drivers/candump.hpp"
@@ -30,32 +32,8 @@ namespace est = velest::estimation;
 namespace nn = velest::nn;
 using est::TimeNs;
 
-std::string src(const std::string& rel) {
-  const char* s = std::getenv("VELEST_SOURCE_DIR");
-  return std::string{s != nullptr ? s : "."} + "/" + rel;
-}
-
-struct Drive {
-  std::vector<drv::CandumpRecord> frames;
-  velest::tools::GridCsv truth;
-  TimeNs t0{0};
-};
-
-const Drive& sample() {
-  static const Drive d = [] {
-    Drive out;
-    drv::CandumpReader r;
-    EXPECT_TRUE(r.open(src("test/data/sim/sample.log").c_str()));
-    drv::CandumpRecord rec{};
-    while (r.next(rec)) {
-      out.frames.push_back(rec);
-    }
-    out.truth = velest::tools::read_grid_csv(src("test/data/sim/sample.truth.csv"));
-    out.t0 = static_cast<TimeNs>(std::llround(*out.truth.comment_number("t0_unix_s") * 1e6)) * 1000;
-    return out;
-  }();
-  return d;
-}
+using Drive = velest::test::SampleDrive;
+const Drive& sample() { return velest::test::sample_drive(); }
 
 using Drop = std::function<bool(const drv::CandumpRecord&, double t_s)>;  // true: drop the frame
 using Tune = std::function<void(app::EstimatorConfig&)>;
@@ -151,7 +129,7 @@ void load(app::GruModel& model, const nn::ModelSpec& spec, const std::string& fi
 
 nn::ModelSpec bundled() {
   nn::ModelSpec spec;
-  const auto e = nn::load_weights_file(src("nn/models/rnn1.vnn"), spec);
+  const auto e = nn::load_weights_file(velest::test::source_path("nn/models/rnn1.vnn"), spec);
   EXPECT_FALSE(e) << e->message;
   EXPECT_TRUE(spec.has_variance) << "the committed RNN-1 carries a variance head";
   return spec;
@@ -218,6 +196,43 @@ TEST(Fusion, FusedBeatsTheMkfAndSendsItsOwnStd) {
   // --output gru now sends the network's own std too
   EXPECT_TRUE(std::isfinite(gru.est.back().std_dev[1]));
   EXPECT_EQ(gru.est.back().std_dev[1], gru.est.back().gru_std[1]);
+}
+
+// The filter takes the network's 200 updates a second as independent; their
+// errors are correlated over seconds, so its posterior std alone collapses
+// below the error. A state the network's value entered is sent with a std of
+// at least the network's own, the valid bit judged on that std; the others
+// keep the filter's.
+TEST(Fusion, AFusedStateIsNoMoreCertainThanTheNetwork) {
+  app::GruModel model;
+  load(model, bundled(), "floor_rnn1.vnn");
+  const FusionRun fused = run(model, app::OutputPolicy::kFused);
+  const auto& truth = sample().truth;
+  const auto& vx = truth.columns[*truth.column("vx_m_s")];
+  std::size_t floored = 0;
+  std::size_t into = 0;
+  std::size_t within1 = 0;
+  std::size_t within2 = 0;
+  for (std::size_t k = 400; k < fused.est.size(); ++k) {
+    const app::Estimate& e = fused.est[k];
+    for (std::size_t i = 0; i < 2; ++i) {
+      if (e.fused_into[i]) {
+        ++into;
+        ASSERT_GE(e.std_dev[i], e.gru_std[i]) << "state " << i << " at " << static_cast<double>(k) * 0.005 << " s";
+        floored += e.std_dev[i] == e.gru_std[i] ? 1U : 0U;
+        ASSERT_TRUE(!e.valid[i] || e.std_dev[i] < 0.5) << "valid with a std above valid_std";
+      }
+    }
+    const double err = std::fabs(e.value[0] - vx[k]);
+    within1 += err <= e.std_dev[0] ? 1U : 0U;
+    within2 += err <= 2.0 * e.std_dev[0] ? 1U : 0U;
+  }
+  const double n = static_cast<double>(fused.est.size() - 400);
+  std::printf("fused vx within 1 std %.1f%%, 2 std %.1f%%; %zu of %zu fused states at the network's std\n",
+              100.0 * static_cast<double>(within1) / n, 100.0 * static_cast<double>(within2) / n, floored, into);
+  EXPECT_GT(static_cast<double>(into), 1.5 * n) << "the network's vx and vy enter nearly every step";
+  EXPECT_GT(floored, into / 2) << "the network's std is the binding one for most fused states";
+  EXPECT_GT(static_cast<double>(within2) / n, 0.8);
 }
 
 TEST(Fusion, ANetworkWithoutAVarianceHeadIsNotFused) {
@@ -320,11 +335,54 @@ TEST(Fusion, AStaleInputSkipsTheUpdateUntilItIsFreshAgain) {
   // 50 ms after the last frame the inverter's inputs are stale
   EXPECT_GE(count(fused, app::NetworkUpdate::kStaleInput, 10.2, 11.9), 335U);  // all 340 cycles
   EXPECT_EQ(count(fused, app::NetworkUpdate::kApplied, 10.2, 11.9), 0U);
-  EXPECT_GT(count(fused, app::NetworkUpdate::kApplied, 12.5, 17.0), static_cast<std::size_t>(0.9 * 4.5 / 0.005));
+  // Back at 12 s: as many fresh network steps as it was blind (at most its
+  // warm-up, 1 s) still count as stale while its state forgets the held input.
+  EXPECT_EQ(count(fused, app::NetworkUpdate::kApplied, 12.0, 12.95), 0U);
+  EXPECT_GE(fused.counters.gru_recovering, 200U);  // (and any frame-loss blips elsewhere)
+  EXPECT_GT(count(fused, app::NetworkUpdate::kApplied, 13.1, 17.0), static_cast<std::size_t>(0.9 * 3.9 / 0.005));
   EXPECT_EQ(fused.counters.fused_stale_input, count(fused, app::NetworkUpdate::kStaleInput));
   for (std::size_t k = static_cast<std::size_t>(10.2 / 0.005); k < static_cast<std::size_t>(11.9 / 0.005); ++k) {
     ASSERT_EQ(fused.est[k].source, drv::EstimatorSource::kMkf);
   }
+}
+
+// All four inverters silent for 5 s, then back: the network stepped 5 s on
+// held wheel speeds and torques, and its first outputs after their return are
+// off. They must not enter the filter until its state has forgotten them; no
+// valid vx or vy in the 2 s after the return is off by more than 3 of its std.
+// (The sample drive is 25 s long: silent 10-15 s.)
+TEST(Fusion, ANetworkBackFromStaleInputsIsNotFusedUntilItRecovers) {
+  app::GruModel model;
+  load(model, bundled(), "fused_recover.vnn");
+  const FusionRun clean = run(model, app::OutputPolicy::kFused);
+  const FusionRun fused = run(model, app::OutputPolicy::kFused, {}, [](const drv::CandumpRecord& r, double t) {
+    const auto id = r.frame.arbitration_id();
+    return std::find(drv::Inverter::kIds.begin(), drv::Inverter::kIds.end(), id) != drv::Inverter::kIds.end() &&
+           t > 10.0 && t < 15.0;
+  });
+  const auto& truth = sample().truth;
+  // The largest |error| / std of a valid state in [from, to) s.
+  const auto worst = [&truth](const FusionRun& r, std::size_t i, double from, double to) {
+    const auto& col = truth.columns[*truth.column(i == 0 ? "vx_m_s" : "vy_m_s")];
+    double w = 0.0;
+    for (auto k = static_cast<std::size_t>(from / 0.005); k < static_cast<std::size_t>(to / 0.005); ++k) {
+      if (r.est[k].valid[i]) {
+        w = std::max(w, std::fabs(r.est[k].value[i] - col[k]) / r.est[k].std_dev[i]);
+      }
+    }
+    return w;
+  };
+  const double vx = worst(fused, 0, 15.0, 17.0);
+  const double vy = worst(fused, 1, 15.0, 17.0);
+  const double vy_clean = worst(clean, 1, 15.0, 17.0);
+  std::printf(
+      "2 s after the inverters' return, largest |error| / std of a valid state: vx %.2f, vy %.2f "
+      "(without the fault: vy %.2f)\n",
+      vx, vy, vy_clean);
+  EXPECT_LE(vx, 3.0);
+  EXPECT_LE(vy, std::max(3.0, 1.1 * vy_clean));  // the network's own vy error there is the fault-free one's
+  EXPECT_EQ(count(fused, app::NetworkUpdate::kApplied, 15.0, 15.95), 0U);
+  EXPECT_GT(count(fused, app::NetworkUpdate::kApplied, 16.1, 18.0), 300U);
 }
 
 TEST(Fusion, TheGateRejectsANetworkTheDynamicsContradict) {
@@ -373,4 +431,93 @@ TEST(Fusion, TheGateRejectsANetworkTheDynamicsContradict) {
   EXPECT_GT(rejected.diag.back().gated, 4000U);
   EXPECT_LE(rejected.diag.back().gated, rejected.counters.fused_state_gated);
   EXPECT_EQ(fused.diag.back().out_of_range, 0U);
+}
+
+namespace {
+
+// The committed RNN-1 with `extra` appended to its inputs, their input weights
+// zero: the same network, reading a velocity sensor it ignores.
+nn::ModelSpec with_inputs(nn::ModelSpec spec, std::initializer_list<nn::Signal> extra) {
+  auto& l = spec.layers[0];
+  const std::size_t in = l.input_size;
+  const std::size_t n = in + extra.size();
+  std::vector<float> w(3 * l.hidden_size * n, 0.0F);
+  for (std::size_t row = 0; row < 3 * l.hidden_size; ++row) {
+    std::copy_n(l.w_ih.begin() + static_cast<std::ptrdiff_t>(row * in), in,
+                w.begin() + static_cast<std::ptrdiff_t>(row * n));
+  }
+  l.w_ih = w;
+  l.input_size = n;
+  for (const nn::Signal s : extra) {
+    spec.inputs.push_back(s);
+    spec.input_mean.push_back(0.0F);
+    spec.input_std.push_back(10.0F);
+    spec.input_min.push_back(-130.0F);
+    spec.input_max.push_back(130.0F);
+  }
+  return spec;
+}
+
+}  // namespace
+
+// A network on a velocity sensor (issue 17): 15 inputs, the paper's 13 and
+// GNSS vx, vy, run in the app's wider network; with the GNSS inputs' weights
+// zero it is the committed RNN-1, cycle for cycle. GNSS silent for 2 s: its
+// inputs are stale from gru_max_velocity_age_ms on and the update is skipped
+// (MKF), the same drive with the 13-input network is not affected, and normal
+// 20 Hz GNSS running is never stale.
+TEST(Fusion, AStaleVelocitySensorInputSkipsTheUpdate) {
+  const nn::ModelSpec spec = with_inputs(bundled(), {nn::Signal::gnss_vx, nn::Signal::gnss_vy});
+  ASSERT_EQ(spec.inputs.size(), 15U);
+  // The 13-input network refuses it with its architecture error, naming both.
+  static nn::Rnn1 narrow;
+  const auto e = narrow.load(spec, "gnss.vnn");
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, nn::LoadErrorCode::architecture);
+  EXPECT_NE(e->message.find("the file holds GRU(15->64)"), std::string::npos) << e->message;
+  EXPECT_NE(e->message.find("this network is GRU(<=13-><=64)"), std::string::npos) << e->message;
+  app::GruModel model;
+  load(model, spec, "fused_gnss.vnn");
+  ASSERT_TRUE(std::holds_alternative<app::Rnn1AllSignals>(model));
+  app::GruModel paper;
+  load(paper, bundled(), "fused_rnn1_paper.vnn");
+  ASSERT_TRUE(std::holds_alternative<nn::Rnn1>(paper));
+
+  const FusionRun same = run(model, app::OutputPolicy::kFused);
+  const FusionRun base = run(paper, app::OutputPolicy::kFused);
+  // The wider network starts stepping at the first GNSS sample (a NaN input
+  // before it), the other one earlier: their hidden states agree from a few
+  // seconds on.
+  double worst = 0.0;
+  for (std::size_t k = static_cast<std::size_t>(5.0 / 0.005); k < same.est.size(); ++k) {
+    for (std::size_t i = 0; i < 2; ++i) {
+      if (std::isfinite(base.est[k].gru[i])) {
+        worst = std::max(worst, std::fabs(same.est[k].gru[i] - base.est[k].gru[i]));
+      }
+    }
+  }
+  std::printf("15-input network with zero GNSS weights against RNN-1, from 5 s: max |vx, vy difference| %.2g m/s\n",
+              worst);
+  EXPECT_LT(worst, 1e-3);
+  EXPECT_EQ(same.counters.fused_stale_input, base.counters.fused_stale_input);
+
+  const auto gnss = drv::GnssVelocity::kId;
+  const Drop silent = [gnss](const drv::CandumpRecord& r, double t) {
+    return r.frame.arbitration_id() == gnss && t > 10.0 && t < 12.0;
+  };
+  const FusionRun fused = run(model, app::OutputPolicy::kFused, {}, silent);
+  const FusionRun unaffected = run(paper, app::OutputPolicy::kFused, {}, silent);
+  std::printf("GNSS silent 10-12 s: %zu cycles stale (13-input network: %zu); 2-10 s %zu\n",
+              count(fused, app::NetworkUpdate::kStaleInput, 10.2, 11.9),
+              count(unaffected, app::NetworkUpdate::kStaleInput, 10.2, 11.9),
+              count(fused, app::NetworkUpdate::kStaleInput, 2.0, 10.0));
+  EXPECT_GE(count(fused, app::NetworkUpdate::kStaleInput, 10.2, 11.9), 335U);  // all 340 cycles
+  EXPECT_EQ(count(fused, app::NetworkUpdate::kApplied, 10.2, 11.9), 0U);
+  for (std::size_t k = static_cast<std::size_t>(10.2 / 0.005); k < static_cast<std::size_t>(11.9 / 0.005); ++k) {
+    ASSERT_EQ(fused.est[k].source, drv::EstimatorSource::kMkf);
+  }
+  EXPECT_EQ(count(unaffected, app::NetworkUpdate::kStaleInput, 10.2, 11.9), 0U);
+  EXPECT_EQ(count(fused, app::NetworkUpdate::kStaleInput, 2.0, 10.0), 0U);
+  // back at 12 s, after a warm-up (1 s) of recovery
+  EXPECT_GT(count(fused, app::NetworkUpdate::kApplied, 13.1, 17.0), static_cast<std::size_t>(0.9 * 3.9 / 0.005));
 }

@@ -42,6 +42,8 @@ std::string_view track_kind_name(TrackKind k) {
       return "autocross";
     case TrackKind::kCsv:
       return "csv";
+    case TrackKind::kFsRules:
+      return "fs-rules";
   }
   return "?";
 }
@@ -56,15 +58,40 @@ Track make_track(const DriveSpec& spec) {
       return make_autocross(spec.track_seed, spec.track_length_m);
     case TrackKind::kCsv:
       return load_track_csv(spec.track_csv);
+    case TrackKind::kFsRules:
+      return make_fs_rules(spec.track_seed, spec.track_length_m);
   }
   throw std::invalid_argument("unknown track kind");
 }
 
-DriveResult run_drive(const DriveSpec& spec, const CarParams& car, const SensorSpecs& sensors) {
+DriveSpec with_variation(DriveSpec d, const CarVariation& v) {
+  d.variation = v;
+  d.ambient_C = v.ambient_C;
+  d.aggression = v.aggression;
+  return d;
+}
+
+DriveResult run_drive(const DriveSpec& spec, const CarParams& given_car, const SensorSpecs& given_sensors) {
+  if (spec.variation &&
+      (spec.variation->ambient_C != spec.ambient_C || spec.variation->aggression != spec.aggression)) {
+    throw std::invalid_argument("drive " + spec.name + ": the variation's ambient " +
+                                std::to_string(spec.variation->ambient_C) + " C and aggression " +
+                                std::to_string(spec.variation->aggression) + " differ from the spec's " +
+                                std::to_string(spec.ambient_C) + " C and " + std::to_string(spec.aggression) +
+                                " (set both with with_variation)");
+  }
+  const CarParams car = spec.variation ? apply_variation(given_car, *spec.variation) : given_car;
+  const SensorSpecs sensors = spec.variation ? apply_variation(given_sensors, *spec.variation) : given_sensors;
+  // The truth is the state at the reference car's CoG, the point the ECU's car file calls the CoG:
+  // a varied car's own CoG lies ref_dx behind it (an estimator cannot know where the true one is).
+  const double ref_dx = car.lf_m() - given_car.lf_m();
   const Track track = make_track(spec);
   const Surface& surf = surface(spec.surface);
   Vehicle veh(car, surf, spec.ambient_C, derive_seed(spec.seed, 0xB0B));
   veh.set_pose(track.x(0), track.y(0), track.heading(0));
+  if (spec.variation) {
+    veh.set_tyre_temp(spec.variation->tyre_temp_C);
+  }
   DriverParams dp;
   dp.aggression = spec.aggression;
   dp.grip_estimate = 1.35 * surf.grip_scale;
@@ -156,10 +183,20 @@ DriveResult run_drive(const DriveSpec& spec, const CarParams& car, const SensorS
       row.ay = o.ay_m_s2;
       row.beta = beta;
       row.beta_rear = beta_rear;
+      if (ref_dx != 0.0) {  // rigid body: v_P = v + r x p, a_P = a + r_dot x p - r^2 p, p = (ref_dx, 0)
+        row.vy = s.vy_m_s + s.r_rad_s * ref_dx;
+        row.ax = o.ax_m_s2 - s.r_rad_s * s.r_rad_s * ref_dx;
+        row.ay = o.ay_m_s2 + o.r_dot_rad_s2 * ref_dx;
+        row.beta = v > 0.5 ? std::atan2(row.vy, row.vx) : 0.0;
+      }
       row.slip = o.kappa;
       row.x = s.x_m;
       row.y = s.y_m;
       row.psi = s.psi_rad;
+      if (ref_dx != 0.0) {
+        row.x += ref_dx * std::cos(s.psi_rad);
+        row.y += ref_dx * std::sin(s.psi_rad);
+      }
       std::uint32_t mask = 0;
       switch (driver.phase()) {
         case DriverPhase::kStandstill:
@@ -244,7 +281,12 @@ void write_truth_csv(const DriveResult& r, const std::string& path) {
   std::fprintf(o, "# velest-sim truth v%d\n", kTruthFormatVersion);
   std::fprintf(o, "# drive: %s\n", sp.name.c_str());
   std::fprintf(o, "# seed: %llu\n", static_cast<unsigned long long>(sp.seed));
-  std::fprintf(o, "# car: %s\n", "velest-fs-reference");
+  if (sp.variation) {
+    std::fprintf(o, "# car: velest-fs-varied (variation seed %llu, see the meta file's [variation])\n",
+                 static_cast<unsigned long long>(sp.variation->seed));
+  } else {
+    std::fprintf(o, "# car: %s\n", "velest-fs-reference");
+  }
   std::fprintf(o, "# surface: %s\n", std::string(surface(sp.surface).name).c_str());
   std::fprintf(o, "# ambient_C: %.1f\n", sp.ambient_C);
   std::fprintf(o, "# track: %s (%s, %.1f m)\n", r.track_name.c_str(), std::string(track_kind_name(sp.track)).c_str(),
@@ -297,6 +339,13 @@ void write_meta(const DriveResult& r, const std::string& path, std::size_t frame
     std::fprintf(o, "%s\"%s\"", i == 0 ? "" : ", ", fault_label(r.faults[i]).c_str());
   }
   std::fprintf(o, "]\n");
+  if (sp.variation) {
+    // %.17g: the values read back exactly
+    std::fprintf(o, "\n[variation]\nseed = %llu\n", static_cast<unsigned long long>(sp.variation->seed));
+    for (const VariationField& v : variation_fields(*sp.variation)) {
+      std::fprintf(o, "%s = %.17g\n", std::string(v.name).c_str(), v.value);
+    }
+  }
   if (std::fflush(o) != 0) {
     throw std::runtime_error("write failed: " + path);
   }

@@ -32,9 +32,13 @@
 /// rate that divides the loop's (100 Hz in the 200 Hz loop) steps every n-th
 /// cycle, on the zero-order hold at the instants velest-features sampled;
 /// its outputs hold in between and gru_warmup_steps counts its own steps.
-/// The GRU keeps running on held values while it is not selected, so its
-/// hidden state stays current and it can take over again as soon as its
-/// inputs are fresh.
+/// The GRU keeps running on held values while it is not selected. Its state
+/// then integrates frozen readings, so after n network steps with a stale
+/// input it counts as stale for n more fresh ones (at most its warm-up), and
+/// after a warm-up or more of them its state starts over from zero and warms
+/// up again (counters: gru_recovering). Measured on the sample drive, all
+/// four inverters silent 5 s: without this the first fused vy after their
+/// return was 4.4 of its std off (test_fusion).
 
 #include <array>
 #include <cstdint>
@@ -70,6 +74,10 @@ struct EstimatorConfig {
   OutputPolicy policy{OutputPolicy::kFused};
   std::uint32_t gru_warmup_steps{200};
   estimation::TimeNs gru_max_input_age_ns{50'000'000};
+  /// The same for a velocity sensor the network takes as an input (optical_*,
+  /// gnss_*): GNSS reports at 20 Hz, so its held sample is up to 50 ms old
+  /// plus its latency in normal running; stale after two samples missed.
+  estimation::TimeNs gru_max_velocity_age_ns{120'000'000};
   /// While the MKF finds one IMU frozen (repeating identical readings) and the
   /// other healthy, the network's inputs of the frozen one get the healthy
   /// one's readings (a frozen IMU otherwise feeds it a constant it never saw).
@@ -125,6 +133,9 @@ struct Estimate {
   bool gru_ran{false};                          ///< the network stepped this cycle
   bool gru_usable{false};                       ///< warmed up and every input fresh
   NetworkUpdate network{NetworkUpdate::kNone};  ///< kFused: what became of the network's outputs
+  /// kFused: the states whose network value entered the filter at the last network step (their std is at
+  /// least the network's own).
+  std::array<bool, nn::kOutputCount> fused_into{};
   /// kOutOfRange: the first input outside its training range.
   nn::Signal gru_outside{nn::Signal::imu1_ax};
 };
@@ -134,6 +145,7 @@ struct EstimatorCounters {
   std::uint64_t gru_steps{0};
   std::uint64_t gru_refused_input{0};    ///< a network input was not finite: the network did not step
   std::uint64_t gru_stale_input{0};      ///< cycles with a network input older than the limit
+  std::uint64_t gru_recovering{0};       ///< fresh cycles still counted stale: the state forgets a held input
   std::uint64_t fallback_to_mkf{0};      ///< kGruWithFallback cycles that sent the MKF
   std::uint64_t gru_imu_substituted{0};  ///< network steps with a frozen IMU's inputs from the other IMU
   std::uint64_t resets{0};               ///< reset() calls (log gaps, clock jumps)
@@ -150,10 +162,22 @@ struct EstimatorCounters {
   std::uint64_t fused_high_variance{0};        ///< skipped: every fused state's predicted std above its bound
 };
 
+/// The paper's shapes with room for every signal velest decodes (nn::kSignalCount:
+/// the velocity sensors beside the paper's 13), for a model on more than 13
+/// inputs. Separate types, so that a model on up to 13 inputs keeps the
+/// 13-input networks' cost (a step's input matvec scales with the capacity).
+using Rnn1AllSignals = nn::GruNetwork<nn::kSignalCount, nn::Rnn1::kMaxOut, 64>;
+using Rnn2AllSignals = nn::GruNetwork<nn::kSignalCount, nn::Rnn2::kMaxOut, 32, 32>;
+using FixedRnn1AllSignals = nn::FixedGruNetwork<nn::kSignalCount, nn::FixedRnn1::kMaxOut, 64>;
+using FixedRnn2AllSignals = nn::FixedGruNetwork<nn::kSignalCount, nn::FixedRnn2::kMaxOut, 32, 32>;
+
 /// The networks this build can run (shapes are compile-time, see nn/gru.hpp
 /// and nn/gru_fixed.hpp): float or fixed point (int16 weights and
-/// activations, int32 accumulation), one layer of 64 or two of 32.
-using GruModel = std::variant<std::monostate, nn::Rnn1, nn::Rnn2, nn::FixedRnn1, nn::FixedRnn2>;
+/// activations, int32 accumulation), one layer of 64 or two of 32, on up to
+/// 13 inputs or (the *AllSignals) on any subset of the signals. load_gru
+/// takes the first that accepts the file, the 13-input ones first.
+using GruModel = std::variant<std::monostate, nn::Rnn1, nn::Rnn2, nn::FixedRnn1, nn::FixedRnn2, Rnn1AllSignals,
+                              Rnn2AllSignals, FixedRnn1AllSignals, FixedRnn2AllSignals>;
 
 enum class GruPrecision : std::uint8_t { kFloat, kFixed };
 
@@ -223,8 +247,11 @@ class Estimator {
   std::array<float, nn::kOutputCount> gru_out_{};
   std::array<float, nn::kOutputCount> gru_var_{};
   NetworkUpdate last_network_{NetworkUpdate::kNone};
+  std::array<bool, nn::kOutputCount> fused_into_{};          ///< Estimate::fused_into of the last network step
   std::array<std::uint32_t, nn::kOutputCount> gated_run_{};  ///< per state: network steps in a row the gate rejected
   std::uint32_t gru_valid_steps_{0};
+  std::uint32_t gru_stale_run_{0};                ///< network steps in a row with a stale input (at most the warm-up)
+  std::uint32_t gru_recovering_{0};               ///< fresh steps still to go before the network counts as fresh again
   std::uint32_t gru_decimation_{1};               ///< loop cycles per network step
   std::array<bool, nn::kOutputCount> gru_has_{};  ///< the states the network estimates
   std::uint64_t cycle_{0};
