@@ -37,7 +37,6 @@
 
 #include "velest/nn/features.hpp"
 #include "velest/nn/kernel.hpp"
-#include "velest/nn/simd.hpp"
 #include "velest/nn/uncertainty.hpp"
 #include "velest/nn/weights.hpp"
 #include "velest/platform/realtime.hpp"
@@ -46,23 +45,10 @@ namespace velest::nn {
 
 namespace detail {
 
-using simd::kLanes;
-using simd::v8f;
-using simd::v8i;
+/// Hidden sizes are multiples of 8 (the packing's smallest block).
+inline constexpr std::size_t kLanes = 8;
 
 [[nodiscard]] constexpr std::size_t round_up(std::size_t n, std::size_t m) noexcept { return (n + m - 1) / m * m; }
-
-/// Widest row block of the fixed-point network (gru_fixed.hpp): eight
-/// accumulators where a vector is one register (AVX: 8 x 8 lanes), four
-/// where it is two.
-#if defined(__AVX__)
-inline constexpr std::size_t kMaxBlockRows = 64;
-#else
-inline constexpr std::size_t kMaxBlockRows = 32;
-#endif
-
-/// Rows per block: the largest of kMaxBlockRows, 32, 16, 8 that divides n.
-[[nodiscard]] constexpr std::size_t block_rows(std::size_t n) noexcept { return kernel_block_rows(n, kMaxBlockRows); }
 
 /// One GRU layer with input capacity In and hidden capacity H (H % 8 == 0):
 /// its packed weights (kernel.hpp's layout, in the block size of the kernel
