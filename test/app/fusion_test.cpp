@@ -135,6 +135,26 @@ nn::ModelSpec bundled() {
   return spec;
 }
 
+// The runs several tests compare with, made once per binary (each is a whole
+// replay of the sample drive, minutes under the sanitizers): the MKF alone,
+// and the committed RNN-1 fused with the default configuration.
+const FusionRun& mkf_alone() {
+  static const FusionRun r = [] {
+    app::GruModel none;
+    return run(none, app::OutputPolicy::kMkf);
+  }();
+  return r;
+}
+
+const FusionRun& bundled_fused() {
+  static const FusionRun r = [] {
+    app::GruModel model;
+    load(model, bundled(), "bundled_fused.vnn");
+    return run(model, app::OutputPolicy::kFused);
+  }();
+  return r;
+}
+
 // The fused run's estimate is the MKF's, exactly, whenever no network update entered.
 void expect_same_estimates(const FusionRun& a, const FusionRun& b) {
   ASSERT_EQ(a.est.size(), b.est.size());
@@ -157,10 +177,9 @@ TEST(Fusion, TheDefaultPolicyIsFused) {
 TEST(Fusion, FusedBeatsTheMkfAndSendsItsOwnStd) {
   app::GruModel model;
   load(model, bundled(), "fused_rnn1.vnn");
-  app::GruModel none;
-  const FusionRun mkf = run(none, app::OutputPolicy::kMkf);
+  const FusionRun& mkf = mkf_alone();
   const FusionRun gru = run(model, app::OutputPolicy::kGru);
-  const FusionRun fused = run(model, app::OutputPolicy::kFused);
+  const FusionRun& fused = bundled_fused();
   const double vy_f = rmse(fused, "vy_m_s", 1);
   const double vy_g = rmse(gru, "vy_m_s", 1);
   const double vy_m = rmse(mkf, "vy_m_s", 1);
@@ -204,9 +223,7 @@ TEST(Fusion, FusedBeatsTheMkfAndSendsItsOwnStd) {
 // at least the network's own, the valid bit judged on that std; the others
 // keep the filter's.
 TEST(Fusion, AFusedStateIsNoMoreCertainThanTheNetwork) {
-  app::GruModel model;
-  load(model, bundled(), "floor_rnn1.vnn");
-  const FusionRun fused = run(model, app::OutputPolicy::kFused);
+  const FusionRun& fused = bundled_fused();
   const auto& truth = sample().truth;
   const auto& vx = truth.columns[*truth.column("vx_m_s")];
   std::size_t floored = 0;
@@ -241,8 +258,7 @@ TEST(Fusion, ANetworkWithoutAVarianceHeadIsNotFused) {
   v1.has_variance = false;
   app::GruModel model;
   load(model, v1, "fused_v1.vnn");
-  app::GruModel none;
-  const FusionRun mkf = run(none, app::OutputPolicy::kMkf);
+  const FusionRun& mkf = mkf_alone();
   const FusionRun fused = run(model, app::OutputPolicy::kFused);
   expect_same_estimates(fused, mkf);
   EXPECT_EQ(fused.counters.fused_applied, 0U);
@@ -253,8 +269,7 @@ TEST(Fusion, ANetworkWithoutAVarianceHeadIsNotFused) {
 TEST(Fusion, APredictedStdAboveItsBoundSkipsTheUpdate) {
   app::GruModel model;
   load(model, bundled(), "fused_std.vnn");
-  app::GruModel none;
-  const FusionRun mkf = run(none, app::OutputPolicy::kMkf);
+  const FusionRun& mkf = mkf_alone();
   // vy's bound below anything the network predicts: vx alone enters
   const FusionRun vx_only =
       run(model, app::OutputPolicy::kFused, [](app::EstimatorConfig& c) { c.gru_max_std[1] = 1e-4; });
@@ -354,7 +369,7 @@ TEST(Fusion, AStaleInputSkipsTheUpdateUntilItIsFreshAgain) {
 TEST(Fusion, ANetworkBackFromStaleInputsIsNotFusedUntilItRecovers) {
   app::GruModel model;
   load(model, bundled(), "fused_recover.vnn");
-  const FusionRun clean = run(model, app::OutputPolicy::kFused);
+  const FusionRun& clean = bundled_fused();
   const FusionRun fused = run(model, app::OutputPolicy::kFused, {}, [](const drv::CandumpRecord& r, double t) {
     const auto id = r.frame.arbitration_id();
     return std::find(drv::Inverter::kIds.begin(), drv::Inverter::kIds.end(), id) != drv::Inverter::kIds.end() &&
@@ -393,8 +408,7 @@ TEST(Fusion, TheGateRejectsANetworkTheDynamicsContradict) {
   spec.dense_b[0] += 4.0F / spec.output_std[0];
   app::GruModel model;
   load(model, spec, "fused_biased.vnn");
-  app::GruModel none;
-  const FusionRun mkf = run(none, app::OutputPolicy::kMkf);
+  const FusionRun& mkf = mkf_alone();
   const FusionRun gru = run(model, app::OutputPolicy::kGru);
   const FusionRun fused = run(model, app::OutputPolicy::kFused);
   std::printf("biased network: vx RMSE gru %.3f, fused %.3f, mkf %.3f; gated %llu, applied %llu\n",
