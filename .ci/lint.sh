@@ -12,8 +12,14 @@ clang-format --dry-run -Werror "${sources[@]}"
 echo "lint: real-time marker check"
 bash .ci/check-realtime.sh
 
-mapfile -t units < <(git ls-files -- '*.cpp' | grep -E '^(app|drivers|estimation|nn|platform|tools)/')
-echo "lint: clang-tidy on ${#units[@]} translation units"
+# Only the units this build compiles: a file for another target (nn/src/kernel_neon.cpp) has no compile
+# command here, and the cross presets build it with -Werror.
+units=()
+skipped=()
+while read -r f; do
+  if grep -qF "\"file\": \"$PWD/$f\"" "$build/compile_commands.json"; then units+=("$f"); else skipped+=("$f"); fi
+done < <(git ls-files -- '*.cpp' | grep -E '^(app|drivers|estimation|nn|platform|tools)/')
+echo "lint: clang-tidy on ${#units[@]} translation units${skipped[0]:+ (not compiled by this build: ${skipped[*]})}"
 if [ ${#units[@]} -gt 0 ]; then
   log=$(mktemp)
   if ! printf '%s\n' "${units[@]}" | xargs -P 2 -n 4 clang-tidy -p "$build" --quiet --extra-arg=-Wno-unknown-warning-option >"$log" 2>&1; then
