@@ -37,7 +37,7 @@ char* put_digits_exactly(std::uint64_t n, std::size_t len, char* out) noexcept {
   while (p - out >= 2) {
     const std::uint64_t q = n / 100;
     p -= 2;
-    std::memcpy(p, &kPairs[2 * (n - q * 100)], 2);
+    std::memcpy(p, &kPairs[static_cast<std::size_t>(2 * (n - q * 100))], 2);
     n = q;
   }
   if (p != out) {

@@ -59,6 +59,10 @@ std::string cat(std::initializer_list<std::string_view> parts) {
   }
   return out;
 }
+/// The largest |time| a drive's timestamps may have, in s (t0_unix_s, and the time column): unix time
+/// up to the year 2096, so that t0 + t in ns fits 64 bits.
+constexpr double kMaxTimeS = 4e9;
+
 std::string num(double v) {
   std::array<char, 64> b{};
   std::snprintf(b.data(), b.size(), "%g", v);
@@ -382,6 +386,9 @@ Mapping parse_mapping(std::string_view text, const std::string& origin) {
           }
         } else if (key == "t0_unix_s") {
           m.t0_unix_s = need_number(vv, origin, where);
+          if (!(std::fabs(m.t0_unix_s) <= kMaxTimeS)) {
+            fail_at(origin, line_of(vv), where + " must be within +-" + num(kMaxTimeS));
+          }
         } else if (key == "max_gap_s") {
           m.max_gap_s = need_number(vv, origin, where);
           if (!(m.max_gap_s > 0.0)) {
@@ -750,7 +757,12 @@ ImportedDrive import_csv(const Mapping& m, const app::CarConfig& car, const std:
           throw ImportError(where + "time column \"" + f.header[static_cast<std::size_t>(f.time_col)] + "\": " +
                             (k == Cell::kEmpty ? std::string{"empty cell"} : "\"" + cell + "\" is not a number"));
         }
-        t_us = t0_us + static_cast<std::int64_t>(std::llround(tv * m.time_unit.to_si * 1e6));
+        const double t_s = tv * m.time_unit.to_si;
+        if (!(std::fabs(t_s) <= kMaxTimeS)) {
+          throw ImportError(where + "time column \"" + f.header[static_cast<std::size_t>(f.time_col)] + "\": " + cell +
+                            " is " + num(t_s) + " s, outside +-" + num(kMaxTimeS) + " s");
+        }
+        t_us = t0_us + static_cast<std::int64_t>(std::llround(t_s * 1e6));
       } else {
         t_us = t0_us + static_cast<std::int64_t>(std::llround(static_cast<double>(row) / m.rate_hz * 1e6));
       }
