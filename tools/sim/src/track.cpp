@@ -479,7 +479,7 @@ FsLayout make_fs_rules_layout(std::uint64_t seed, double target_length_m) {
                                           LayoutElementKind::kChicane, LayoutElementKind::kDecreasingTurn,
                                           LayoutElementKind::kEsses};
     for (std::size_t i = must.size() - 1; i > 0; --i) {
-      std::swap(must[i], must[rng.below(i + 1)]);
+      std::swap(must[i], must[static_cast<std::size_t>(rng.below(i + 1))]);
     }
     std::size_t next_must = 0;
     int hairpins = 0;
