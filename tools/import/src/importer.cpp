@@ -759,8 +759,13 @@ ImportedDrive import_csv(const Mapping& m, const app::CarConfig& car, const std:
         }
         const double t_s = tv * m.time_unit.to_si;
         if (!(std::fabs(t_s) <= kMaxTimeS)) {
-          throw ImportError(where + "time column \"" + f.header[static_cast<std::size_t>(f.time_col)] + "\": " + cell +
-                            " is " + num(t_s) + " s, outside +-" + num(kMaxTimeS) + " s");
+          std::string msg = where;
+          msg += "time column \"";
+          msg += f.header[static_cast<std::size_t>(f.time_col)];
+          msg += "\": ";
+          msg += cell;
+          msg += " is " + num(t_s) + " s, outside +-" + num(kMaxTimeS) + " s";
+          throw ImportError(msg);
         }
         t_us = t0_us + static_cast<std::int64_t>(std::llround(t_s * 1e6));
       } else {
