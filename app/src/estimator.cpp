@@ -143,6 +143,16 @@ std::optional<std::string> load_gru(const std::string& path, float rate_hz, GruM
   return first_error;
 }
 
+void Estimator::reset_network() noexcept {
+  std::visit(
+      [](auto& net) {
+        if constexpr (!std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
+          net.reset();
+        }
+      },
+      model_);
+}
+
 Estimator::Estimator(const CarConfig& car, const estimation::MkfConfig& mkf, const EstimatorConfig& config,
                      GruModel& model) noexcept
     : config_{config}, frontend_{car}, mkf_{mkf, car.geometry}, model_{model} {
@@ -162,26 +172,14 @@ Estimator::Estimator(const CarConfig& car, const estimation::MkfConfig& mkf, con
   gru_decimation_ = std::max<std::uint32_t>(1, gru_decimation(model_rate, kLoopRateHz));
   // A new estimator starts the network from a zero hidden state, as training
   // does (the model may have run before, e.g. in another pipeline).
-  std::visit(
-      [](auto& net) {
-        if constexpr (!std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
-          net.reset();
-        }
-      },
-      model_);
+  reset_network();
 }
 
 void Estimator::reset() noexcept {
   ++counters_.resets;
   zoh_.reset();
   mkf_.reset();
-  std::visit(
-      [](auto& net) {
-        if constexpr (!std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
-          net.reset();
-        }
-      },
-      model_);
+  reset_network();
   signals_ = {};
   gru_out_ = {};
   gru_var_ = {};
@@ -450,13 +448,7 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
       if (gru_stale_run_ >= config_.gru_warmup_steps) {
         // Blind for a warm-up or longer: start its state over from zero (as
         // after a gap), so that it warms up as from the start of a drive.
-        std::visit(
-            [](auto& net) {
-              if constexpr (!std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
-                net.reset();
-              }
-            },
-            model_);
+        reset_network();
       }
       gru_stale_run_ = 0;
       if (gru_recovering_ > 0) {

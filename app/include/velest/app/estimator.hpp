@@ -235,6 +235,8 @@ class Estimator {
 
  private:
   VELEST_RT bool gru_inputs_fresh(const estimation::ZohFrame& f) const noexcept;
+  /// The network's hidden state to zero (no network: nothing).
+  VELEST_RT void reset_network() noexcept;
 
   EstimatorConfig config_;
   SensorFrontend frontend_;
