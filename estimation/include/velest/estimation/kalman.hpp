@@ -104,9 +104,14 @@ VELEST_RT UpdateResult kf_update(Vec<Nx>& x, Mat<Nx, Nx>& P, const Mat<Nz, Nx>& 
   // K = P H' S^-1, computed as (S^-1 H P)' since S and P are symmetric.
   const Mat<Nz, Nx> HP = H * P;
   const Mat<Nx, Nz> K = solve_columns<Nz, Nx>(llt, HP).transpose();
-  const Mat<Nx, Nx> IKH = Mat<Nx, Nx>::Identity() - K * H;
   x += K * nu;
-  P = IKH * P * IKH.transpose() + K * R * K.transpose();
+  // Joseph form (I - K H) P (I - K H)' + K R K', with the product taken through the rank-Nz structure of
+  // K H instead of forming I - K H: A P = P - K (H P), then (A P) A' = A P - ((A P) H') K'. The same
+  // product (not the expanded P - K S K'), so it keeps the Joseph form's tolerance of a rounded gain, in
+  // 100 Nz multiplications instead of the dense products' 250 + 25 Nz for Nx = 5.
+  const Mat<Nx, Nx> AP = P - K * HP;
+  const Mat<Nx, Nz> APHt = AP * H.transpose();
+  P = AP - APHt * K.transpose() + K * R * K.transpose();
   symmetrize<Nx>(P);
   res.outcome = UpdateOutcome::kApplied;
   return res;
@@ -131,22 +136,28 @@ VELEST_RT UpdateResult ukf_update(Vec<Nx>& x, Mat<Nx, Nx>& P, const Mat<Nn, Nn>&
   constexpr int Ns = 2 * Na + 1;
   UpdateResult res;
 
-  Mat<Na, Na> Pa = Mat<Na, Na>::Zero();
-  Pa.template topLeftCorner<Nx, Nx>() = P;
-  if constexpr (Nn > 0) {
-    Pa.template bottomRightCorner<Nn, Nn>() = Qn;
-  }
   const double n = static_cast<double>(Na);
   const double lambda = up.alpha * up.alpha * (n + up.kappa) - n;
   const double c = n + lambda;
   if (!(c > 0.0)) {
     return res;
   }
-  const Eigen::LLT<Mat<Na, Na>> chol(c * Pa);
-  if (chol.info() != Eigen::Success) {
+  // The augmented covariance c [P 0; 0 Qn] has the Cholesky factor [chol(c P) 0; 0 chol(c Qn)]: two
+  // factorisations of Nx and Nn instead of one of Na (a third of the operations for 5 + 3), the same
+  // factor (the zero blocks are exact zeros in either).
+  const Eigen::LLT<Mat<Nx, Nx>> chol_x(c * P);
+  if (chol_x.info() != Eigen::Success) {
     return res;
   }
-  const Mat<Na, Na> L = chol.matrixL();
+  Mat<Na, Na> L = Mat<Na, Na>::Zero();
+  L.template topLeftCorner<Nx, Nx>() = chol_x.matrixL();
+  if constexpr (Nn > 0) {
+    const Eigen::LLT<Mat<Nn, Nn>> chol_n(c * Qn);
+    if (chol_n.info() != Eigen::Success) {
+      return res;
+    }
+    L.template bottomRightCorner<Nn, Nn>() = chol_n.matrixL();
+  }
   const double wm0 = lambda / c;
   const double wc0 = wm0 + (1.0 - up.alpha * up.alpha + up.beta);
   const double wi = 0.5 / c;

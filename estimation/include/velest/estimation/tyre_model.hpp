@@ -108,7 +108,9 @@ class TyreForces {
       double fy = 0.0;
       if (w.grip_left != Wheel::kNone) {
         // lateral_force(): the pure lateral force at the slip angle.
-        const double alpha = w.steer - std::atan2(v, u);
+        // atan2(v, u) is atan(v / u) for u > 0 (a wheel rolling forward, nearly always): the sigma points
+        // of the unscented update evaluate this 28 times a cycle, and glibc's atan2 costs twice its atan.
+        const double alpha = w.steer - (u > 0.0 ? std::atan(v / u) : std::atan2(v, u));
         const double bx = b_ * alpha;
         const double shape = std::sin(c_ * std::atan(bx - e_ * (bx - std::atan(bx))));
         fy = w.limit * shape;
