@@ -35,12 +35,71 @@ VELEST_RT bool substitute_from_healthy_imu(const estimation::MixedKalmanFilter& 
   return false;
 }
 
+// One silent wheel's network inputs from its axle partner (network_inputs()
+// in estimator.hpp says how); the wheel it substituted, or -1.
+VELEST_RT int substitute_missing_wheel(const estimation::ZohFrame& f, const estimation::VehicleGeometry& g,
+                                       TimeNs max_age_ns, nn::SignalFrame& s) noexcept {
+  constexpr std::array<Signal, estimation::kNumWheels> kSpeed{Signal::wheel_speed_fl, Signal::wheel_speed_fr,
+                                                              Signal::wheel_speed_rl, Signal::wheel_speed_rr};
+  constexpr std::array<Signal, estimation::kNumWheels> kTorque{Signal::torque_fl, Signal::torque_fr, Signal::torque_rl,
+                                                               Signal::torque_rr};
+  constexpr std::array<Signal, estimation::kNumImus> kYaw{Signal::imu1_yaw_rate, Signal::imu2_yaw_rate};
+  const auto fresh = [max_age_ns](TimeNs age) { return age <= max_age_ns; };
+  std::size_t missing = estimation::kNumWheels;
+  for (std::size_t w = 0; w < estimation::kNumWheels; ++w) {
+    if (!fresh(f.wheel[w].age_ns)) {
+      if (missing != estimation::kNumWheels) {
+        return -1;  // two or more silent
+      }
+      missing = w;
+    }
+  }
+  if (missing == estimation::kNumWheels) {
+    return -1;
+  }
+  double r = 0.0;
+  int imus = 0;
+  for (std::size_t i = 0; i < estimation::kNumImus; ++i) {
+    const float yaw = s[nn::index(kYaw[i])];
+    if (fresh(f.imu[i].age_ns) && std::isfinite(yaw)) {
+      r += static_cast<double>(yaw);
+      ++imus;
+    }
+  }
+  const std::size_t partner = missing ^ 1U;  // FL<->FR, RL<->RR
+  const float partner_speed = s[nn::index(kSpeed[partner])];
+  const float partner_torque = s[nn::index(kTorque[partner])];
+  if (imus == 0 || !std::isfinite(partner_speed) || !std::isfinite(partner_torque)) {
+    return -1;
+  }
+  r /= static_cast<double>(imus);
+  double delta = 0.0;
+  if (missing < 2) {  // a front wheel: along its steered heading
+    const float steer = s[nn::index(Signal::steering_angle)];
+    if (!fresh(f.steering.age_ns) || !std::isfinite(steer)) {
+      return -1;
+    }
+    delta = static_cast<double>(steer);
+  }
+  const double dy = g.wheel_m[missing].y - g.wheel_m[partner].y;
+  const double v = static_cast<double>(partner_speed) * g.wheel_radius_m[partner] - r * dy * std::cos(delta);
+  s[nn::index(kSpeed[missing])] = static_cast<float>(v / g.wheel_radius_m[missing]);
+  s[nn::index(kTorque[missing])] = partner_torque;
+  return static_cast<int>(missing);
+}
+
 }  // namespace
 
-bool network_inputs(const estimation::ZohFrame& f, const estimation::MixedKalmanFilter& mkf, bool substitute_frozen_imu,
-                    nn::SignalFrame& out) noexcept {
+InputSubstitution network_inputs(const estimation::ZohFrame& f, const estimation::MixedKalmanFilter& mkf,
+                                 const EstimatorConfig& config, nn::SignalFrame& out) noexcept {
   fill_signals(f, out);
-  return substitute_frozen_imu && substitute_from_healthy_imu(mkf, out);
+  InputSubstitution done;
+  // The IMU first: a wheel's substitute takes the yaw rate from the IMU inputs.
+  done.imu = config.gru_substitute_frozen_imu && substitute_from_healthy_imu(mkf, out);
+  if (config.gru_substitute_missing_wheel) {
+    done.wheel = substitute_missing_wheel(f, mkf.geometry(), config.gru_max_input_age_ns, out);
+  }
+  return done;
 }
 
 std::uint32_t gru_decimation(float model_rate_hz, float loop_rate_hz) noexcept {
@@ -197,7 +256,7 @@ void Estimator::reset() noexcept {
   out_.gru_std.fill(std::numeric_limits<double>::quiet_NaN());
 }
 
-bool Estimator::gru_inputs_fresh(const estimation::ZohFrame& f) const noexcept {
+bool Estimator::gru_inputs_fresh(const estimation::ZohFrame& f, int substituted_wheel) const noexcept {
   const auto inputs = std::visit(
       [](const auto& net) -> std::span<const Signal> {
         if constexpr (std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
@@ -207,6 +266,9 @@ bool Estimator::gru_inputs_fresh(const estimation::ZohFrame& f) const noexcept {
         }
       },
       model_);
+  const auto wheel_age = [&f, substituted_wheel](int w) {
+    return w == substituted_wheel ? TimeNs{0} : f.wheel[static_cast<std::size_t>(w)].age_ns;
+  };
   for (const Signal s : inputs) {
     TimeNs limit = config_.gru_max_input_age_ns;
     TimeNs age = estimation::kNeverNs;
@@ -223,19 +285,19 @@ bool Estimator::gru_inputs_fresh(const estimation::ZohFrame& f) const noexcept {
         break;
       case Signal::torque_fl:
       case Signal::wheel_speed_fl:
-        age = f.wheel[0].age_ns;
+        age = wheel_age(0);
         break;
       case Signal::torque_fr:
       case Signal::wheel_speed_fr:
-        age = f.wheel[1].age_ns;
+        age = wheel_age(1);
         break;
       case Signal::torque_rl:
       case Signal::wheel_speed_rl:
-        age = f.wheel[2].age_ns;
+        age = wheel_age(2);
         break;
       case Signal::torque_rr:
       case Signal::wheel_speed_rr:
-        age = f.wheel[3].age_ns;
+        age = wheel_age(3);
         break;
       case Signal::steering_angle:
         age = f.steering.age_ns;
@@ -409,9 +471,9 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
     gru_has.fill(false);
   }
   if (has_gru() && gru_cycle) {
-    if (network_inputs(f, mkf_, config_.gru_substitute_frozen_imu, signals_)) {
-      ++counters_.gru_imu_substituted;
-    }
+    const InputSubstitution sub = network_inputs(f, mkf_, config_, signals_);
+    counters_.gru_imu_substituted += sub.imu ? 1U : 0U;
+    counters_.gru_wheel_substituted += sub.wheel >= 0 ? 1U : 0U;
     out_.gru_ran = std::visit(
         [this, &gru_has](auto& net) -> bool {
           if constexpr (std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
@@ -434,7 +496,7 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
     } else {
       ++counters_.gru_refused_input;
     }
-    fresh = gru_inputs_fresh(f);
+    fresh = gru_inputs_fresh(f, sub.wheel);
     // After n network steps on a held (stale) input, the hidden state has
     // integrated n steps of a frozen reading: the network is treated as
     // stale for as many fresh steps again (at most its warm-up) while its

@@ -257,14 +257,14 @@ int replay_command(const ReplayOptions& o) {
                  c.fused_high_variance);
   }
   if (!o.quiet) {
-    std::fprintf(stderr,
-                 "velest: replayed %s: %zu frames, %" PRIu64 " cycles (%.1f s), %" PRIu64
-                 " decode errors, %zu malformed lines;"
-                 " GRU steps %" PRIu64 " (%" PRIu64
-                 " with a frozen IMU's inputs from the other), fallbacks to MKF %" PRIu64 ", estimator resets %" PRIu64
-                 "\n",
-                 o.log.c_str(), log.records(), pipe->cycles(), static_cast<double>(pipe->cycles()) * 0.005,
-                 dec.total_errors(), log.malformed(), c.gru_steps, c.gru_imu_substituted, c.fallback_to_mkf, c.resets);
+    std::fprintf(
+        stderr,
+        "velest: replayed %s: %zu frames, %" PRIu64 " cycles (%.1f s), %" PRIu64
+        " decode errors, %zu malformed lines;"
+        " GRU steps %" PRIu64 " (%" PRIu64 " with a frozen IMU's inputs from the other, %" PRIu64
+        " with a silent wheel's from its axle partner), fallbacks to MKF %" PRIu64 ", estimator resets %" PRIu64 "\n",
+        o.log.c_str(), log.records(), pipe->cycles(), static_cast<double>(pipe->cycles()) * 0.005, dec.total_errors(),
+        log.malformed(), c.gru_steps, c.gru_imu_substituted, c.gru_wheel_substituted, c.fallback_to_mkf, c.resets);
   }
   platform::TimingSnapshot snap;
   if (o.realtime && telemetry.snapshot(snap)) {

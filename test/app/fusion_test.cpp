@@ -340,13 +340,14 @@ TEST(Fusion, AnInputOutsideItsTrainingRangeSkipsTheUpdate) {
   EXPECT_EQ(unchecked.counters.fused_out_of_range, 0U);
 }
 
+// (One silent inverter without its substitute: [estimator] gru_substitute_missing_wheel = false.)
 TEST(Fusion, AStaleInputSkipsTheUpdateUntilItIsFreshAgain) {
   app::GruModel model;
   load(model, bundled(), "fused_stale.vnn");
   const auto rl = drv::Inverter::kIds[2];
-  const FusionRun fused = run(model, app::OutputPolicy::kFused, {}, [rl](const drv::CandumpRecord& r, double t) {
-    return r.frame.arbitration_id() == rl && t > 10.0 && t < 12.0;
-  });
+  const FusionRun fused = run(
+      model, app::OutputPolicy::kFused, [](app::EstimatorConfig& c) { c.gru_substitute_missing_wheel = false; },
+      [rl](const drv::CandumpRecord& r, double t) { return r.frame.arbitration_id() == rl && t > 10.0 && t < 12.0; });
   // 50 ms after the last frame the inverter's inputs are stale
   EXPECT_GE(count(fused, app::NetworkUpdate::kStaleInput, 10.2, 11.9), 335U);  // all 340 cycles
   EXPECT_EQ(count(fused, app::NetworkUpdate::kApplied, 10.2, 11.9), 0U);
@@ -359,6 +360,65 @@ TEST(Fusion, AStaleInputSkipsTheUpdateUntilItIsFreshAgain) {
   for (std::size_t k = static_cast<std::size_t>(10.2 / 0.005); k < static_cast<std::size_t>(11.9 / 0.005); ++k) {
     ASSERT_EQ(fused.est[k].source, drv::EstimatorSource::kMkf);
   }
+}
+
+// One inverter silent 10-12 s (issue 15): its wheel speed and torque come
+// from its axle partner (network_inputs()), the network's inputs count as
+// fresh and its vx and vy keep entering the filter; the substitute never fires
+// on the fault-free drive. Two silent: no substitute, the network is skipped.
+TEST(Fusion, OneSilentInverterKeepsTheNetworkInUseTwoDoNot) {
+  app::GruModel model;
+  load(model, bundled(), "fused_one_wheel.vnn");
+  const FusionRun& clean = bundled_fused();
+  EXPECT_EQ(clean.counters.gru_wheel_substituted, 0U);
+  const auto silent = [](std::vector<std::uint32_t> ids) {
+    return [ids](const drv::CandumpRecord& r, double t) {
+      return std::find(ids.begin(), ids.end(), r.frame.arbitration_id()) != ids.end() && t > 10.0 && t < 12.0;
+    };
+  };
+  const FusionRun one = run(model, app::OutputPolicy::kFused, {}, silent({drv::Inverter::kIds[2]}));
+  // 50 ms after its last frame, 1.95 s of network steps at 200 Hz
+  EXPECT_GE(one.counters.gru_wheel_substituted, 385U);
+  EXPECT_LE(one.counters.gru_wheel_substituted, 395U);
+  EXPECT_EQ(count(one, app::NetworkUpdate::kStaleInput, 10.0, 13.0), 0U);
+  EXPECT_EQ(one.counters.gru_recovering, clean.counters.gru_recovering);
+  EXPECT_GT(
+      count(one, app::NetworkUpdate::kApplied, 10.1, 12.0),
+      static_cast<std::size_t>(0.9 * static_cast<double>(count(clean, app::NetworkUpdate::kApplied, 10.1, 12.0))));
+  std::size_t fused_source = 0;
+  for (auto k = static_cast<std::size_t>(10.1 / 0.005); k < static_cast<std::size_t>(12.0 / 0.005); ++k) {
+    fused_source += one.est[k].source == drv::EstimatorSource::kFused ? 1U : 0U;
+  }
+  EXPECT_GT(fused_source, 300U);
+  EXPECT_EQ(one.allocations, 0U);
+  // The network's own vx, vy over the outage against the fault-free run's.
+  const auto& truth = sample().truth;
+  const auto gru_rmse = [&truth](const FusionRun& r, std::size_t i) {
+    const auto& col = truth.columns[*truth.column(i == 0 ? "vx_m_s" : "vy_m_s")];
+    double sum = 0.0;
+    std::size_t n = 0;
+    for (auto k = static_cast<std::size_t>(10.1 / 0.005); k < static_cast<std::size_t>(12.0 / 0.005); ++k) {
+      const double e = r.est[k].gru[i] - col[k];
+      sum += e * e;
+      ++n;
+    }
+    return std::sqrt(sum / static_cast<double>(n));
+  };
+  const FusionRun held = run(
+      model, app::OutputPolicy::kFused, [](app::EstimatorConfig& c) { c.gru_substitute_missing_wheel = false; },
+      silent({drv::Inverter::kIds[2]}));
+  std::printf(
+      "RL silent 10-12 s, network vx / vy RMSE there: %.3f / %.3f m/s with the substitute, %.3f / %.3f on the held "
+      "inputs, %.3f / %.3f without the fault\n",
+      gru_rmse(one, 0), gru_rmse(one, 1), gru_rmse(held, 0), gru_rmse(held, 1), gru_rmse(clean, 0), gru_rmse(clean, 1));
+  EXPECT_LT(gru_rmse(one, 0), std::max(1.5 * gru_rmse(clean, 0), gru_rmse(clean, 0) + 0.1));
+  EXPECT_LT(gru_rmse(one, 1), std::max(1.5 * gru_rmse(clean, 1), gru_rmse(clean, 1) + 0.1));
+
+  const FusionRun two =
+      run(model, app::OutputPolicy::kFused, {}, silent({drv::Inverter::kIds[2], drv::Inverter::kIds[3]}));
+  EXPECT_EQ(two.counters.gru_wheel_substituted, 0U);
+  EXPECT_GE(count(two, app::NetworkUpdate::kStaleInput, 10.2, 11.9), 335U);
+  EXPECT_EQ(count(two, app::NetworkUpdate::kApplied, 10.2, 11.9), 0U);
 }
 
 // All four inverters silent for 5 s, then back: the network stepped 5 s on

@@ -4,7 +4,9 @@
 // reader and decoder, the app's SensorFrontend (bus units -> wheel-side SI)
 // and the estimation ZeroOrderHold, ticked on the loop's grid, and the app's
 // network_inputs() beside the MKF (a frozen IMU's inputs from the other IMU,
-// as [estimator] gru_substitute_frozen_imu says). Training therefore sees
+// as [estimator] gru_substitute_frozen_imu says; one silent inverter's wheel
+// speed and torque from its axle partner, as gru_substitute_missing_wheel
+// says). Training therefore sees
 // what `velest` will feed the network on the car.
 //
 //   velest-features --log drive.log --out drive.vfeat [--truth drive.truth.csv]
@@ -178,7 +180,6 @@ int run(const Options& o) {
   // The app's MKF beside the ZOH, at the loop's rate: its freeze detection
   // decides, as in the app, when a frozen IMU's inputs come from the other one.
   velest::estimation::MixedKalmanFilter mkf{config.mkf, car.geometry};
-  const bool substitute = config.estimator.gru_substitute_frozen_imu;
   constexpr double kLoopRateHz = 1e9 / static_cast<double>(velest::estimation::kGridPeriodNs);
   const std::uint32_t every =
       velest::app::gru_decimation(static_cast<float>(o.rate_hz), static_cast<float>(kLoopRateHz));
@@ -228,10 +229,11 @@ int run(const Options& o) {
   }
   TimeNs last_ns = t0;
   std::size_t substituted = 0;
+  std::size_t wheel_substituted = 0;
   for (std::size_t k = 0; k < rows_wanted; ++k) {
     // Loop cycles up to and including this row's (a row every `every` cycles).
     TimeNs t = 0;
-    bool frozen_imu_replaced = false;
+    velest::app::InputSubstitution sub;
     const auto row_cycle = static_cast<std::int64_t>(k * every);
     for (std::int64_t cycle = std::max<std::int64_t>(0, row_cycle - every + 1); cycle <= row_cycle; ++cycle) {
       t = t0 + cycle * period_ns;
@@ -242,13 +244,14 @@ int run(const Options& o) {
       const velest::estimation::ZohFrame& f = zoh.tick(t);
       mkf.step(f);
       if (cycle == row_cycle) {
-        frozen_imu_replaced = velest::app::network_inputs(f, mkf, substitute, signals);
+        sub = velest::app::network_inputs(f, mkf, config.estimator, signals);
       }
     }
     if (!truth && !cursor.has_next() && last_ns < t) {
       break;  // without a truth file: the grid ends at the last frame
     }
-    substituted += frozen_imu_replaced ? 1U : 0U;
+    substituted += sub.imu ? 1U : 0U;
+    wheel_substituted += sub.wheel >= 0 ? 1U : 0U;
     row.clear();
     for (const nn::Signal s : inputs) {
       row.push_back(signals[nn::index(s)]);
@@ -268,9 +271,11 @@ int run(const Options& o) {
   }
   std::fprintf(stderr,
                "velest-features: %s: %zu rows x %zu columns at %.0f Hz; %zu frames decoded, %llu decode errors,"
-               " %zu malformed lines; %zu rows with a frozen IMU's inputs from the other IMU\n",
+               " %zu malformed lines; %zu rows with a frozen IMU's inputs from the other IMU, %zu with a silent"
+               " wheel's from its axle partner\n",
                o.out.c_str(), table.rows(), table.columns.size(), o.rate_hz, log.records(),
-               static_cast<unsigned long long>(input.decoder().total_errors()), log.malformed(), substituted);
+               static_cast<unsigned long long>(input.decoder().total_errors()), log.malformed(), substituted,
+               wheel_substituted);
   return 0;
 }
 

@@ -82,6 +82,12 @@ struct EstimatorConfig {
   /// other healthy, the network's inputs of the frozen one get the healthy
   /// one's readings (a frozen IMU otherwise feeds it a constant it never saw).
   bool gru_substitute_frozen_imu{true};
+  /// While exactly one wheel's inverter is silent (its held sample older than
+  /// gru_max_input_age_ns) and the other three are fresh, the network's inputs
+  /// of that wheel come from its axle partner (network_inputs()) and count as
+  /// fresh, so one dead inverter does not take the network out. Two or more
+  /// silent: no substitute, the network is skipped as for any stale input.
+  bool gru_substitute_missing_wheel{true};
   /// kFused: the network outputs that enter the MKF (Output order). Default
   /// vx and vy only: the network's yaw rate and accelerations are, to within
   /// a few percent, a filtered copy of the IMU readings the MKF already
@@ -143,12 +149,13 @@ struct Estimate {
 struct EstimatorCounters {
   std::uint64_t steps{0};
   std::uint64_t gru_steps{0};
-  std::uint64_t gru_refused_input{0};    ///< a network input was not finite: the network did not step
-  std::uint64_t gru_stale_input{0};      ///< cycles with a network input older than the limit
-  std::uint64_t gru_recovering{0};       ///< fresh cycles still counted stale: the state forgets a held input
-  std::uint64_t fallback_to_mkf{0};      ///< kGruWithFallback cycles that sent the MKF
-  std::uint64_t gru_imu_substituted{0};  ///< network steps with a frozen IMU's inputs from the other IMU
-  std::uint64_t resets{0};               ///< reset() calls (log gaps, clock jumps)
+  std::uint64_t gru_refused_input{0};      ///< a network input was not finite: the network did not step
+  std::uint64_t gru_stale_input{0};        ///< cycles with a network input older than the limit
+  std::uint64_t gru_recovering{0};         ///< fresh cycles still counted stale: the state forgets a held input
+  std::uint64_t fallback_to_mkf{0};        ///< kGruWithFallback cycles that sent the MKF
+  std::uint64_t gru_imu_substituted{0};    ///< network steps with a frozen IMU's inputs from the other IMU
+  std::uint64_t gru_wheel_substituted{0};  ///< network steps with a silent wheel's inputs from its axle partner
+  std::uint64_t resets{0};                 ///< reset() calls (log gaps, clock jumps)
   // kFused, per network step: what became of its outputs
   std::uint64_t fused_applied{0};              ///< entered the MKF (at least one fused state)
   std::uint64_t fused_gated{0};                ///< every fused state rejected by the chi-square gate
@@ -186,13 +193,40 @@ enum class GruPrecision : std::uint8_t { kFloat, kFixed };
 /// loop rate is not a whole multiple of the model's (to 0.1%).
 [[nodiscard]] std::uint32_t gru_decimation(float model_rate_hz, float loop_rate_hz) noexcept;
 
+/// What network_inputs() substituted.
+struct InputSubstitution {
+  bool imu{false};  ///< a frozen IMU's inputs are the other IMU's
+  int wheel{-1};    ///< the wheel (FL, FR, RL, RR) whose inputs came from its axle partner; -1: none
+};
+
 /// The network's inputs of one cycle, exactly as the estimator builds them
 /// (velest-features writes the same for training): the signals of the ZOH
-/// frame and, with `substitute_frozen_imu`, while `mkf` (already stepped on
-/// `f`) finds one IMU frozen and the other healthy, the frozen IMU's inputs
-/// replaced by the healthy one's. Returns true if it substituted.
-VELEST_RT bool network_inputs(const estimation::ZohFrame& f, const estimation::MixedKalmanFilter& mkf,
-                              bool substitute_frozen_imu, nn::SignalFrame& out) noexcept;
+/// frame, then
+/// - with `config.gru_substitute_frozen_imu`, while `mkf` (already stepped on
+///   `f`) finds one IMU frozen and the other healthy, the frozen IMU's inputs
+///   replaced by the healthy one's;
+/// - with `config.gru_substitute_missing_wheel`, while exactly one wheel's
+///   held sample is older than `config.gru_max_input_age_ns` (its inverter
+///   silent or never heard) and the other three are fresh, that wheel's
+///   inputs from its axle partner (FL<->FR, RL<->RR), moved across the axle
+///   by rigid-body kinematics: the wheel's ground speed along its heading
+///   differs from the partner's by -r (y_w - y_p) cos(delta) (r the yaw rate,
+///   the mean of the fresh IMUs' yaw-rate inputs; delta the steering input
+///   for a front wheel, 0 at the rear; y the wheels' positions from the car
+///   file's [vehicle]), so
+///     omega_w = (omega_p R_p - r (y_w - y_p) cos(delta)) / R_w,
+///   which carries the partner's slip speed over unchanged (the two wheels
+///   of an axle see close to the same slip under similar torque), and the
+///   torque is the partner's (the same motor and gearing; it differs by what
+///   torque vectoring adds in a corner). It uses only the network's own
+///   inputs and the geometry, never the filter's state: the app's fused MKF
+///   (the network in it) and velest-features' MKF (no network) give the same
+///   substitute, and the network cannot feed its own error back through it.
+///   No substitute without a fresh IMU, or for a front wheel without a fresh
+///   steering angle.
+[[nodiscard]] VELEST_RT InputSubstitution network_inputs(const estimation::ZohFrame& f,
+                                                         const estimation::MixedKalmanFilter& mkf,
+                                                         const EstimatorConfig& config, nn::SignalFrame& out) noexcept;
 
 /// The network signals a CAN input layout carries (a car's own DBC + mapping
 /// may leave some out; those would decode as 0, so a model must not use them).
@@ -234,7 +268,9 @@ class Estimator {
   [[nodiscard]] const EstimatorConfig& config() const noexcept { return config_; }
 
  private:
-  VELEST_RT bool gru_inputs_fresh(const estimation::ZohFrame& f) const noexcept;
+  /// Every network input younger than its limit; `substituted_wheel` (0-3, or
+  /// -1) is exempt: its inputs are its axle partner's, which are fresh.
+  VELEST_RT bool gru_inputs_fresh(const estimation::ZohFrame& f, int substituted_wheel) const noexcept;
   /// The network's hidden state to zero (no network: nothing).
   VELEST_RT void reset_network() noexcept;
 
