@@ -48,8 +48,8 @@ VELEST_RT int substitute_missing_wheel(const estimation::ZohFrame& f, const esti
   std::size_t missing = estimation::kNumWheels;
   for (std::size_t w = 0; w < estimation::kNumWheels; ++w) {
     if (!fresh(f.wheel[w].age_ns)) {
-      if (missing != estimation::kNumWheels) {
-        return -1;  // two or more silent
+      if (missing != estimation::kNumWheels || !f.wheel[w].valid()) {
+        return -1;  // two or more silent, or one never heard (start-up: the inverters' first frames in any order)
       }
       missing = w;
     }

@@ -39,16 +39,17 @@ struct Inputs {
   nn::SignalFrame s{};
 };
 
-// Every sensor heard at 0 ms; the wheels in `silent` never again, the others
-// (and the IMUs, the steering unless `steering_silent`) every 5 ms up to 200 ms.
+// Every sensor heard at 0 ms (the wheels in `silent` not even then with
+// `never_heard`); the wheels in `silent` never again, the others (and the IMUs,
+// the steering unless `steering_silent`) every 5 ms up to 200 ms.
 const est::ZohFrame& drive(Inputs& in, std::initializer_list<int> silent, bool steering_silent = false,
-                           bool imus_silent = false) {
+                           bool imus_silent = false, bool never_heard = false) {
   constexpr std::array<double, 4> kOmega{40.0, 41.0, 42.0, 43.0};
   constexpr std::array<double, 4> kTorque{10.0, 12.0, 55.0, 60.0};
   for (TimeNs t = 0; t <= 200 * kMs; t += 5 * kMs) {
     for (int w = 0; w < 4; ++w) {
       const bool dead = std::find(silent.begin(), silent.end(), w) != silent.end();
-      if (t == 0 || !dead) {
+      if ((t == 0 && !never_heard) || !dead) {
         const double held = t == 0 && dead ? 1.0 : 0.0;  // a silent wheel's held reading differs from all others
         in.zoh.push(est::WheelSample{t, static_cast<est::Wheel>(w), kOmega[static_cast<std::size_t>(w)] - 30.0 * held,
                                      kTorque[static_cast<std::size_t>(w)] - 5.0 * held});
@@ -98,7 +99,7 @@ TEST(NetworkInputs, ASilentFrontWheelAlongItsSteeredHeading) {
   EXPECT_FLOAT_EQ(at(in.s, Signal::torque_fr), 10.0F);
 }
 
-TEST(NetworkInputs, NoSubstituteForTwoSilentWheelsNoImuNoSteeringOrSwitchedOff) {
+TEST(NetworkInputs, NoSubstituteForTwoSilentWheelsNoImuNoSteeringANeverHeardWheelOrSwitchedOff) {
   const auto held = [](const nn::SignalFrame& s) { return at(s, Signal::wheel_speed_rl) == 12.0F; };  // 42 - 30
   {
     Inputs in;
@@ -125,6 +126,12 @@ TEST(NetworkInputs, NoSubstituteForTwoSilentWheelsNoImuNoSteeringOrSwitchedOff) 
     off.gru_substitute_missing_wheel = false;
     EXPECT_EQ(app::network_inputs(f, in.mkf, off, in.s).wheel, -1);
     EXPECT_TRUE(held(in.s));
+  }
+  {
+    Inputs in;
+    const est::ZohFrame& f = drive(in, {2}, false, false, true);  // never heard: as at start-up, no substitute
+    EXPECT_EQ(app::network_inputs(f, in.mkf, app::EstimatorConfig{}, in.s).wheel, -1);
+    EXPECT_TRUE(std::isnan(at(in.s, Signal::wheel_speed_rl)));
   }
   {
     Inputs in;

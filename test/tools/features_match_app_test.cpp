@@ -10,16 +10,21 @@
 //    at the loop's rate, as in the app).
 //  - With the substitution switched off in the configuration, the frozen
 //    values stay in the file.
+//  - One inverter silent ([estimator] gru_substitute_missing_wheel): the same
+//    substitute from its axle partner in both, bit for bit.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "test_paths.hpp"
 #include "velest/app/app_config.hpp"
@@ -51,11 +56,12 @@ class FeaturesMatchApp : public ::testing::Test {
   [[nodiscard]] std::string path(const std::string& f) const { return (dir_ / f).string(); }
 
   /// velest-features on the sample drive; the table it wrote.
-  nn::FeatureTable features(const std::string& out, int rate_hz, const std::string& config = "") const {
-    const std::string cmd = bin("tools/features/velest-features") + " --log " + src("test/data/sim/sample.log") +
-                            " --truth " + src("test/data/sim/sample.truth.csv") + " --out " + path(out) +
-                            " --rate-hz " + std::to_string(rate_hz) +
-                            (config.empty() ? std::string{} : " --config " + config) + " 2>" + path(out + ".err");
+  nn::FeatureTable features(const std::string& out, int rate_hz, const std::string& config = "",
+                            const std::string& log = src("test/data/sim/sample.log")) const {
+    const std::string cmd = bin("tools/features/velest-features") + " --log " + log + " --truth " +
+                            src("test/data/sim/sample.truth.csv") + " --out " + path(out) + " --rate-hz " +
+                            std::to_string(rate_hz) + (config.empty() ? std::string{} : " --config " + config) + " 2>" +
+                            path(out + ".err");
     EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
     nn::FeatureTable t;
     const auto err = nn::read_feature_file(path(out), t);
@@ -74,10 +80,11 @@ std::size_t col(const nn::FeatureTable& t, Signal s) {
 
 constexpr double kFreezeS = 18.0;  // test/data/sim/sample.meta.toml: freeze:imu2@18.000-end
 
-TEST_F(FeaturesMatchApp, NetworkOnTheFeatureFileEqualsTheAppsNetworkThroughTheImuFreeze) {
-  const nn::FeatureTable t = features("sample.vfeat", 200);
-  ASSERT_GT(t.rows(), 4000U);
-
+// The committed RNN-1 stepped offline on the feature file's rows gives the app
+// Estimator's (default configuration, the fused policy) network outputs bit
+// for bit on `log`; the estimator's counters.
+void expect_network_on_features_equals_apps(const std::string& log_path, const nn::FeatureTable& t,
+                                            app::EstimatorCounters& counters) {
   // The app: Estimator with the committed RNN-1 and the default configuration.
   std::vector<std::string> errors;
   const app::AppConfig config = app::load_app_config(app::default_car_file(), errors);
@@ -102,7 +109,7 @@ TEST_F(FeaturesMatchApp, NetworkOnTheFeatureFileEqualsTheAppsNetworkThroughTheIm
   ASSERT_EQ(cols.size(), nn::kSignalCount);
 
   velest::drivers::CandumpReader log;
-  ASSERT_TRUE(log.open(src("test/data/sim/sample.log").c_str()));
+  ASSERT_TRUE(log.open(log_path.c_str()));
   velest::drivers::CandumpCursor cursor{log};
   velest::drivers::Decoder dec;
   const TimeNs t0 = static_cast<TimeNs>(std::llround(t.t0_s * 1e6)) * 1000;
@@ -130,8 +137,17 @@ TEST_F(FeaturesMatchApp, NetworkOnTheFeatureFileEqualsTheAppsNetworkThroughTheIm
     ++compared;
   }
   EXPECT_GT(compared, t.rows() - 50);
+  counters = estimator->counters();
+}
+
+TEST_F(FeaturesMatchApp, NetworkOnTheFeatureFileEqualsTheAppsNetworkThroughTheImuFreeze) {
+  const nn::FeatureTable t = features("sample.vfeat", 200);
+  ASSERT_GT(t.rows(), 4000U);
+  app::EstimatorCounters counters;
+  expect_network_on_features_equals_apps(src("test/data/sim/sample.log"), t, counters);
+  EXPECT_EQ(counters.gru_wheel_substituted, 0U) << "no inverter is silent on the sample drive";
   // The freeze was substituted in both, from shortly after it began to the end.
-  const std::uint64_t substituted = estimator->counters().gru_imu_substituted;
+  const std::uint64_t substituted = counters.gru_imu_substituted;
   const auto frozen_rows = static_cast<std::uint64_t>(static_cast<double>(t.rows()) - kFreezeS * 200.0);
   EXPECT_GT(substituted, frozen_rows - 40);
   EXPECT_LE(substituted, frozen_rows);
@@ -159,6 +175,91 @@ TEST_F(FeaturesMatchApp, HundredHertzRowsAreTheTwoHundredHertzEvenRows) {
     substituted += b.at(k, imu2_ay) == b.at(k, imu1_ay) && k > 1000 ? 1U : 0U;
   }
   EXPECT_GT(substituted, 0U);
+}
+
+// The rear left inverter silent 10-12 s (its frames cut from the sample
+// drive): the app and velest-features give the network the same substitute
+// (its axle partner's speed moved across the axle, its torque), bit for bit;
+// against the simulator's true RL wheel speed the substitute is far closer
+// than the held reading the network got before.
+TEST_F(FeaturesMatchApp, ASilentInvertersSubstituteIsTheSameInTheFeatureFileAsInTheApp) {
+  const std::string cut = path("rl_silent.log");
+  {
+    std::ifstream in{src("test/data/sim/sample.log")};
+    std::ofstream out{cut};
+    std::string line;
+    const double t0 = 1780308000.0;  // test/data/sim/sample.meta.toml
+    std::size_t dropped = 0;
+    while (std::getline(in, line)) {
+      const double t = std::strtod(line.c_str() + 1, nullptr) - t0;
+      if (line.find(" 112#") != std::string::npos && t > 10.0 && t < 12.0) {  // Inverter::kIds[2], RL
+        ++dropped;
+        continue;
+      }
+      out << line << '\n';
+    }
+    ASSERT_GT(dropped, 190U);
+  }
+  const nn::FeatureTable t = features("rl_silent.vfeat", 200, "", cut);
+  ASSERT_GT(t.rows(), 4000U);
+  app::EstimatorCounters counters;
+  expect_network_on_features_equals_apps(cut, t, counters);
+  EXPECT_GE(counters.gru_wheel_substituted, 385U);  // 1.95 s at 200 Hz
+  EXPECT_LE(counters.gru_wheel_substituted, 395U);
+
+  // The truth's RL wheel speed and torque (the motor's: times the car file's gear ratio on the wheel side, as the
+  // network sees it), one row per 5 ms like the feature file's.
+  std::vector<std::string> errors;
+  const double gear = app::load_app_config(app::default_car_file(), errors).car.gear_ratio;
+  ASSERT_TRUE(errors.empty());
+  std::ifstream truth{src("test/data/sim/sample.truth.csv")};
+  std::string line;
+  std::vector<std::string> header;
+  std::vector<std::array<double, 2>> rl;  // omega, torque
+  std::array<std::size_t, 2> at{};
+  while (std::getline(truth, line)) {
+    if (line.empty() || line[0] == '#') {
+      continue;
+    }
+    std::stringstream cells{line};
+    std::vector<std::string> row;
+    for (std::string c; std::getline(cells, c, ',');) {
+      row.push_back(c);
+    }
+    if (header.empty()) {
+      header = row;
+      for (std::size_t i = 0; i < header.size(); ++i) {
+        at[0] = header[i] == "omega_rl_rad_s" ? i : at[0];
+        at[1] = header[i] == "torque_rl_Nm" ? i : at[1];
+      }
+      ASSERT_TRUE(at[0] > 0 && at[1] > 0);
+      continue;
+    }
+    rl.push_back({std::stod(row[at[0]]), gear * std::stod(row[at[1]])});
+  }
+  ASSERT_GE(rl.size(), t.rows());
+  const std::size_t speed = col(t, Signal::wheel_speed_rl);
+  const std::size_t torque = col(t, Signal::torque_rl);
+  const auto from = static_cast<std::size_t>(10.1 * 200.0);
+  const auto to = static_cast<std::size_t>(11.95 * 200.0);
+  double sub_speed = 0.0;
+  double held_speed = 0.0;
+  double sub_torque = 0.0;
+  double held_torque = 0.0;
+  for (std::size_t k = from; k < to; ++k) {
+    const auto sq = [](double x) { return x * x; };
+    sub_speed += sq(static_cast<double>(t.at(k, speed)) - rl[k][0]);
+    held_speed += sq(static_cast<double>(t.at(from - 30, speed)) - rl[k][0]);  // what the ZOH held before
+    sub_torque += sq(static_cast<double>(t.at(k, torque)) - rl[k][1]);
+    held_torque += sq(static_cast<double>(t.at(from - 30, torque)) - rl[k][1]);
+  }
+  const auto n = static_cast<double>(to - from);
+  std::printf(
+      "RL silent 10-12 s: substitute against the true RL wheel: speed RMS %.2f rad/s (held reading %.2f), torque "
+      "%.1f N m (held %.1f)\n",
+      std::sqrt(sub_speed / n), std::sqrt(held_speed / n), std::sqrt(sub_torque / n), std::sqrt(held_torque / n));
+  EXPECT_LT(std::sqrt(sub_speed / n), 0.25 * std::sqrt(held_speed / n));
+  EXPECT_LT(std::sqrt(sub_torque / n), 0.25 * std::sqrt(held_torque / n));
 }
 
 TEST_F(FeaturesMatchApp, WithoutSubstitutionTheFrozenValuesStay) {

@@ -83,7 +83,7 @@ struct EstimatorConfig {
   /// one's readings (a frozen IMU otherwise feeds it a constant it never saw).
   bool gru_substitute_frozen_imu{true};
   /// While exactly one wheel's inverter is silent (its held sample older than
-  /// gru_max_input_age_ns) and the other three are fresh, the network's inputs
+  /// gru_max_input_age_ns; heard at least once) and the other three are fresh, the network's inputs
   /// of that wheel come from its axle partner (network_inputs()) and count as
   /// fresh, so one dead inverter does not take the network out. Two or more
   /// silent: no substitute, the network is skipped as for any stale input.
@@ -207,7 +207,8 @@ struct InputSubstitution {
 ///   replaced by the healthy one's;
 /// - with `config.gru_substitute_missing_wheel`, while exactly one wheel's
 ///   held sample is older than `config.gru_max_input_age_ns` (its inverter
-///   silent or never heard) and the other three are fresh, that wheel's
+///   silent; one never heard gets none: at start-up the inverters' first
+///   frames come in any order) and the other three are fresh, that wheel's
 ///   inputs from its axle partner (FL<->FR, RL<->RR), moved across the axle
 ///   by rigid-body kinematics: the wheel's ground speed along its heading
 ///   differs from the partner's by -r (y_w - y_p) cos(delta) (r the yaw rate,
