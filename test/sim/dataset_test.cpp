@@ -88,6 +88,30 @@ TEST_F(Dataset, ScenariosArePresent) {
   EXPECT_GT(max_slip_deg, 8.0);
 }
 
+// The faults the app handles are in the training split (issue 15), so that
+// the network is trained on what it gets then: an inverter silent at the front
+// and at the rear (wheel speed and torque: the app's axle-partner substitute),
+// the steering angle silent, an IMU frozen, a burst of frame loss on the whole
+// bus (beside the rare frame loss of every drive).
+TEST_F(Dataset, TheTrainingSplitHasTheFaultsTheAppHandles) {
+  std::string train;
+  for (const auto& r : rows_) {
+    if (r.split == "train") {
+      train += r.faults + ";";
+    }
+  }
+  for (const char* f : {"dropout:inverter_f", "dropout:inverter_r", "dropout:steering", "freeze:imu",
+                        "checksum_burst:imu", "frame_loss:all@0.000-end"}) {
+    EXPECT_NE(train.find(f), std::string::npos) << f << " in " << train;
+  }
+  std::size_t bursts = 0;  // frame loss in a window, not the whole drive
+  for (std::size_t at = train.find("frame_loss:all@"); at != std::string::npos;
+       at = train.find("frame_loss:all@", at + 1)) {
+    bursts += train.compare(at, 24, "frame_loss:all@0.000-end") != 0 ? 1U : 0U;
+  }
+  EXPECT_GE(bursts, 1U) << train;
+}
+
 TEST_F(Dataset, SameSeedByteIdenticalFiles) {
   std::size_t files = 0;
   for (const auto& e : fs::directory_iterator(dir_a_)) {

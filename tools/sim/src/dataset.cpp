@@ -148,6 +148,31 @@ ManifestRow manifest_row(const DriveResult& r, std::size_t frames) {
   return row;
 }
 
+void add_scenario_faults(DriveSpec& d) {
+  const double T = d.duration_s;
+  const auto on = [](Stream s) { return static_cast<int>(s); };
+  if (d.name == "test_autox_flat_imu2freeze") {
+    d.faults.push_back({FaultKind::kFreeze, on(Stream::kImu2), std::round(0.6 * T), 1e9, 1.0});
+  } else if (d.name == "test_autox_bumpy_wsdropout") {
+    d.faults.push_back({FaultKind::kDropout, on(Stream::kInverterRL), 0.4 * T, 0.4 * T + 3.0, 1.0});
+    d.faults.push_back({FaultKind::kChecksumBurst, -1, 0.7 * T, 0.7 * T + 0.2, 0.5});
+  } else if (d.name == "train_autox_bumpy") {
+    d.faults.push_back({FaultKind::kDropout, on(Stream::kInverterFR), 0.5 * T, 0.5 * T + 2.0, 1.0});
+    d.faults.push_back({FaultKind::kChecksumBurst, on(Stream::kImu1), 0.3 * T, 0.3 * T + 0.3, 0.6});
+  } else if (d.name == "train_autox_gravel_highslip") {
+    d.faults.push_back({FaultKind::kFreeze, on(Stream::kImu2), 0.8 * T, 1e9, 1.0});
+  } else if (d.name == "train_autox_flat") {
+    // a rear inverter silent (its wheel speed and torque: the app's axle-partner substitute, as the
+    // front one of train_autox_bumpy), then the steering angle
+    d.faults.push_back({FaultKind::kDropout, on(Stream::kInverterRL), 0.3 * T, 0.3 * T + 3.0, 1.0});
+    d.faults.push_back({FaultKind::kDropout, on(Stream::kSteering), 0.6 * T, 0.6 * T + 0.5, 1.0});
+  } else if (d.name == "train_autox_wet") {
+    d.faults.push_back({FaultKind::kFrameLoss, -1, 0.5 * T, 0.5 * T + 1.0, 0.2});  // a burst on the whole bus
+  } else if (d.name == "validation_autox_bumpy") {
+    d.faults.push_back({FaultKind::kDropout, on(Stream::kSteering), 0.5 * T, 0.5 * T + 0.5, 1.0});
+  }
+}
+
 std::vector<ManifestRow> generate_dataset(const std::string& dir, std::uint64_t seed, const DriveWriter& writer,
                                           bool verbose, bool randomise) {
   std::vector<PlannedDrive> plan = standard_plan(seed, randomise);
@@ -179,25 +204,7 @@ std::vector<ManifestRow> generate_dataset(const std::string& dir, std::uint64_t 
     const double per = (target - used[key]) / fills[key];
     // on the 200 Hz grid
     d.duration_s = std::max(20.0, std::round(per * kTruthRate_hz) / kTruthRate_hz);
-    // faults of the test and training drives
-    if (d.name == "test_autox_flat_imu2freeze") {
-      d.faults.push_back(
-          {FaultKind::kFreeze, static_cast<int>(Stream::kImu2), std::round(0.6 * d.duration_s), 1e9, 1.0});
-    } else if (d.name == "test_autox_bumpy_wsdropout") {
-      d.faults.push_back({FaultKind::kDropout, static_cast<int>(Stream::kInverterRL), 0.4 * d.duration_s,
-                          0.4 * d.duration_s + 3.0, 1.0});
-      d.faults.push_back({FaultKind::kChecksumBurst, -1, 0.7 * d.duration_s, 0.7 * d.duration_s + 0.2, 0.5});
-    } else if (d.name == "train_autox_bumpy") {
-      d.faults.push_back({FaultKind::kDropout, static_cast<int>(Stream::kInverterFR), 0.5 * d.duration_s,
-                          0.5 * d.duration_s + 2.0, 1.0});
-      d.faults.push_back({FaultKind::kChecksumBurst, static_cast<int>(Stream::kImu1), 0.3 * d.duration_s,
-                          0.3 * d.duration_s + 0.3, 0.6});
-    } else if (d.name == "train_autox_gravel_highslip") {
-      d.faults.push_back({FaultKind::kFreeze, static_cast<int>(Stream::kImu2), 0.8 * d.duration_s, 1e9, 1.0});
-    } else if (d.name == "validation_autox_bumpy") {
-      d.faults.push_back({FaultKind::kDropout, static_cast<int>(Stream::kSteering), 0.5 * d.duration_s,
-                          0.5 * d.duration_s + 0.5, 1.0});
-    }
+    add_scenario_faults(d);
     done[i] = run_drive(d);
   }
   // 3. write

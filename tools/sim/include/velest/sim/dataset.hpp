@@ -44,6 +44,13 @@ std::vector<PlannedDrive> standard_plan(std::uint64_t seed, bool randomise = fal
 /// plan is one of the reserved held-out seeds (reserved_seeds.hpp).
 void check_not_reserved(std::uint64_t seed, const std::vector<PlannedDrive>& plan);
 
+/// Adds the scenario faults of the standard dataset's drive `d` (by its name, in shares of its
+/// duration, which must be set) to the rare frame loss every drive has: the training split has a front
+/// and a rear inverter dropout (wheel speed and torque), a steering dropout, an IMU freeze, an IMU
+/// checksum burst and a burst of frame loss on the whole bus; the test split the paper's IMU2 freeze
+/// and a rear inverter dropout; the validation split a steering dropout.
+void add_scenario_faults(DriveSpec& d);
+
 struct ManifestRow {
   std::string drive, split, surface, track;
   double duration_s, ambient_C, aggression;
