@@ -248,6 +248,7 @@ void Estimator::reset() noexcept {
   gru_valid_steps_ = 0;
   gru_stale_run_ = 0;
   gru_recovering_ = 0;
+  gru_wheel_substituted_ = false;
   gru_has_ = {};
   cycle_ = 0;
   out_ = Estimate{};
@@ -474,6 +475,7 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
     const InputSubstitution sub = network_inputs(f, mkf_, config_, signals_);
     counters_.gru_imu_substituted += sub.imu ? 1U : 0U;
     counters_.gru_wheel_substituted += sub.wheel >= 0 ? 1U : 0U;
+    gru_wheel_substituted_ = sub.wheel >= 0;
     out_.gru_ran = std::visit(
         [this, &gru_has](auto& net) -> bool {
           if constexpr (std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
@@ -525,7 +527,8 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
       constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
       out_.gru[i] = gru_has[i] ? static_cast<double>(gru_out_[i]) : kNaN;
       const double var = static_cast<double>(gru_var_[i]);
-      out_.gru_std[i] = gru_has[i] && std::isfinite(var) && var >= 0.0 ? std::sqrt(var) : kNaN;
+      const double k = gru_wheel_substituted_ ? config_.gru_substituted_std_factor : 1.0;
+      out_.gru_std[i] = gru_has[i] && std::isfinite(var) && var >= 0.0 ? k * std::sqrt(var) : kNaN;
     }
     out_.gru_usable = out_.gru_ran && fresh && gru_valid_steps_ > config_.gru_warmup_steps;
     // The fused policy: the network's outputs enter the MKF once per network step.

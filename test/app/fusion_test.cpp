@@ -414,6 +414,20 @@ TEST(Fusion, OneSilentInverterKeepsTheNetworkInUseTwoDoNot) {
   EXPECT_LT(gru_rmse(one, 0), std::max(1.5 * gru_rmse(clean, 0), gru_rmse(clean, 0) + 0.1));
   EXPECT_LT(gru_rmse(one, 1), std::max(1.5 * gru_rmse(clean, 1), gru_rmse(clean, 1) + 0.1));
 
+  // Meanwhile the network's std is gru_substituted_std_factor (2) times its variance head's; elsewhere as is.
+  const FusionRun plain = run(
+      model, app::OutputPolicy::kFused, [](app::EstimatorConfig& c) { c.gru_substituted_std_factor = 1.0; },
+      silent({drv::Inverter::kIds[2]}));
+  ASSERT_EQ(app::EstimatorConfig{}.gru_substituted_std_factor, 2.0);
+  for (std::size_t k = 0; k < one.est.size(); ++k) {
+    const double t = static_cast<double>(k) * 0.005;
+    const double factor = t > 10.06 && t < 11.99 ? 2.0 : t < 10.04 || t > 12.01 ? 1.0 : 0.0;  // 0: the edges
+    if (factor > 0.0 && std::isfinite(plain.est[k].gru_std[0])) {
+      ASSERT_EQ(one.est[k].gru_std[0], factor * plain.est[k].gru_std[0]) << "at " << t << " s";
+      ASSERT_EQ(one.est[k].gru_std[1], factor * plain.est[k].gru_std[1]) << "at " << t << " s";
+    }
+  }
+
   const FusionRun two =
       run(model, app::OutputPolicy::kFused, {}, silent({drv::Inverter::kIds[2], drv::Inverter::kIds[3]}));
   EXPECT_EQ(two.counters.gru_wheel_substituted, 0U);

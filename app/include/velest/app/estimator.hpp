@@ -88,6 +88,15 @@ struct EstimatorConfig {
   /// fresh, so one dead inverter does not take the network out. Two or more
   /// silent: no substitute, the network is skipped as for any stale input.
   bool gru_substitute_missing_wheel{true};
+  /// While a wheel's inputs are its axle partner's, the network's predicted
+  /// std (every output: what the gate, the fused update and the published std
+  /// use) is multiplied by this: the variance head was trained on real inputs
+  /// and does not know that one is a substitute. 2 was chosen on three tuning
+  /// drives (tools/eval/README.md, seeds 9601-9603, one inverter silent 6 s):
+  /// in the outage, factor 1 / 2 / 3 / 4: 686 / 418 / 155 / 34 valid vx, vy
+  /// steps more than 3 std off, while the outage's steps with a valid vx fell
+  /// to 96 / 76 / 45 / 35 % (the network's std above vx's validity bound).
+  double gru_substituted_std_factor{2.0};
   /// kFused: the network outputs that enter the MKF (Output order). Default
   /// vx and vy only: the network's yaw rate and accelerations are, to within
   /// a few percent, a filtered copy of the IMU readings the MKF already
@@ -291,6 +300,7 @@ class Estimator {
   std::uint32_t gru_valid_steps_{0};
   std::uint32_t gru_stale_run_{0};                ///< network steps in a row with a stale input (at most the warm-up)
   std::uint32_t gru_recovering_{0};               ///< fresh steps still to go before the network counts as fresh again
+  bool gru_wheel_substituted_{false};             ///< the last network step had a wheel's inputs from its partner
   std::uint32_t gru_decimation_{1};               ///< loop cycles per network step
   std::array<bool, nn::kOutputCount> gru_has_{};  ///< the states the network estimates
   std::uint64_t cycle_{0};
