@@ -38,7 +38,9 @@
 /// after a warm-up or more of them its state starts over from zero and warms
 /// up again (counters: gru_recovering). Measured on the sample drive, all
 /// four inverters silent 5 s: without this the first fused vy after their
-/// return was 4.4 of its std off (test_fusion).
+/// return was 4.4 of its std off (test_fusion). One inverter silent is not
+/// stale: its inputs come from its axle partner (network_inputs(),
+/// EstimatorConfig::gru_substitute_missing_wheel; counters: gru_wheel_substituted).
 
 #include <array>
 #include <cstdint>
