@@ -214,13 +214,14 @@ int run_command(const RunOptions& o) {
                " decode errors, %" PRIu64 " ring overflows, %" PRIu64 " kernel drops, %" PRIu64 " outages; %" PRIu64
                " frames not sent; %" PRIu64 " frames held for the next cycle, %" PRIu64
                " late into the ring;"
-               " GRU steps %" PRIu64 ", fallbacks to MKF %" PRIu64 "; estimator resets %" PRIu64 " (%" PRIu64
-               " silences beyond [estimator].max_gap_s, %" PRIu64 " wall-clock steps), %" PRIu64
+               " GRU steps %" PRIu64 " (%" PRIu64 " with a frozen IMU's inputs from the other, %" PRIu64
+               " with a silent wheel's from its axle partner), fallbacks to MKF %" PRIu64 "; estimator resets %" PRIu64
+               " (%" PRIu64 " silences beyond [estimator].max_gap_s, %" PRIu64 " wall-clock steps), %" PRIu64
                " frames stamped beyond max_gap_s ahead dropped\n",
                exit == platform::LoopExit::kStopRequested ? "signal" : "cycle limit", pipe->cycles(), c.frames,
                c.decode_errors, c.ring_overflows, c.kernel_drops, c.outages, tx_failed, feed.held_back(),
-               feed.late_into_ring(), ec.gru_steps, ec.fallback_to_mkf, ec.resets, feed.gaps(), clock_steps,
-               feed.dropped_far_ahead());
+               feed.late_into_ring(), ec.gru_steps, ec.gru_imu_substituted, ec.gru_wheel_substituted,
+               ec.fallback_to_mkf, ec.resets, feed.gaps(), clock_steps, feed.dropped_far_ahead());
   platform::TimingSnapshot snap;
   if (telemetry.snapshot(snap)) {
     std::fprintf(stderr, "%s", platform::format_timing_report(snap).c_str());
