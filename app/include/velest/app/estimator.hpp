@@ -38,7 +38,9 @@
 /// after a warm-up or more of them its state starts over from zero and warms
 /// up again (counters: gru_recovering). Measured on the sample drive, all
 /// four inverters silent 5 s: without this the first fused vy after their
-/// return was 4.4 of its std off (test_fusion).
+/// return was 4.4 of its std off (test_fusion). One inverter silent is not
+/// stale: its inputs come from its axle partner (network_inputs(),
+/// EstimatorConfig::gru_substitute_missing_wheel; counters: gru_wheel_substituted).
 
 #include <array>
 #include <cstdint>
@@ -82,6 +84,21 @@ struct EstimatorConfig {
   /// other healthy, the network's inputs of the frozen one get the healthy
   /// one's readings (a frozen IMU otherwise feeds it a constant it never saw).
   bool gru_substitute_frozen_imu{true};
+  /// While exactly one wheel's inverter is silent (its held sample older than
+  /// gru_max_input_age_ns; heard at least once) and the other three are fresh, the network's inputs
+  /// of that wheel come from its axle partner (network_inputs()) and count as
+  /// fresh, so one dead inverter does not take the network out. Two or more
+  /// silent: no substitute, the network is skipped as for any stale input.
+  bool gru_substitute_missing_wheel{true};
+  /// While a wheel's inputs are its axle partner's, the network's predicted
+  /// std (every output: what the gate, the fused update and the published std
+  /// use) is multiplied by this: the variance head was trained on real inputs
+  /// and does not know that one is a substitute. 2 was chosen on three tuning
+  /// drives (tools/eval/README.md, seeds 9601-9603, one inverter silent 6 s):
+  /// in the outage, factor 1 / 2 / 3 / 4: 686 / 418 / 155 / 34 valid vx, vy
+  /// steps more than 3 std off, while the outage's steps with a valid vx fell
+  /// to 96 / 76 / 45 / 35 % (the network's std above vx's validity bound).
+  double gru_substituted_std_factor{2.0};
   /// kFused: the network outputs that enter the MKF (Output order). Default
   /// vx and vy only: the network's yaw rate and accelerations are, to within
   /// a few percent, a filtered copy of the IMU readings the MKF already
@@ -143,12 +160,13 @@ struct Estimate {
 struct EstimatorCounters {
   std::uint64_t steps{0};
   std::uint64_t gru_steps{0};
-  std::uint64_t gru_refused_input{0};    ///< a network input was not finite: the network did not step
-  std::uint64_t gru_stale_input{0};      ///< cycles with a network input older than the limit
-  std::uint64_t gru_recovering{0};       ///< fresh cycles still counted stale: the state forgets a held input
-  std::uint64_t fallback_to_mkf{0};      ///< kGruWithFallback cycles that sent the MKF
-  std::uint64_t gru_imu_substituted{0};  ///< network steps with a frozen IMU's inputs from the other IMU
-  std::uint64_t resets{0};               ///< reset() calls (log gaps, clock jumps)
+  std::uint64_t gru_refused_input{0};      ///< a network input was not finite: the network did not step
+  std::uint64_t gru_stale_input{0};        ///< cycles with a network input older than the limit
+  std::uint64_t gru_recovering{0};         ///< fresh cycles still counted stale: the state forgets a held input
+  std::uint64_t fallback_to_mkf{0};        ///< kGruWithFallback cycles that sent the MKF
+  std::uint64_t gru_imu_substituted{0};    ///< network steps with a frozen IMU's inputs from the other IMU
+  std::uint64_t gru_wheel_substituted{0};  ///< network steps with a silent wheel's inputs from its axle partner
+  std::uint64_t resets{0};                 ///< reset() calls (log gaps, clock jumps)
   // kFused, per network step: what became of its outputs
   std::uint64_t fused_applied{0};              ///< entered the MKF (at least one fused state)
   std::uint64_t fused_gated{0};                ///< every fused state rejected by the chi-square gate
@@ -186,13 +204,41 @@ enum class GruPrecision : std::uint8_t { kFloat, kFixed };
 /// loop rate is not a whole multiple of the model's (to 0.1%).
 [[nodiscard]] std::uint32_t gru_decimation(float model_rate_hz, float loop_rate_hz) noexcept;
 
+/// What network_inputs() substituted.
+struct InputSubstitution {
+  bool imu{false};  ///< a frozen IMU's inputs are the other IMU's
+  int wheel{-1};    ///< the wheel (FL, FR, RL, RR) whose inputs came from its axle partner; -1: none
+};
+
 /// The network's inputs of one cycle, exactly as the estimator builds them
 /// (velest-features writes the same for training): the signals of the ZOH
-/// frame and, with `substitute_frozen_imu`, while `mkf` (already stepped on
-/// `f`) finds one IMU frozen and the other healthy, the frozen IMU's inputs
-/// replaced by the healthy one's. Returns true if it substituted.
-VELEST_RT bool network_inputs(const estimation::ZohFrame& f, const estimation::MixedKalmanFilter& mkf,
-                              bool substitute_frozen_imu, nn::SignalFrame& out) noexcept;
+/// frame, then
+/// - with `config.gru_substitute_frozen_imu`, while `mkf` (already stepped on
+///   `f`) finds one IMU frozen and the other healthy, the frozen IMU's inputs
+///   replaced by the healthy one's;
+/// - with `config.gru_substitute_missing_wheel`, while exactly one wheel's
+///   held sample is older than `config.gru_max_input_age_ns` (its inverter
+///   silent; one never heard gets none: at start-up the inverters' first
+///   frames come in any order) and the other three are fresh, that wheel's
+///   inputs from its axle partner (FL<->FR, RL<->RR), moved across the axle
+///   by rigid-body kinematics: the wheel's ground speed along its heading
+///   differs from the partner's by -r (y_w - y_p) cos(delta) (r the yaw rate,
+///   the mean of the fresh IMUs' yaw-rate inputs; delta the steering input
+///   for a front wheel, 0 at the rear; y the wheels' positions from the car
+///   file's [vehicle]), so
+///     omega_w = (omega_p R_p - r (y_w - y_p) cos(delta)) / R_w,
+///   which carries the partner's slip speed over unchanged (the two wheels
+///   of an axle see close to the same slip under similar torque), and the
+///   torque is the partner's (the same motor and gearing; it differs by what
+///   torque vectoring adds in a corner). It uses only the network's own
+///   inputs and the geometry, never the filter's state: the app's fused MKF
+///   (the network in it) and velest-features' MKF (no network) give the same
+///   substitute, and the network cannot feed its own error back through it.
+///   No substitute without a fresh IMU, or for a front wheel without a fresh
+///   steering angle.
+[[nodiscard]] VELEST_RT InputSubstitution network_inputs(const estimation::ZohFrame& f,
+                                                         const estimation::MixedKalmanFilter& mkf,
+                                                         const EstimatorConfig& config, nn::SignalFrame& out) noexcept;
 
 /// The network signals a CAN input layout carries (a car's own DBC + mapping
 /// may leave some out; those would decode as 0, so a model must not use them).
@@ -234,7 +280,9 @@ class Estimator {
   [[nodiscard]] const EstimatorConfig& config() const noexcept { return config_; }
 
  private:
-  VELEST_RT bool gru_inputs_fresh(const estimation::ZohFrame& f) const noexcept;
+  /// Every network input younger than its limit; `substituted_wheel` (0-3, or
+  /// -1) is exempt: its inputs are its axle partner's, which are fresh.
+  VELEST_RT bool gru_inputs_fresh(const estimation::ZohFrame& f, int substituted_wheel) const noexcept;
   /// The network's hidden state to zero (no network: nothing).
   VELEST_RT void reset_network() noexcept;
 
@@ -254,6 +302,7 @@ class Estimator {
   std::uint32_t gru_valid_steps_{0};
   std::uint32_t gru_stale_run_{0};                ///< network steps in a row with a stale input (at most the warm-up)
   std::uint32_t gru_recovering_{0};               ///< fresh steps still to go before the network counts as fresh again
+  bool gru_wheel_substituted_{false};             ///< the last network step had a wheel's inputs from its partner
   std::uint32_t gru_decimation_{1};               ///< loop cycles per network step
   std::array<bool, nn::kOutputCount> gru_has_{};  ///< the states the network estimates
   std::uint64_t cycle_{0};
