@@ -10,8 +10,9 @@
 // no inline function compiled for AVX2 can be merged into the portable code.
 //
 // exp() is Cephes' single-precision algorithm (range reduction by ln 2 in two
-// parts, degree-5 polynomial), x clamped to [-87.3, 88.37]: about 1 ulp, so
-// sigmoid/tanh agree with libm's to a few 1e-8 absolute.
+// parts), x clamped to [-87.3, 88.37], with a shorter polynomial: 2e-7
+// relative, so sigmoid agrees with libm's 1 / (1 + exp(-x)) to 1e-7 absolute.
+// tanh is a rational function (below): 4e-7.
 
 #define VELEST_NN_INLINE [[gnu::always_inline]] inline
 // (usize: std::size_t, defined by the including file.)
@@ -27,26 +28,43 @@ VELEST_NN_INLINE typename O::V exp(typename O::V x) noexcept {
   const V fx = O::sub(tm, big);
   V r = O::nmadd(x, fx, O::splat(0.693359375F));
   r = O::nmadd(r, fx, O::splat(-2.12194440e-4F));
-  V y = O::madd(O::splat(1.3981999507E-3F), r, O::splat(1.9875691500E-4F));
-  y = O::madd(O::splat(8.3334519073E-3F), y, r);
-  y = O::madd(O::splat(4.1665795894E-2F), y, r);
-  y = O::madd(O::splat(1.6666665459E-1F), y, r);
-  y = O::madd(O::splat(5.0000001201E-1F), y, r);
+  // exp(r) = 1 + r + r^2 P(r) on |r| <= ln 2 / 2, P of degree 3 (Cephes' has
+  // degree 5): refitted for relative error, 1.9e-7 against Cephes' 8e-8 (the
+  // sigmoid's absolute error stays 1e-7, float rounding near 1 dominating).
+  V y = O::madd(O::splat(4.189892858e-02F), r, O::splat(8.311561309e-03F));
+  y = O::madd(O::splat(1.666715294e-01F), y, r);
+  y = O::madd(O::splat(4.999917150e-01F), y, r);
   y = O::add(O::madd(r, y, O::mul(r, r)), O::splat(1.0F));
   return O::mul(y, O::pow2n(tm));
 }
 
+/// 1 / (1 + exp(-x)); -0.0 - x is -x exactly, so the negation is one sign flip.
 template <class O>
 VELEST_NN_INLINE typename O::V sigmoid(typename O::V x) noexcept {
   const typename O::V one = O::splat(1.0F);
-  return O::div(one, O::add(one, exp<O>(O::sub(O::splat(0.0F), x))));
+  return O::div(one, O::add(one, exp<O>(O::sub(O::splat(-0.0F), x))));
 }
 
-/// tanh(x) = 1 - 2 / (1 + exp(2x)).
+/// tanh: Eigen's rational approximation (generic_fast_tanh_float, what the
+/// RTNeural stand-in evaluates), x P(x^2) / Q(x^2) with P odd of degree 13 and
+/// Q even of degree 6, x clamped to +-7.905 (beyond, tanh is +-1 to 2.7e-7):
+/// within 4e-7 of libm's tanh, in 10 multiply-adds and a divide where
+/// 1 - 2 / (1 + exp(2x)) takes 18 operations and a divide.
 template <class O>
 VELEST_NN_INLINE typename O::V tanh(typename O::V x) noexcept {
-  const typename O::V one = O::splat(1.0F);
-  return O::sub(one, O::div(O::splat(2.0F), O::add(one, exp<O>(O::add(x, x)))));
+  using V = typename O::V;
+  x = O::max(O::min(x, O::splat(7.90531110763549805F)), O::splat(-7.90531110763549805F));
+  const V x2 = O::mul(x, x);
+  V p = O::madd(O::splat(2.00018790482477e-13F), x2, O::splat(-2.76076847742355e-16F));
+  p = O::madd(O::splat(-8.60467152213735e-11F), x2, p);
+  p = O::madd(O::splat(5.12229709037114e-08F), x2, p);
+  p = O::madd(O::splat(1.48572235717979e-05F), x2, p);
+  p = O::madd(O::splat(6.37261928875436e-04F), x2, p);
+  p = O::madd(O::splat(4.89352455891786e-03F), x2, p);
+  V q = O::madd(O::splat(1.18534705686654e-04F), x2, O::splat(1.19825839466702e-06F));
+  q = O::madd(O::splat(2.26843463243900e-03F), x2, q);
+  q = O::madd(O::splat(4.89352518554385e-03F), x2, q);
+  return O::div(O::mul(x, p), q);
 }
 
 /// acc[v] += W[block rows v, c] * a[c] for the block's columns c < n; returns
@@ -147,14 +165,20 @@ void gru_step(const velest::nn::detail::FloatLayerView& l, const float* x, float
   }
 }
 
-template <class O>
-void dense(const float* w, usize rows, usize cols, const float* h, float* y) noexcept {
+/// y[o] = w[o, :] h over `cols` columns, two accumulators; Cols > 0: the
+/// column count known at compile time, the loop unrolled (no loop overhead: the
+/// head's row is 16 multiply-adds on sse2).
+template <class O, usize Cols>
+VELEST_NN_INLINE void dense_rows(const float* w, usize rows, usize cols, const float* h, float* y) noexcept {
   using V = typename O::V;
+  if constexpr (Cols > 0) {
+    cols = Cols;
+  }
   for (usize o = 0; o < rows; ++o) {
     V acc0 = O::splat(0.0F);
     V acc1 = O::splat(0.0F);
     usize c = 0;
-#pragma GCC unroll 4
+#pragma GCC unroll 16
     for (; c + 2 * O::kL <= cols; c += 2 * O::kL) {
       acc0 = O::madd(acc0, O::load(w + c), O::load(h + c));
       acc1 = O::madd(acc1, O::load(w + c + O::kL), O::load(h + c + O::kL));
@@ -164,5 +188,16 @@ void dense(const float* w, usize rows, usize cols, const float* h, float* y) noe
     }
     y[o] = O::hsum(O::add(acc0, acc1));
     w += cols;
+  }
+}
+
+template <class O>
+void dense(const float* w, usize rows, usize cols, const float* h, float* y) noexcept {
+  if (cols == 64) {  // the paper's network's last hidden size
+    dense_rows<O, 64>(w, rows, cols, h, y);
+  } else if (cols == 32) {
+    dense_rows<O, 32>(w, rows, cols, h, y);
+  } else {
+    dense_rows<O, 0>(w, rows, cols, h, y);
   }
 }
