@@ -26,7 +26,12 @@ add_custom_target(demo COMMAND ${PROJECT_SOURCE_DIR}/tools/demo.sh ${PROJECT_BIN
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} USES_TERMINAL COMMENT "velest demo")
 add_dependencies(demo velest velest-sim velest-eval-run)
 
+# bench_cycle: the whole cycle's time (Google Benchmark, native builds); count_cycle: its instructions
+# (callgrind, or qemu-user in the ARM builds, where there is no benchmark library). bench/cycle_loop.hpp.
 velest_add_benchmark(bench_cycle SOURCES bench/bench_cycle.cpp LIBS velest_app)
 if(TARGET bench_cycle)
   target_compile_definitions(bench_cycle PRIVATE VELEST_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+add_executable(count_cycle bench/count_cycle.cpp)
+target_link_libraries(count_cycle PRIVATE velest_app velest_warnings)
+target_compile_definitions(count_cycle PRIVATE VELEST_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -3,7 +3,8 @@
 # instructions per benchmark with callgrind (repeatable on noisy machines).
 #   tools/bench.sh [build-dir] [benchmark-filter]     (build/release for the release preset)
 # Then the GRU step's instructions per kernel (count_gru, callgrind) beside the RTNeural stand-in, and
-# the same under qemu-user for the ARM builds where build/aarch64 or build/armhf has count_gru.
+# the same under qemu-user for the ARM builds where build/aarch64 or build/armhf has count_gru; the
+# whole cycle's (count_cycle) on x86-64 and, where built, on the ARM builds.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build/bench}
@@ -43,23 +44,32 @@ if command -v valgrind >/dev/null && [ -x "$count" ]; then
   }
   GRU_KERNELS="sse2 avx2" gru_counts x86-64 "$count"
 fi
-# The ARM builds (cmake --preset aarch64|armhf, target count_gru), counted under qemu-user: the
-# difference of N and 0 steps (tools/qemu_icount.py), the same method for velest and the stand-in.
+# The ARM builds (cmake --preset aarch64|armhf, targets count_gru and count_cycle), counted under
+# qemu-user: the difference of N and 0 steps or cycles (tools/qemu_icount.py), the start-up cancelling;
+# the same method for velest and the stand-in.
 for arch in aarch64 armhf; do
-  count=build/$arch/nn/count_gru
-  [ -x "$count" ] || continue
   case $arch in
     aarch64) qemu=(qemu-aarch64-static -L /usr/aarch64-linux-gnu) ;;
     armhf) qemu=(qemu-arm-static -L /usr/arm-linux-gnueabihf) ;;
   esac
-  n=200
-  count_one() {
-    local a b
-    a=$(tools/qemu_icount.py "${qemu[@]}" -- "$@" $n 2>/dev/null)
+  qemu_diff() {  # qemu_diff <n> <program> <args...>: instructions of (args n) minus (args 0), per n
+    local n=$1 a b; shift
+    a=$(tools/qemu_icount.py "${qemu[@]}" -- "$@" "$n" 2>/dev/null)
     b=$(tools/qemu_icount.py "${qemu[@]}" -- "$@" 0 2>/dev/null)
     echo $(((a - b) / n))
   }
-  GRU_KERNELS="neon" gru_counts "$arch" "$count"
+  count=build/$arch/nn/count_gru
+  if [ -x "$count" ]; then
+    count_one() { qemu_diff 200 "$@"; }
+    GRU_KERNELS="neon" gru_counts "$arch" "$count"
+  fi
+  # Whole cycles of velest run's loop thread (app/bench/count_cycle.cpp): the first 1000 of the sample drive.
+  cycle=build/$arch/app/count_cycle
+  if [ -x "$cycle" ]; then
+    for which in mkf float fixed fused fused_fixed; do
+      echo "cycle ($arch, $which): $(qemu_diff 1000 "$cycle" $which) instructions per 5 ms cycle (qemu-user, the first 1000 cycles of the sample drive)"
+    done
+  fi
 done
 # Whole-cycle instructions of velest run's loop thread (app/bench/bench_cycle.cpp).
 cycle="$build/app/bench_cycle"
@@ -69,6 +79,16 @@ if command -v valgrind >/dev/null && [ -x "$cycle" ]; then
     ir=$(valgrind --tool=callgrind --callgrind-out-file=/dev/null --toggle-collect='*count_cycles*' \
       "$cycle" --count-cycles=$which $n 2>&1 | sed -n 's/.*Collected : //p')
     echo "cycle ($which): $((ir / n)) instructions per 5 ms cycle (callgrind, $n cycles of the sample drive)"
+  done
+fi
+# The same first 1000 cycles as the ARM builds' counts above (app/count_cycle, callgrind).
+cycle="$build/app/count_cycle"
+if command -v valgrind >/dev/null && [ -x "$cycle" ]; then
+  n=1000
+  for which in mkf float fixed fused fused_fixed; do
+    ir=$(valgrind --tool=callgrind --callgrind-out-file=/dev/null --toggle-collect='*count_cycles*' \
+      "$cycle" $which $n 2>&1 | sed -n 's/.*Collected : //p')
+    echo "cycle (x86-64, $which): $((ir / n)) instructions per 5 ms cycle (callgrind, the first $n cycles of the sample drive)"
   done
 fi
 # MKF step instructions, the paper's model against the default single-track one (estimation/bench/bench_mkf.cpp).
