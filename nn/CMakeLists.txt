@@ -11,8 +11,10 @@ target_link_libraries(velest_nn PUBLIC velest_platform velest_numerics Eigen3::E
 # builds neon. VELEST_NN_FMA=OFF keeps multiply and add apart in them too.
 option(VELEST_NN_FMA "fused multiply-add in the nn vector kernels (avx2, neon)" ON)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
-  target_sources(velest_nn PRIVATE src/kernel_sse2.cpp src/kernel_avx2.cpp)
+  target_sources(velest_nn PRIVATE src/kernel_sse2.cpp src/kernel_avx2.cpp src/kernel_avx512.cpp)
   set_source_files_properties(src/kernel_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+  set_source_files_properties(src/kernel_avx512.cpp PROPERTIES COMPILE_OPTIONS
+    "-mavx512f;-mavx512bw;-mavx512vl;-mavx2;-mfma")
   target_compile_definitions(velest_nn PRIVATE VELEST_NN_KERNELS_X86=1)
 elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "^(aarch64|arm64|arm.*)$")
   target_sources(velest_nn PRIVATE src/kernel_neon.cpp)

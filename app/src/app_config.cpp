@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <string>
 
+#include "velest/drivers/velest_db.hpp"
+
 namespace velest::app {
 namespace {
 
@@ -158,10 +160,14 @@ AppConfig read(ConfigReader& r, std::vector<std::string>& errors) {
   c.gru.weights = r.string_or("gru", "weights", "");
   c.gru.precision = static_cast<GruPrecision>(r.choice_or("gru", "precision", {"float", "fixed"}, 0));
   const std::string kernel = r.string_or("gru", "kernel", "auto");
-  if (const nn::KernelParse k = nn::parse_kernel(kernel); k.kernel) {
-    c.gru.kernel = *k.kernel;
-  } else {
+  if (const nn::KernelParse k = nn::parse_kernel(kernel); !k.kernel) {
     r.fail("gru", "kernel", k.error);
+  } else if (static_cast<int>(*k.kernel) > static_cast<int>(drivers::NnKernel::kNeon)) {  // the DBC's last value
+    r.fail("gru", "kernel",
+           "kernel \"" + kernel + "\" has no value in VELEST_DIAG_IDENT.nn_kernel (drivers/velest.dbc), so the " +
+               "diagnostics could not say which kernel ran; use auto or avx2");
+  } else {
+    c.gru.kernel = *k.kernel;
   }
   for (std::string* file : {&c.gru.weights, &c.can.dbc, &c.can.mapping}) {
     if (!file->empty() && std::filesystem::path{*file}.is_relative()) {

@@ -63,7 +63,7 @@ FixedRnn1 g_fixed1;
 FixedRnn2 g_fixed2;
 
 // Each network once per kernel: the argument is the index in kernel.hpp's
-// Kernel (0 reference, 1 sse2, 2 avx2, 3 neon); one this binary or CPU lacks
+// Kernel (0 reference, 1 sse2, 2 avx2, 3 neon, 4 avx512); one this binary or CPU lacks
 // is skipped. The label names the kernel.
 template <typename Net>
 void bench_kernel(benchmark::State& s, Net& net, Activation act) {
@@ -81,12 +81,12 @@ void BM_Rnn2FloatTanh(benchmark::State& s) { bench_kernel(s, g_rnn2, Activation:
 void BM_Rnn1FixedTanh(benchmark::State& s) { bench_kernel(s, g_fixed1, Activation::tanh); }
 void BM_Rnn1FixedLeaky(benchmark::State& s) { bench_kernel(s, g_fixed1, Activation::leaky_relu); }
 void BM_Rnn2FixedTanh(benchmark::State& s) { bench_kernel(s, g_fixed2, Activation::tanh); }
-BENCHMARK(BM_Rnn1FloatTanh)->DenseRange(0, 3);
-BENCHMARK(BM_Rnn1FloatLeaky)->DenseRange(0, 3);
-BENCHMARK(BM_Rnn2FloatTanh)->DenseRange(0, 3);
-BENCHMARK(BM_Rnn1FixedTanh)->DenseRange(0, 3);
-BENCHMARK(BM_Rnn1FixedLeaky)->DenseRange(0, 3);
-BENCHMARK(BM_Rnn2FixedTanh)->DenseRange(0, 3);
+BENCHMARK(BM_Rnn1FloatTanh)->DenseRange(0, 4);
+BENCHMARK(BM_Rnn1FloatLeaky)->DenseRange(0, 4);
+BENCHMARK(BM_Rnn2FloatTanh)->DenseRange(0, 4);
+BENCHMARK(BM_Rnn1FixedTanh)->DenseRange(0, 4);
+BENCHMARK(BM_Rnn1FixedLeaky)->DenseRange(0, 4);
+BENCHMARK(BM_Rnn2FixedTanh)->DenseRange(0, 4);
 
 }  // namespace
 

@@ -70,7 +70,7 @@ int main(int argc, char** argv) {
   }
   if (argc != a + 2) {
     std::fprintf(stderr,
-                 "usage: count_gru [--kernel=auto|reference|sse2|avx2|neon] "
+                 "usage: count_gru [--kernel=auto|reference|sse2|avx2|avx512|neon] "
                  "rnn1|rnn1_leaky|rnn2|fixed1|fixed1_leaky|fixed2|eigen STEPS\n");
     return 2;
   }

@@ -10,7 +10,7 @@ namespace velest::nn {
 namespace {
 
 struct Available {
-  std::array<Kernel, 4> list{};
+  std::array<Kernel, 5> list{};
   std::size_t n = 0;
 };
 
@@ -21,8 +21,13 @@ const Available& available() noexcept {
 #if VELEST_NN_KERNELS_X86
     r.list[r.n++] = Kernel::sse2;  // the x86-64 baseline
     __builtin_cpu_init();
-    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
+    const bool avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+    if (avx2) {
       r.list[r.n++] = Kernel::avx2;
+    }
+    if (avx2 && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+        __builtin_cpu_supports("avx512vl")) {
+      r.list[r.n++] = Kernel::avx512;
     }
 #endif
 #if VELEST_NN_KERNELS_NEON
@@ -40,6 +45,8 @@ const detail::KernelTable& table_of(Kernel k) noexcept {
       return detail::kSse2Kernel;
     case Kernel::avx2:
       return detail::kAvx2Kernel;
+    case Kernel::avx512:
+      return detail::kAvx512Kernel;
 #endif
 #if VELEST_NN_KERNELS_NEON
     case Kernel::neon:
@@ -55,7 +62,7 @@ std::atomic<const detail::KernelTable*>& selected() noexcept {
   return s;
 }
 
-constexpr std::array<Kernel, 4> kAll{Kernel::reference, Kernel::sse2, Kernel::avx2, Kernel::neon};
+constexpr std::array<Kernel, 5> kAll{Kernel::reference, Kernel::sse2, Kernel::avx2, Kernel::neon, Kernel::avx512};
 
 }  // namespace
 
@@ -69,13 +76,20 @@ std::string_view kernel_name(Kernel k) noexcept {
       return "avx2";
     case Kernel::neon:
       return "neon";
+    case Kernel::avx512:
+      return "avx512";
   }
   return "?";
 }
 
 std::span<const Kernel> available_kernels() noexcept { return {available().list.data(), available().n}; }
 
-Kernel best_kernel() noexcept { return available_kernels().back(); }
+Kernel best_kernel() noexcept {
+  // avx512 is faster than avx2 on this VM's Zen 4 (nn/README.md), but VELEST_DIAG_IDENT.nn_kernel (2 bits,
+  // all four values taken, no free bit in the frame) cannot report it: auto stops at avx2 until the DBC can.
+  const auto all = available_kernels();
+  return all.back() == Kernel::avx512 ? all[all.size() - 2] : all.back();
+}
 
 KernelParse parse_kernel(std::string_view text) {
   if (text == "auto") {
@@ -98,7 +112,8 @@ KernelParse parse_kernel(std::string_view text) {
                               (k == Kernel::neon ? "not an ARM build" : "CPU or build lacks it") +
                               "); this binary and CPU run: auto, " + have};
   }
-  return {std::nullopt, "unknown kernel \"" + std::string{text} + "\"; expected auto, reference, sse2, avx2 or neon"};
+  return {std::nullopt,
+          "unknown kernel \"" + std::string{text} + "\"; expected auto, reference, sse2, avx2, avx512 or neon"};
 }
 
 bool select_kernel(Kernel k) noexcept {

@@ -129,6 +129,14 @@ VELEST_NN_INLINE void matvec_block(const float* w, usize rows, const float* a, u
 template <class O, bool Sigmoid>
 VELEST_NN_INLINE void matvec(const float* w, usize rows, usize block, const float* a, usize ca, const float* b,
                              usize cb, const float* bias, float* out) noexcept {
+  // Blocks of fewer rows than O::kL lanes do not occur (avx512 takes its ymm
+  // kernel for them, kernel_avx512.cpp).
+  if constexpr (O::kMaxBlock >= 128) {
+    if (block == 128) {
+      matvec_block<O, 128, Sigmoid>(w, rows, a, ca, b, cb, bias, out);
+      return;
+    }
+  }
   if constexpr (O::kMaxBlock >= 64) {
     if (block == 64) {
       matvec_block<O, 64, Sigmoid>(w, rows, a, ca, b, cb, bias, out);
@@ -137,10 +145,14 @@ VELEST_NN_INLINE void matvec(const float* w, usize rows, usize block, const floa
   }
   if (block == 32) {
     matvec_block<O, 32, Sigmoid>(w, rows, a, ca, b, cb, bias, out);
-  } else if (block == 16) {
-    matvec_block<O, 16, Sigmoid>(w, rows, a, ca, b, cb, bias, out);
+  } else if constexpr (O::kL <= 8) {
+    if (block == 16) {
+      matvec_block<O, 16, Sigmoid>(w, rows, a, ca, b, cb, bias, out);
+    } else {
+      matvec_block<O, 8, Sigmoid>(w, rows, a, ca, b, cb, bias, out);
+    }
   } else {
-    matvec_block<O, 8, Sigmoid>(w, rows, a, ca, b, cb, bias, out);
+    matvec_block<O, 16, Sigmoid>(w, rows, a, ca, b, cb, bias, out);
   }
 }
 

@@ -74,6 +74,12 @@ template <class O>
 VELEST_NN_INLINE void fixed_matvec(const std::int16_t* w, usize rows, usize block, const std::int16_t* a, usize ca,
                                    const std::int16_t* b, usize cb, int shift, const std::int32_t* bias,
                                    std::int32_t* out) noexcept {
+  if constexpr (O::kMaxBlock >= 128) {
+    if (block == 128) {
+      fixed_matvec_block<O, 128>(w, rows, a, ca, b, cb, shift, bias, out);
+      return;
+    }
+  }
   if constexpr (O::kMaxBlock >= 64) {
     if (block == 64) {
       fixed_matvec_block<O, 64>(w, rows, a, ca, b, cb, shift, bias, out);
@@ -82,10 +88,14 @@ VELEST_NN_INLINE void fixed_matvec(const std::int16_t* w, usize rows, usize bloc
   }
   if (block == 32) {
     fixed_matvec_block<O, 32>(w, rows, a, ca, b, cb, shift, bias, out);
-  } else if (block == 16) {
-    fixed_matvec_block<O, 16>(w, rows, a, ca, b, cb, shift, bias, out);
+  } else if constexpr (O::kL <= 8) {
+    if (block == 16) {
+      fixed_matvec_block<O, 16>(w, rows, a, ca, b, cb, shift, bias, out);
+    } else {
+      fixed_matvec_block<O, 8>(w, rows, a, ca, b, cb, shift, bias, out);
+    }
   } else {
-    fixed_matvec_block<O, 8>(w, rows, a, ca, b, cb, shift, bias, out);
+    fixed_matvec_block<O, 16>(w, rows, a, ca, b, cb, shift, bias, out);
   }
 }
 

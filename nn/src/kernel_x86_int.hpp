@@ -3,7 +3,8 @@
 // `O`) on GCC vectors of 16 (sse2) or 32 bytes (avx2); the kernel file's
 // `Derived` adds what differs: pmaddwd (its builtin per width), gather,
 // store16, hsumi. Included inside the kernel file's anonymous namespace, after
-// `usize`; every vector it loads or stores is aligned to its width.
+// `usize`; every vector it loads or stores is aligned to its width, or to 32
+// bytes where it is wider (avx512).
 
 // (The vector types come in as parameters: GCC has no dependent vector_size.)
 template <class VInt32, class VInt16, class VHalf16, class Derived>
@@ -13,18 +14,19 @@ struct X86Int {
   using VH = VHalf16;  ///< kL int16
   static constexpr usize Bytes = sizeof(VI);
   static constexpr usize kL = Bytes / 4;
+  static constexpr usize kAlign = Bytes < 32 ? Bytes : 32;  ///< what kernel.hpp promises: 32-byte arrays
   static VI spliti(std::int32_t s) noexcept { return VI{} + s; }
   static VI loadi(const std::int32_t* p) noexcept {
     VI v;
-    __builtin_memcpy(&v, __builtin_assume_aligned(p, Bytes), sizeof v);
+    __builtin_memcpy(&v, __builtin_assume_aligned(p, kAlign), sizeof v);
     return v;
   }
   static void storei(std::int32_t* p, VI v) noexcept {
-    __builtin_memcpy(__builtin_assume_aligned(p, Bytes), &v, sizeof v);
+    __builtin_memcpy(__builtin_assume_aligned(p, kAlign), &v, sizeof v);
   }
   static VS loads(const std::int16_t* p) noexcept {
     VS v;
-    __builtin_memcpy(&v, __builtin_assume_aligned(p, Bytes), sizeof v);
+    __builtin_memcpy(&v, __builtin_assume_aligned(p, kAlign), sizeof v);
     return v;
   }
   static VS pair(const std::int16_t* a) noexcept {

@@ -3,6 +3,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include "velest/app/app_config.hpp"
+
 using testing::ElementsAre;
 using testing::HasSubstr;
 using velest::app::ConfigReader;
@@ -98,4 +104,22 @@ TEST(ConfigReader, MissingFileIsOneClearError) {
   auto r = ConfigReader::from_file("/nonexistent/car.toml");
   ASSERT_FALSE(r.ok());
   EXPECT_THAT(r.errors().front(), HasSubstr("/nonexistent/car.toml"));
+}
+
+// A kernel the diagnostics ident cannot report (VELEST_DIAG_IDENT.nn_kernel) is
+// refused: the frame would otherwise say another kernel ran.
+TEST(AppConfig, AKernelTheIdentCannotReportIsOneClearError) {
+  std::vector<std::string> errors;
+  (void)velest::app::parse_app_config("[gru]\nkernel = \"avx512\"\n", "car.toml", errors);
+  EXPECT_THAT(errors, testing::Contains(HasSubstr("[gru].kernel"))) << testing::PrintToString(errors);
+  const bool named = std::any_of(errors.begin(), errors.end(), [](const std::string& e) {
+    return e.find("kernel") != std::string::npos && (e.find("VELEST_DIAG_IDENT.nn_kernel") != std::string::npos ||
+                                                     e.find("cannot run here") != std::string::npos);
+  });
+  EXPECT_TRUE(named) << testing::PrintToString(errors);  // "cannot run here" on a CPU without AVX-512
+  std::vector<std::string> fine;
+  (void)velest::app::parse_app_config("[gru]\nkernel = \"reference\"\n", "car.toml", fine);
+  for (const std::string& e : fine) {
+    EXPECT_EQ(e.find("[gru].kernel"), std::string::npos) << e;
+  }
 }

@@ -60,15 +60,21 @@ TEST(Kernel, AutoIsTheBestAvailableAndTheReferenceIsAlwaysThere) {
   const auto all = available_kernels();
   ASSERT_FALSE(all.empty());
   EXPECT_EQ(all.front(), Kernel::reference);
-  EXPECT_EQ(best_kernel(), all.back());
+  // auto: the fastest, but avx512 (the diagnostics ident has no value for it).
+  EXPECT_EQ(best_kernel(), all.back() == Kernel::avx512 ? all[all.size() - 2] : all.back());
+  EXPECT_NE(best_kernel(), Kernel::avx512);
   EXPECT_EQ(parse_kernel("auto").kernel, best_kernel());
   EXPECT_EQ(selected_kernel(), best_kernel());
 #if defined(__x86_64__)
   EXPECT_EQ(all[1], Kernel::sse2);  // the x86-64 baseline
   __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
+  const bool avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  if (avx2) {
     EXPECT_EQ(best_kernel(), Kernel::avx2);  // what the installed binary must run on such a CPU
   }
+  const bool avx512 = avx2 && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+                      __builtin_cpu_supports("avx512vl");
+  EXPECT_EQ(all.back() == Kernel::avx512, avx512);  // offered (and tested above) wherever the CPU has it
 #elif defined(__ARM_NEON)
   EXPECT_EQ(best_kernel(), Kernel::neon);
 #endif
@@ -80,9 +86,9 @@ TEST(Kernel, NamesParseAndBadOnesAreOneClearError) {
     EXPECT_EQ(p.kernel, k);
     EXPECT_TRUE(p.error.empty());
   }
-  const KernelParse bad = parse_kernel("avx512");
+  const KernelParse bad = parse_kernel("avx10");
   EXPECT_FALSE(bad.kernel);
-  EXPECT_EQ(bad.error, "unknown kernel \"avx512\"; expected auto, reference, sse2, avx2 or neon");
+  EXPECT_EQ(bad.error, "unknown kernel \"avx10\"; expected auto, reference, sse2, avx2, avx512 or neon");
 #if defined(__x86_64__)
   const KernelParse neon = parse_kernel("neon");
   EXPECT_FALSE(neon.kernel);

@@ -7,10 +7,13 @@
 ///   sse2       4-lane xmm vectors (every x86-64 CPU)
 ///   avx2       8-lane ymm vectors with FMA (x86-64-v3: Haswell, Zen and later)
 ///   neon       4-lane q registers (aarch64; armhf with -mfpu=neon-vfpv4), FMA
+///   avx512     16-lane zmm vectors with FMA (AVX512F/BW/VL: Skylake-X, Zen 4)
 ///
-/// x86-64 binaries hold all three x86 kernels (the avx2 one compiled with
-/// -mavx2 -mfma in its own file) and pick at start-up: `auto` is the best one
-/// the CPU runs (CPUID). A network takes the selected kernel when it loads
+/// x86-64 binaries hold all four x86 kernels (avx2 and avx512 each compiled
+/// with their flags in a file of their own) and pick at start-up: `auto` is the
+/// best one the CPU runs (CPUID), avx512 excepted: the diagnostics ident has no
+/// value for it (best_kernel()), so it runs only where selected, and the app
+/// refuses it (app_config.cpp) until the DBC can report it. A network takes the selected kernel when it loads
 /// (load() reads it; the cyclic path only calls through the pointer it stored).
 ///
 /// FMA policy (measured in nn/README.md): the vector kernels fuse multiply and
@@ -29,15 +32,16 @@
 
 namespace velest::nn {
 
-enum class Kernel : std::uint8_t { reference, sse2, avx2, neon };
+/// The values are the diagnostics ident's (drivers/velest.dbc VAL_ 1042 nn_kernel): new kernels come last.
+enum class Kernel : std::uint8_t { reference, sse2, avx2, neon, avx512 };
 
-/// "reference", "sse2", "avx2", "neon".
+/// "reference", "sse2", "avx2", "neon", "avx512".
 [[nodiscard]] std::string_view kernel_name(Kernel k) noexcept;
 
-/// The kernels this binary holds and this CPU runs, reference first, best last.
+/// The kernels this binary holds and this CPU runs, reference first, fastest last.
 [[nodiscard]] std::span<const Kernel> available_kernels() noexcept;
 
-/// What `auto` picks: the last of available_kernels().
+/// What `auto` picks: the last of available_kernels() but avx512 (the one before it then).
 [[nodiscard]] Kernel best_kernel() noexcept;
 
 /// Parses a `[gru] kernel` value: "auto" or a kernel's name. The error names
@@ -165,6 +169,7 @@ struct KernelTable {
 extern const KernelTable kReferenceKernel;
 extern const KernelTable kSse2Kernel;
 extern const KernelTable kAvx2Kernel;
+extern const KernelTable kAvx512Kernel;
 extern const KernelTable kNeonKernel;
 
 }  // namespace detail
