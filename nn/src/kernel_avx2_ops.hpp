@@ -2,8 +2,10 @@
 // The AVX2+FMA kernel's operations (kernel_body.hpp's and kernel_fixed_body.hpp's
 // `O`): 8-lane ymm vectors, blocks of 64 rows. Included inside the anonymous
 // namespace of kernel_avx2.cpp and of kernel_avx512.cpp (its kernel for hidden
-// sizes that are not a multiple of 16), after `usize`, immintrin.h and
-// kernel_x86_int.hpp, and compiled with each file's target flags.
+// sizes that are not a multiple of 16), after `usize` and immintrin.h, and
+// compiled with each file's target flags.
+
+#include "kernel_x86_int.hpp"
 
 struct Avx2 {
   using V = float __attribute__((vector_size(32)));

@@ -20,8 +20,7 @@ namespace {
 
 using usize = __SIZE_TYPE__;  // std::size_t without a standard header in this file
 
-#include "kernel_avx2_ops.hpp"
-#include "kernel_x86_int.hpp"
+#include "kernel_avx2_ops.hpp"  // and kernel_x86_int.hpp
 
 struct Avx512 {
   using V = float __attribute__((vector_size(64)));

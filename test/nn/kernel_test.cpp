@@ -47,11 +47,15 @@ TEST(Kernel, EveryKernelAgreesWithTheReference) {
     for (const Activation act : {Activation::tanh, Activation::leaky_relu}) {
       const double d1 = max_difference_to_reference<Rnn1>(k, act, 500);
       const double d2 = max_difference_to_reference<Rnn2>(k, act, 500);
-      std::printf("%s kernel, %s: max |y - reference| %.3g (Rnn1), %.3g (Rnn2)\n", std::string{kernel_name(k)}.c_str(),
-                  act == Activation::tanh ? "tanh" : "leaky ReLU", d1, d2);
+      // Hidden sizes that are odd multiples of 8: blocks of 8 and 16 rows, a dense head of 40 columns
+      // (avx512 takes its 8-lane operations for them).
+      const double d3 = max_difference_to_reference<GruNetwork<13, 5, 24, 40>>(k, act, 500);
+      std::printf("%s kernel, %s: max |y - reference| %.3g (Rnn1), %.3g (Rnn2), %.3g (24, 40)\n",
+                  std::string{kernel_name(k)}.c_str(), act == Activation::tanh ? "tanh" : "leaky ReLU", d1, d2, d3);
       // The golden tests' tolerance (outputs unscaled here).
       EXPECT_LE(d1, 1e-5) << kernel_name(k);
       EXPECT_LE(d2, 1e-5) << kernel_name(k);
+      EXPECT_LE(d3, 1e-5) << kernel_name(k);
     }
   }
 }
