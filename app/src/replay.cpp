@@ -138,7 +138,7 @@ platform::LoopExit replay_loop(Clock& clock, TimeNs grid0_log, TimeNs offset, dr
       pipe.diagnostics().timing = telemetry.summary();
     }
     pipe.diagnostics().loop_state = drivers::LoopState::kRunning;
-    const std::size_t n = pipe.cycle(t, out);
+    const std::size_t n = frames != nullptr ? pipe.cycle(t, out) : (pipe.cycle_without_frames(t), 0U);
     csv.row(pipe.estimator().estimate());
     if (frames != nullptr) {
       for (std::size_t i = 0; i < n; ++i) {

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
+
 #include <cmath>
 #include <cstdlib>
 #include <functional>
@@ -316,6 +318,47 @@ std::vector<app::Estimate> cycles_between(app::Pipeline& pipe, TimeNs from, Time
   return out;
 }
 }  // namespace
+
+// velest replay without --frames skips the encoding: the estimates must be those of the full cycle.
+TEST(Pipeline, ACycleWithoutFramesEstimatesExactlyWhatTheFullCycleDoes) {
+  app::GruModel model_full;  // one each: the network's hidden state is the model's
+  app::GruModel model_bare;
+  for (app::GruModel* m : {&model_full, &model_bare}) {
+    const auto err = app::load_gru(src("nn/models/rnn1.vnn"), 200.0F, *m);
+    ASSERT_FALSE(err) << *err;
+  }
+  const app::AppConfig config = reference_config();  // the fused default
+  const auto full_pipe = std::make_unique<app::Pipeline>(config, model_full, 0, 0);
+  const auto bare_pipe = std::make_unique<app::Pipeline>(config, model_bare, 0, 0);
+  app::Pipeline& full = *full_pipe;
+  app::Pipeline& bare = *bare_pipe;
+  const Drive& d = sample();
+  std::array<drv::CanFrame, app::kMaxCycleFrames> frames{};
+  std::size_t next = 0;
+  std::size_t compared = 0;
+  const TimeNs t0 = d.frames.front().timestamp_ns;
+  for (TimeNs t = t0; t <= d.frames.back().timestamp_ns; t += est::kGridPeriodNs) {
+    while (next < d.frames.size() && d.frames[next].timestamp_ns <= t) {
+      full.on_frame(d.frames[next].frame, d.frames[next].timestamp_ns);
+      bare.on_frame(d.frames[next].frame, d.frames[next].timestamp_ns);
+      ++next;
+    }
+    ASSERT_GE(full.cycle(t, frames), 3U);
+    bare.cycle_without_frames(t);
+    const app::Estimate& a = full.estimator().estimate();
+    const app::Estimate& b = bare.estimator().estimate();
+    ASSERT_EQ(a.t_ns, b.t_ns);
+    ASSERT_EQ(a.source, b.source);
+    ASSERT_EQ(a.valid, b.valid);
+    for (std::size_t i = 0; i < a.value.size(); ++i) {
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(a.value[i]), std::bit_cast<std::uint64_t>(b.value[i])) << "t " << t;
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(a.std_dev[i]), std::bit_cast<std::uint64_t>(b.std_dev[i])) << "t " << t;
+    }
+    ++compared;
+  }
+  EXPECT_GT(compared, 1000U);
+  EXPECT_EQ(full.cycles(), bare.cycles());
+}
 
 namespace {
 void expect_reset_is_a_new_pipeline(app::OutputPolicy policy, app::GruModel& model);

@@ -36,6 +36,13 @@ class Pipeline {
   /// and returns how many (3, or 7 at a diagnostics instant: every
   /// diagnostics_every-th instant of the grid, 10 Hz by default).
   VELEST_RT std::size_t cycle(estimation::TimeNs t_ns, std::array<drivers::CanFrame, kMaxCycleFrames>& out) noexcept;
+  /// The same cycle without encoding its frames, for a replay that writes none: the estimate is the
+  /// same bit for bit (the frames' alive counters are the grid index, so no encoder state is skipped).
+  /// Encoding is 7 % of such a replay's instructions.
+  VELEST_RT void cycle_without_frames(estimation::TimeNs t_ns) noexcept {
+    (void)estimator_.step(t_ns);
+    ++cycles_;
+  }
 
   /// After a gap in the input's time or a jump of its clock: the estimator
   /// starts over (Estimator::reset) and the decoder forgets the alive
