@@ -19,14 +19,18 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 "$sim" drive --out "$work/drive" --track autocross --duration "$seconds" --seed 7 >/dev/null
 echo "replay of a ${seconds} s drive (velest-sim drive --track autocross --seed 7), $build, best of $runs runs, CPU time (user + sys):"
-for output in mkf gru fused; do
-  best=
-  for _ in $(seq "$runs"); do
+# The outputs take turns, run by run: on a VM whose clock boosts for a while and then slows, the output
+# measured first would otherwise look faster.
+declare -A best=()
+for _ in $(seq "$runs"); do
+  for output in mkf gru fused; do
     t=$( { /usr/bin/time -f '%U %S' "$velest" replay "$work/drive.log" --out "$work/e.csv" --output "$output" --quiet; } 2>&1 |
       awk 'END { printf "%.3f", $1 + $2 }')
-    best=$(awk -v a="$t" -v b="${best:-1e9}" 'BEGIN { print (a < b) ? a : b }')
+    best[$output]=$(awk -v a="$t" -v b="${best[$output]:-1e9}" 'BEGIN { print (a < b) ? a : b }')
   done
-  awk -v o="$output" -v t="$best" -v s="$seconds" \
+done
+for output in mkf gru fused; do
+  awk -v o="$output" -v t="${best[$output]}" -v s="$seconds" \
     'BEGIN { printf "  --output %-5s %7.3f s CPU  %7.0fx real time  %6.2f us per cycle\n", o, t, s / t, t / (s * 200) * 1e6 }'
 done
 if command -v valgrind >/dev/null; then

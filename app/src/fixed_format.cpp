@@ -90,7 +90,7 @@ std::size_t format_fixed(double v, int decimals, char* out) noexcept {
 void CsvRow::room(std::size_t n) noexcept {
   if (n_ + n + 2 > buf_.size()) {  // + the separator and the row's final '\n'
     if (f_ != nullptr) {
-      (void)std::fwrite(buf_.data(), 1, n_, f_);
+      (void)fwrite_unlocked(buf_.data(), 1, n_, f_);  // one writer per stream
     }
     n_ = 0;
   }
@@ -115,7 +115,7 @@ void CsvRow::end() noexcept {
   ended_ = true;
   buf_[n_++] = '\n';
   if (f_ != nullptr) {
-    (void)std::fwrite(buf_.data(), 1, n_, f_);
+    (void)fwrite_unlocked(buf_.data(), 1, n_, f_);  // one writer per stream
   }
   n_ = 0;
 }

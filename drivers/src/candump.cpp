@@ -282,6 +282,9 @@ bool CandumpReader::open(const char* path) noexcept {
   }
   f_ = std::fopen(path, "re");
   owned_ = f_ != nullptr;
+  if (f_ != nullptr) {
+    (void)std::setvbuf(f_, nullptr, _IOFBF, std::size_t{1} << 20U);  // a read per MiB of lines, not per 4 KiB
+  }
   return f_ != nullptr;
 }
 
@@ -344,7 +347,8 @@ bool CandumpReader::next(CandumpRecord& out) noexcept {
   if (f_ == nullptr) {
     return false;
   }
-  while (std::fgets(buf_.data(), static_cast<int>(buf_.size()), f_) != nullptr) {
+  // The reader is its stream's only user: glibc's unlocked fgets skips the stream lock on each line.
+  while (fgets_unlocked(buf_.data(), static_cast<int>(buf_.size()), f_) != nullptr) {
     ++line_;
     const std::size_t n = std::strlen(buf_.data());
     const std::string_view text{buf_.data(), n};
