@@ -86,8 +86,13 @@ struct Avx512Int : X86Int<VInt32x16, VInt16x32, VInt16x16, Avx512Int> {
   }
   static VI gather(const std::int32_t* t, VI idx) noexcept {
     // The masked form with a zero source: the plain one's undefined source trips GCC 12's -Wmaybe-uninitialized.
+    // Without optimisation (debug builds) the intrinsic is a macro that hands its __mmask16 to a builtin
+    // taking a short: GCC 12's -Wsign-conversion flags GCC's own header code, not ours.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wsign-conversion"
     return __builtin_bit_cast(
         VI, _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), 0xFFFF, __builtin_bit_cast(__m512i, idx), t, 4));
+#pragma GCC diagnostic pop
   }
   static std::int32_t hsumi(VI v) noexcept {
     std::int32_t s[16];
