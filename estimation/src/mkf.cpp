@@ -575,14 +575,33 @@ void MixedKalmanFilter::update_tyres(const ZohFrame& f) noexcept {
   const double rdot = rdot_;
   // The forces depend on vx, vy and r only: the centre sigma point and the ones that move only ax
   // or ay (the Cholesky factor's last columns are zero in the first rows) have b0's inputs bit for bit.
+  // The others (6 of 11) are evaluated two at a time, so that their Magic Formulas overlap.
   const State x0 = x_;
-  auto h = [&](const State& xs, const Vec<0>& /*n*/) noexcept -> Vec<2> {
-    const bool at_x0 = same_bits(xs(kVx), x0(kVx)) && same_bits(xs(kVy), x0(kVy)) && same_bits(xs(kR), x0(kR));
-    const TyreBalance b = at_x0 ? b0 : forces.at(xs(kVx), xs(kVy), xs(kR));
-    Vec<2> out;
-    out << m * xs(kAy) - b.fy_n, iz * rdot - b.mz_nm;
-    return out;
-  };
+  constexpr int kSigma = 2 * kStateDim + 1;
+  const SigmaBatch h{[&](const Mat<kStateDim, kSigma>& X, Mat<2, kSigma>& Z) noexcept {
+    std::array<TyreBalance, kSigma> b{};
+    std::array<int, kSigma> todo{};
+    std::size_t n = 0;
+    for (int i = 0; i < kSigma; ++i) {
+      if (same_bits(X(kVx, i), x0(kVx)) && same_bits(X(kVy, i), x0(kVy)) && same_bits(X(kR, i), x0(kR))) {
+        b[static_cast<std::size_t>(i)] = b0;
+      } else {
+        todo[n++] = i;
+      }
+    }
+    for (std::size_t k = 0; k < n; k += 2) {
+      const int i0 = todo[k];
+      const int i1 = k + 1 < n ? todo[k + 1] : i0;  // an odd one out goes twice
+      const std::array<TyreBalance, 2> two =
+          forces.at<2>({X(kVx, i0), X(kVx, i1)}, {X(kVy, i0), X(kVy, i1)}, {X(kR, i0), X(kR, i1)});
+      b[static_cast<std::size_t>(i0)] = two[0];
+      b[static_cast<std::size_t>(i1)] = two[1];
+    }
+    for (int i = 0; i < kSigma; ++i) {
+      Z(0, i) = m * X(kAy, i) - b[static_cast<std::size_t>(i)].fy_n;
+      Z(1, i) = iz * rdot - b[static_cast<std::size_t>(i)].mz_nm;
+    }
+  }};
   const UpdateResult r =
       ukf_update<kStateDim, 0, 2>(x_, P_, Mat<0, 0>{}, Vec<2>::Zero(), R, h, UnscentedParams{}, cfg_.gate_2dof);
   record(MkfUpdate::kTyre, r);

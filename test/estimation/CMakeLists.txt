@@ -4,6 +4,7 @@ target_link_libraries(velest_estimation_testkit PUBLIC velest_estimation PRIVATE
 velest_add_test(test_zoh LABELS unit SOURCES zoh_test.cpp LIBS velest_estimation velest_alloc_counter)
 velest_add_test(test_kalman_updates LABELS unit SOURCES kalman_test.cpp LIBS velest_estimation velest_numerics)
 velest_add_test(test_mkf_model LABELS unit SOURCES mkf_model_test.cpp LIBS velest_estimation velest_numerics)
+velest_add_test(test_pair_math LABELS unit SOURCES pair_math_test.cpp LIBS velest_estimation velest_numerics)
 velest_add_test(test_mkf LABELS unit SOURCES mkf_test.cpp
   LIBS velest_estimation_testkit velest_estimation velest_alloc_counter velest_numerics)
 

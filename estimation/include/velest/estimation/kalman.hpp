@@ -9,6 +9,8 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
+#include <utility>
 
 #include "velest/platform/realtime.hpp"
 
@@ -124,11 +126,26 @@ struct UnscentedParams {
   double kappa{0.0};
 };
 
+/// A measurement for ukf_update() that evaluates all sigma points in one call,
+/// `void fn(const Mat<Nx + Nn, 2 (Nx + Nn) + 1>& X, Mat<Nz, 2 (Nx + Nn) + 1>& Z)` (column i of Z the
+/// measurement of column i of X, noexcept), for a measurement whose points can share or overlap work.
+template <class F>
+struct SigmaBatch {
+  F fn;
+};
+template <class F>
+SigmaBatch(F) -> SigmaBatch<F>;
+template <class T>
+inline constexpr bool kIsSigmaBatch = false;
+template <class F>
+inline constexpr bool kIsSigmaBatch<SigmaBatch<F>> = true;
+
 /// UKF update with a measurement z = h(x, n) + v, where n ~ N(0, Qn) is
 /// non-additive measurement noise (entering h non-linearly) and v ~ N(0, R)
 /// additive noise. Sigma points are drawn over the augmented vector [x; n]
 /// (dimension Nx + Nn, 2 (Nx + Nn) + 1 points). Nn may be 0.
-/// `h` is callable as `Vec<Nz> h(const Vec<Nx>& x, const Vec<Nn>& n)` and must be noexcept.
+/// `h` is callable as `Vec<Nz> h(const Vec<Nx>& x, const Vec<Nn>& n)`, or is a SigmaBatch (all sigma points
+/// in one call); it must be noexcept.
 template <int Nx, int Nn, int Nz, class MeasFn>
 VELEST_RT UpdateResult ukf_update(Vec<Nx>& x, Mat<Nx, Nx>& P, const Mat<Nn, Nn>& Qn, const Vec<Nz>& z,
                                   const Mat<Nz, Nz>& R, MeasFn&& h, const UnscentedParams& up, double gate) noexcept {
@@ -171,13 +188,17 @@ VELEST_RT UpdateResult ukf_update(Vec<Nx>& x, Mat<Nx, Nx>& P, const Mat<Nn, Nn>&
     X.col(1 + Na + i) = xa - L.col(i);
   }
   Mat<Nz, Ns> Z;
-  for (int i = 0; i < Ns; ++i) {
-    const Vec<Nx> xs = X.col(i).template head<Nx>();
-    Vec<Nn> ns;
-    if constexpr (Nn > 0) {
-      ns = X.col(i).template tail<Nn>();
+  if constexpr (kIsSigmaBatch<std::remove_cvref_t<MeasFn>>) {
+    h.fn(std::as_const(X), Z);  // all sigma points at once
+  } else {
+    for (int i = 0; i < Ns; ++i) {
+      const Vec<Nx> xs = X.col(i).template head<Nx>();
+      Vec<Nn> ns;
+      if constexpr (Nn > 0) {
+        ns = X.col(i).template tail<Nn>();
+      }
+      Z.col(i) = h(xs, ns);
     }
-    Z.col(i) = h(xs, ns);
   }
   if (!Z.allFinite()) {
     return res;

@@ -16,6 +16,7 @@
 
 #include "velest/estimation/mkf_config.hpp"
 #include "velest/estimation/mkf_model.hpp"
+#include "velest/estimation/pair_math.hpp"
 #include "velest/estimation/vehicle.hpp"
 #include "velest/platform/realtime.hpp"
 
@@ -30,7 +31,8 @@ VELEST_RT inline double peak_friction(const MkfTyreConfig& t, double fz_n) noexc
 /// Pure lateral force (N) of a tyre at slip angle alpha (rad) and normal load fz (N).
 VELEST_RT inline double lateral_force(const MkfTyreConfig& t, double alpha_rad, double fz_n) noexcept {
   const double bx = t.mf_b * alpha_rad;
-  const double shape = std::sin(t.mf_c * std::atan(bx - t.mf_e * (bx - std::atan(bx))));
+  const double angle = t.mf_c * atan_lane(bx - t.mf_e * (bx - atan_lane(bx)));
+  const double shape = t.mf_c <= 2.0 ? sin_lane(angle) : std::sin(angle);  // as TyreForces::at()
   return peak_friction(t, fz_n) * fz_n * shape;
 }
 
@@ -96,34 +98,80 @@ class TyreForces {
       w.c = front ? cd : 1.0;
       w.s = front ? sd : 0.0;
     }
+    steer_ = {Pair{wheel_[0].steer, wheel_[1].steer}, Pair{wheel_[2].steer, wheel_[3].steer}};
   }
 
   /// The balance at (vx, vy, r).
   VELEST_RT [[nodiscard]] TyreBalance at(double vx_m_s, double vy_m_s, double r_rad_s) const noexcept {
-    TyreBalance b;
-    b.peak_n = peak_n_;
-    for (const Wheel& w : wheel_) {
-      const double u = vx_m_s - r_rad_s * w.p.y;
-      const double v = vy_m_s + r_rad_s * w.p.x;
-      double fy = 0.0;
-      if (w.grip_left != Wheel::kNone) {
-        // lateral_force(): the pure lateral force at the slip angle.
-        // atan2(v, u) is atan(v / u) for u > 0 (a wheel rolling forward, nearly always): the sigma points
-        // of the unscented update evaluate this 28 times a cycle, and glibc's atan2 costs twice its atan.
-        const double alpha = w.steer - (u > 0.0 ? std::atan(v / u) : std::atan2(v, u));
-        const double bx = b_ * alpha;
-        const double shape = std::sin(c_ * std::atan(bx - e_ * (bx - std::atan(bx))));
-        fy = w.limit * shape;
-        if (w.grip_left == Wheel::kShare) {
-          fy *= w.share;
+    return at<1>({vx_m_s}, {vy_m_s}, {r_rad_s})[0];
+  }
+
+  /// The balances at N points (vx[k], vy[k], r[k]), each bit for bit at()'s. The wheels' Magic Formulas
+  /// run as pairs (front, rear of each point) through atan_pair and sin_pair (pair_math.hpp), stage by
+  /// stage over all 2 N pairs: the pairs' chains (a division and three atan, then a sin) are independent,
+  /// so the CPU overlaps them; one point's two chains alone leave it waiting on their latency.
+  template <std::size_t N>
+  VELEST_RT [[nodiscard]] std::array<TyreBalance, N> at(const std::array<double, N>& vx_m_s,
+                                                        const std::array<double, N>& vy_m_s,
+                                                        const std::array<double, N>& r_rad_s) const noexcept {
+    constexpr std::size_t kPairs = N * kNumWheels / 2;  // pair q: point q / 2, wheels 2 (q % 2) and 2 (q % 2) + 1
+    std::array<Pair, kPairs> u{};
+    std::array<Pair, kPairs> v{};
+    for (std::size_t q = 0; q < kPairs; ++q) {
+      const std::size_t k = q / 2;
+      const Wheel& w0 = wheel_[2 * (q % 2)];
+      const Wheel& w1 = wheel_[2 * (q % 2) + 1];
+      u[q] = Pair{vx_m_s[k] - r_rad_s[k] * w0.p.y, vx_m_s[k] - r_rad_s[k] * w1.p.y};
+      v[q] = Pair{vy_m_s[k] + r_rad_s[k] * w0.p.x, vy_m_s[k] + r_rad_s[k] * w1.p.x};
+    }
+    // The slip angle: atan2(v, u) is atan(v / u) for u > 0 (a wheel rolling forward, nearly always).
+    std::array<Pair, kPairs> slip{};
+    for (std::size_t q = 0; q < kPairs; ++q) {
+      slip[q] = atan_pair(v[q] / u[q]);
+    }
+    for (std::size_t q = 0; q < kPairs; ++q) {
+      for (int j = 0; j < 2; ++j) {
+        if (!(u[q][j] > 0.0)) {
+          slip[q][j] = std::atan2(v[q][j], u[q][j]);
         }
       }
-      const double fbx = w.fx * w.c - fy * w.s;
-      const double fby = w.fx * w.s + fy * w.c;
-      b.fy_n += fby;
-      b.mz_nm += w.p.x * fby - w.p.y * fbx;
     }
-    return b;
+    std::array<Pair, kPairs> bx{};
+    for (std::size_t q = 0; q < kPairs; ++q) {
+      bx[q] = Pair{b_, b_} * (steer_[q % 2] - slip[q]);
+    }
+    std::array<Pair, kPairs> angle{};
+    for (std::size_t q = 0; q < kPairs; ++q) {
+      angle[q] = bx[q] - Pair{e_, e_} * (bx[q] - atan_pair(bx[q]));
+    }
+    for (std::size_t q = 0; q < kPairs; ++q) {
+      angle[q] = Pair{c_, c_} * atan_pair(angle[q]);
+    }
+    std::array<Pair, kPairs> shape{};
+    for (std::size_t q = 0; q < kPairs; ++q) {
+      // |angle| < C pi/2: within sin_pair's [-pi, pi] for C <= 2 (the car file allows [tyre] mf_c up to 5).
+      shape[q] = c_ <= 2.0 ? sin_pair(angle[q]) : Pair{std::sin(angle[q][0]), std::sin(angle[q][1])};
+    }
+    std::array<TyreBalance, N> out{};
+    for (std::size_t k = 0; k < N; ++k) {
+      TyreBalance& b = out[k];
+      b.peak_n = peak_n_;
+      for (std::size_t i = 0; i < kNumWheels; ++i) {
+        const Wheel& w = wheel_[i];
+        double fy = 0.0;
+        if (w.grip_left != Wheel::kNone) {
+          fy = w.limit * shape[2 * k + i / 2][static_cast<int>(i % 2)];
+          if (w.grip_left == Wheel::kShare) {
+            fy *= w.share;
+          }
+        }
+        const double fbx = w.fx * w.c - fy * w.s;
+        const double fby = w.fx * w.s + fy * w.c;
+        b.fy_n += fby;
+        b.mz_nm += w.p.x * fby - w.p.y * fbx;
+      }
+    }
+    return out;
   }
 
  private:
@@ -143,6 +191,7 @@ class TyreForces {
   double e_;
   double peak_n_{0.0};
   std::array<Wheel, kNumWheels> wheel_{};
+  std::array<Pair, 2> steer_{};  ///< the wheels' steering angles as pairs: (FL, FR), (RL, RR)
 };
 
 /// The tyres' car-frame lateral force and yaw moment at (vx, vy, r) with front road-wheel angle delta,
