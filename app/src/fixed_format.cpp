@@ -3,6 +3,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <utility>
 
 namespace velest::app {
 namespace {
@@ -46,6 +47,22 @@ char* put_digits_exactly(std::uint64_t n, std::size_t len, char* out) noexcept {
   return out + len;
 }
 
+// n < 10^Len as exactly Len digits. Each pair of digits comes from n by its own division by a constant,
+// so they do not wait on each other as put_digits_exactly()'s chain does (the CSV's 6 decimals).
+template <std::size_t Len>
+char* put_digits_fixed(std::uint64_t n, char* out) noexcept {
+  if constexpr (Len % 2 == 1) {
+    out[0] = static_cast<char>('0' + n / kPow10u[Len - 1]);
+  }
+  [&]<std::size_t... K>(std::index_sequence<K...>) noexcept {
+    ((std::memcpy(out + Len % 2 + 2 * K,
+                  &kPairs[static_cast<std::size_t>(2 * (n / kPow10u[Len - Len % 2 - 2 - 2 * K] % 100))], 2)),
+     ...);
+  }
+  (std::make_index_sequence<Len / 2>{});
+  return out + Len;
+}
+
 // Digits of n, most significant first, at least `width` of them (zero-padded). Returns the end.
 char* put_digits(std::uint64_t n, int width, char* out) noexcept {
   const std::size_t k = digit_count(n);
@@ -53,19 +70,27 @@ char* put_digits(std::uint64_t n, int width, char* out) noexcept {
   return put_digits_exactly(n, k > w ? k : w, out);
 }
 
-}  // namespace
-
-std::size_t format_fixed(double v, int decimals, char* out) noexcept {
-  if (decimals < 0 || decimals > 9) {
-    return 0;
+// The integer part: one or two digits directly (speeds and accelerations), longer ones by put_digits().
+char* put_integer(std::uint64_t n, char* out) noexcept {
+  if (n < 10) {
+    *out = static_cast<char>('0' + n);
+    return out + 1;
   }
-  const auto d = static_cast<std::size_t>(decimals);
-  // Fast path: s = |v| 10^d in double is within s 2^-53 of the exact product, so when s is
+  if (n < 100) {
+    std::memcpy(out, &kPairs[static_cast<std::size_t>(2 * n)], 2);
+    return out + 2;
+  }
+  return put_digits(n, 1, out);
+}
+
+template <std::size_t D>
+std::size_t format_fixed_d(double v, char* out) noexcept {
+  // Fast path: s = |v| 10^D in double is within s 2^-53 of the exact product, so when s is
   // further than twice that from a half-integer, rounding s gives the exactly rounded digits.
   // Near a half-integer (a tie, or too close to tell), and for large or non-finite v, the
   // standard library's exact conversion writes them (std::to_chars rounds as printf does).
   const double a = std::fabs(v);
-  const double s = a * kPow10[d];
+  const double s = a * kPow10[D];
   if (s < 0x1p52) {                          // also false for NaN
     const double r = (s + 0x1p52) - 0x1p52;  // s rounded to an integer, ties to even (as nearbyint, without the call)
     const double margin = 0.5 - std::fabs(s - r);
@@ -75,16 +100,47 @@ std::size_t format_fixed(double v, int decimals, char* out) noexcept {
       if (std::signbit(v)) {
         *p++ = '-';
       }
-      p = put_digits(n / kPow10u[d], 1, p);
-      if (d > 0) {
+      p = put_integer(n / kPow10u[D], p);
+      if constexpr (D > 0) {
         *p++ = '.';
-        p = put_digits_exactly(n % kPow10u[d], d, p);
+        p = put_digits_fixed<D>(n % kPow10u[D], p);
       }
       return static_cast<std::size_t>(p - out);
     }
   }
-  const std::to_chars_result res = std::to_chars(out, out + kMaxFixedChars, v, std::chars_format::fixed, decimals);
+  const std::to_chars_result res =
+      std::to_chars(out, out + kMaxFixedChars, v, std::chars_format::fixed, static_cast<int>(D));
   return res.ec == std::errc{} ? static_cast<std::size_t>(res.ptr - out) : 0;
+}
+
+}  // namespace
+
+std::size_t format_fixed(double v, int decimals, char* out) noexcept {
+  // One instance per number of decimals, so that every division is by a constant.
+  switch (decimals) {
+    case 0:
+      return format_fixed_d<0>(v, out);
+    case 1:
+      return format_fixed_d<1>(v, out);
+    case 2:
+      return format_fixed_d<2>(v, out);
+    case 3:
+      return format_fixed_d<3>(v, out);
+    case 4:
+      return format_fixed_d<4>(v, out);
+    case 5:
+      return format_fixed_d<5>(v, out);
+    case 6:
+      return format_fixed_d<6>(v, out);
+    case 7:
+      return format_fixed_d<7>(v, out);
+    case 8:
+      return format_fixed_d<8>(v, out);
+    case 9:
+      return format_fixed_d<9>(v, out);
+    default:
+      return 0;
+  }
 }
 
 void CsvRow::room(std::size_t n) noexcept {

@@ -134,7 +134,7 @@ platform::LoopExit replay_loop(Clock& clock, TimeNs grid0_log, TimeNs offset, dr
       pipe.on_frame(r.frame, r.timestamp_ns);
       fed_any = true;
     });
-    if (pipe.diagnostics_due(t)) {
+    if (frames != nullptr && pipe.diagnostics_due(t)) {  // only the diagnostics frames carry it
       pipe.diagnostics().timing = telemetry.summary();
     }
     pipe.diagnostics().loop_state = drivers::LoopState::kRunning;

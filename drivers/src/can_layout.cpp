@@ -138,16 +138,18 @@ std::uint8_t crc8_j1850(const std::uint8_t* bytes, std::size_t n) noexcept {
 
 std::uint8_t frame_crc(std::uint32_t arbitration_id, const std::array<std::uint8_t, 8>& data, std::uint8_t dlc,
                        std::uint8_t crc_byte) noexcept {
-  std::array<std::uint8_t, 10> buf{};
-  std::size_t n = 0;
-  buf[n++] = static_cast<std::uint8_t>(arbitration_id & 0xFFU);
-  buf[n++] = static_cast<std::uint8_t>((arbitration_id >> 8U) & 0xFFU);
-  for (std::size_t i = 0; i < dlc && i < data.size(); ++i) {
+  // crc8_j1850() over ID low byte, ID high byte and the payload without the CRC byte, without gathering
+  // them in a buffer first (every decoded and encoded frame goes through here).
+  std::uint8_t c = 0xFF;
+  c = kCrcTable[static_cast<std::uint8_t>(c ^ (arbitration_id & 0xFFU))];
+  c = kCrcTable[static_cast<std::uint8_t>(c ^ ((arbitration_id >> 8U) & 0xFFU))];
+  const std::size_t n = dlc < data.size() ? dlc : data.size();
+  for (std::size_t i = 0; i < n; ++i) {
     if (i != crc_byte) {
-      buf[n++] = data[i];
+      c = kCrcTable[static_cast<std::uint8_t>(c ^ data[i])];
     }
   }
-  return crc8_j1850(buf.data(), n);
+  return static_cast<std::uint8_t>(c ^ 0xFFU);
 }
 
 }  // namespace velest::drivers

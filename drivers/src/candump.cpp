@@ -98,22 +98,23 @@ CandumpError parse_candump_line(std::string_view line, CandumpRecord& out) noexc
     return CandumpError::kBadTimestamp;
   }
   ++p;
-  std::int64_t frac_ns = 0;
-  std::int64_t scale = kNsPerSec / 10;
+  std::int64_t frac = 0;
   digits = 0;
   while (p < line.size() && line[p] >= '0' && line[p] <= '9') {
     if (++digits > 9) {
       return CandumpError::kBadTimestamp;
     }
-    frac_ns += (line[p] - '0') * scale;
-    scale /= 10;
+    frac = frac * 10 + (line[p] - '0');
     ++p;
   }
   if (digits == 0 || p >= line.size() || line[p] != ')') {
     return CandumpError::kBadTimestamp;
   }
   ++p;
-  rec.timestamp_ns = sec * kNsPerSec + frac_ns;
+  // The fraction's digits scaled to nanoseconds by a table, not a division per digit.
+  static constexpr std::array<std::int64_t, 10> kNsPerDigitPlace{
+      {0, 100'000'000, 10'000'000, 1'000'000, 100'000, 10'000, 1'000, 100, 10, 1}};
+  rec.timestamp_ns = sec * kNsPerSec + frac * kNsPerDigitPlace[digits];
 
   // interface
   if (p >= line.size() || !is_space(line[p])) {

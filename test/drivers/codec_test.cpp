@@ -43,6 +43,36 @@ TEST(Crc8, J1850CheckValue) {
   EXPECT_EQ(crc8_j1850(nullptr, 0), 0x00);
 }
 
+// The frame CRC is the DBC's: CRC-8/J1850 over ID low byte, ID high byte, then the payload's bytes
+// but the CRC byte, for every length and CRC position.
+TEST(Crc8, FrameCrcIsJ1850OverTheIdAndThePayloadButTheCrcByte) {
+  std::uint32_t seed = 7;
+  const auto next = [&seed] {
+    seed = seed * 1664525U + 1013904223U;
+    return static_cast<std::uint8_t>(seed >> 24U);
+  };
+  for (int trial = 0; trial < 200; ++trial) {
+    const std::uint32_t id = (static_cast<std::uint32_t>(next()) << 3U | next()) & 0x7FFU;
+    std::array<std::uint8_t, 8> data{};
+    for (auto& b : data) {
+      b = next();
+    }
+    for (std::uint8_t dlc = 0; dlc <= 8; ++dlc) {
+      for (std::uint8_t crc_byte = 0; crc_byte < 9; ++crc_byte) {  // 8: no CRC byte in the payload
+        std::array<std::uint8_t, 10> bytes{static_cast<std::uint8_t>(id & 0xFFU), static_cast<std::uint8_t>(id >> 8U)};
+        std::size_t n = 2;
+        for (std::size_t i = 0; i < dlc; ++i) {
+          if (i != crc_byte) {
+            bytes[n++] = data[i];
+          }
+        }
+        ASSERT_EQ(frame_crc(id, data, dlc, crc_byte), crc8_j1850(bytes.data(), n))
+            << "id " << id << " dlc " << int{dlc} << " crc byte " << int{crc_byte};
+      }
+    }
+  }
+}
+
 TEST(Bits, IntelAndMotorolaExtraction) {
   const std::array<std::uint8_t, 8> d{0x12, 0x34, 0x56, 0x78, 0x9A, 0xBC, 0xDE, 0xF0};
   SignalLayout intel{0, 0xFFFF, 1, 0, 8, 16, ByteOrder::kIntel, false, true};
