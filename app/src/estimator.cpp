@@ -20,8 +20,7 @@ constexpr double kGate1Dof = 10.828;  ///< chi-square, 1 degree of freedom, prob
 VELEST_RT bool substitute_from_healthy_imu(const estimation::MixedKalmanFilter& mkf, nn::SignalFrame& s) noexcept {
   using estimation::MkfSensor;
   using estimation::SensorHealth;
-  constexpr std::array<std::array<Signal, 3>, 2> kImu{{{Signal::imu1_ax, Signal::imu1_ay, Signal::imu1_yaw_rate},
-                                                       {Signal::imu2_ax, Signal::imu2_ay, Signal::imu2_yaw_rate}}};
+  constexpr auto& kImu = nn::kImuSignals;
   const std::array<SensorHealth, 2> h{mkf.health(MkfSensor::kImu1), mkf.health(MkfSensor::kImu2)};
   for (std::size_t frozen = 0; frozen < 2; ++frozen) {
     const std::size_t other = 1 - frozen;
@@ -39,11 +38,8 @@ VELEST_RT bool substitute_from_healthy_imu(const estimation::MixedKalmanFilter& 
 // in estimator.hpp says how); the wheel it substituted, or -1.
 VELEST_RT int substitute_missing_wheel(const estimation::ZohFrame& f, const estimation::VehicleGeometry& g,
                                        TimeNs max_age_ns, nn::SignalFrame& s) noexcept {
-  constexpr std::array<Signal, estimation::kNumWheels> kSpeed{Signal::wheel_speed_fl, Signal::wheel_speed_fr,
-                                                              Signal::wheel_speed_rl, Signal::wheel_speed_rr};
-  constexpr std::array<Signal, estimation::kNumWheels> kTorque{Signal::torque_fl, Signal::torque_fr, Signal::torque_rl,
-                                                               Signal::torque_rr};
-  constexpr std::array<Signal, estimation::kNumImus> kYaw{Signal::imu1_yaw_rate, Signal::imu2_yaw_rate};
+  constexpr auto& kSpeed = nn::kWheelSpeedSignals;
+  constexpr auto& kTorque = nn::kWheelTorqueSignals;
   const auto fresh = [max_age_ns](TimeNs age) { return age <= max_age_ns; };
   std::size_t missing = estimation::kNumWheels;
   for (std::size_t w = 0; w < estimation::kNumWheels; ++w) {
@@ -60,7 +56,7 @@ VELEST_RT int substitute_missing_wheel(const estimation::ZohFrame& f, const esti
   double r = 0.0;
   int imus = 0;
   for (std::size_t i = 0; i < estimation::kNumImus; ++i) {
-    const float yaw = s[nn::index(kYaw[i])];
+    const float yaw = s[nn::index(nn::kImuSignals[i][nn::kImuYawRate])];
     if (fresh(f.imu[i].age_ns) && std::isfinite(yaw)) {
       r += static_cast<double>(yaw);
       ++imus;

@@ -51,26 +51,26 @@ InputKind SensorFrontend::push(const drivers::Message& msg, TimeNs t_ns, estimat
   return InputKind::kNotAnInput;
 }
 
+static_assert(nn::kWheelSpeedSignals.size() == estimation::kNumWheels &&
+                  nn::kWheelTorqueSignals.size() == estimation::kNumWheels &&
+                  nn::kImuSignals.size() == estimation::kNumImus,
+              "nn's per-wheel and per-IMU signal tables are indexed like the ZOH frame's arrays");
+
 void fill_signals(const estimation::ZohFrame& f, nn::SignalFrame& out) noexcept {
   using nn::Signal;
   constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
   const auto put = [&out](Signal s, bool valid, double v) { out[nn::index(s)] = valid ? static_cast<float>(v) : kNaN; };
-  const auto& i1 = f.imu[estimation::index(ImuId::kImu1)];
-  const auto& i2 = f.imu[estimation::index(ImuId::kImu2)];
-  put(Signal::imu1_ax, i1.valid(), i1.value.ax_m_s2);
-  put(Signal::imu1_ay, i1.valid(), i1.value.ay_m_s2);
-  put(Signal::imu1_yaw_rate, i1.valid(), i1.value.yaw_rate_rad_s);
-  put(Signal::imu2_ax, i2.valid(), i2.value.ax_m_s2);
-  put(Signal::imu2_ay, i2.valid(), i2.value.ay_m_s2);
-  put(Signal::imu2_yaw_rate, i2.valid(), i2.value.yaw_rate_rad_s);
-  constexpr std::array<Signal, estimation::kNumWheels> kTorque{Signal::torque_fl, Signal::torque_fr, Signal::torque_rl,
-                                                               Signal::torque_rr};
-  constexpr std::array<Signal, estimation::kNumWheels> kSpeed{Signal::wheel_speed_fl, Signal::wheel_speed_fr,
-                                                              Signal::wheel_speed_rl, Signal::wheel_speed_rr};
+  for (std::size_t i = 0; i < estimation::kNumImus; ++i) {
+    const auto& h = f.imu[i];
+    const auto& sig = nn::kImuSignals[i];
+    put(sig[nn::kImuAx], h.valid(), h.value.ax_m_s2);
+    put(sig[nn::kImuAy], h.valid(), h.value.ay_m_s2);
+    put(sig[nn::kImuYawRate], h.valid(), h.value.yaw_rate_rad_s);
+  }
   for (std::size_t w = 0; w < estimation::kNumWheels; ++w) {
     const auto& h = f.wheel[w];
-    put(kTorque[w], h.valid(), h.value.torque_nm);
-    put(kSpeed[w], h.valid(), h.value.omega_rad_s);
+    put(nn::kWheelTorqueSignals[w], h.valid(), h.value.torque_nm);
+    put(nn::kWheelSpeedSignals[w], h.valid(), h.value.omega_rad_s);
   }
   put(Signal::steering_angle, f.steering.valid(), f.steering.value.delta_rad);
   const auto& opt = f.velocity[estimation::index(VelocitySource::kOptical)];

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <string>
 
 #include "velest/app/car.hpp"
 #include "velest/drivers/codec.hpp"
@@ -130,6 +131,45 @@ TEST(SensorFrontend, ImusSteeringAndReferencesLandInTheirChannels) {
   velest::app::fill_signals(zoh.tick(15), s);
   EXPECT_NEAR(s[nn::index(nn::Signal::gnss_vx)], 98.5F, 2e-3F);
   EXPECT_NEAR(s[nn::index(nn::Signal::gnss_vy)], 1.25F, 2e-3F);
+}
+
+// nn's per-wheel and per-IMU signal tables (the one place the frontend and the
+// estimator's substitutions take them from) follow est::Wheel and est::ImuId,
+// and every wheel's and IMU's values land in the table's signal.
+TEST(SensorFrontend, PerSensorSignalTablesFollowTheWheelAndImuOrder) {
+  const std::array<std::string, est::kNumWheels> wheel{"fl", "fr", "rl", "rr"};
+  static_assert(est::index(est::Wheel::kFL) == 0 && est::index(est::Wheel::kRR) == 3);
+  for (std::size_t w = 0; w < est::kNumWheels; ++w) {
+    EXPECT_EQ(nn::name(nn::kWheelSpeedSignals[w]), "wheel_speed_" + wheel[w]);
+    EXPECT_EQ(nn::name(nn::kWheelTorqueSignals[w]), "torque_" + wheel[w]);
+  }
+  const std::array<std::string, 3> imu{"ax", "ay", "yaw_rate"};
+  for (std::size_t i = 0; i < est::kNumImus; ++i) {
+    EXPECT_EQ(nn::name(nn::kImuSignals[i][nn::kImuAx]), "imu" + std::to_string(i + 1) + "_" + imu[0]);
+    EXPECT_EQ(nn::name(nn::kImuSignals[i][nn::kImuAy]), "imu" + std::to_string(i + 1) + "_" + imu[1]);
+    EXPECT_EQ(nn::name(nn::kImuSignals[i][nn::kImuYawRate]), "imu" + std::to_string(i + 1) + "_" + imu[2]);
+  }
+  est::ZohFrame f{};
+  for (std::size_t w = 0; w < est::kNumWheels; ++w) {
+    f.wheel[w].value.omega_rad_s = 10.0 + static_cast<double>(w);
+    f.wheel[w].value.torque_nm = 20.0 + static_cast<double>(w);
+    f.wheel[w].age_ns = 0;
+  }
+  for (std::size_t i = 0; i < est::kNumImus; ++i) {
+    f.imu[i].value.ax_m_s2 = 1.0 + static_cast<double>(i);
+    f.imu[i].value.ay_m_s2 = 3.0 + static_cast<double>(i);
+    f.imu[i].value.yaw_rate_rad_s = 0.5 + static_cast<double>(i);
+    f.imu[i].age_ns = 0;
+  }
+  nn::SignalFrame s{};
+  velest::app::fill_signals(f, s);
+  for (std::size_t w = 0; w < est::kNumWheels; ++w) {
+    EXPECT_FLOAT_EQ(s[nn::index(nn::kWheelSpeedSignals[w])], 10.0F + static_cast<float>(w)) << wheel[w];
+    EXPECT_FLOAT_EQ(s[nn::index(nn::kWheelTorqueSignals[w])], 20.0F + static_cast<float>(w)) << wheel[w];
+  }
+  EXPECT_FLOAT_EQ(s[nn::index(nn::Signal::imu2_ax)], 2.0F);
+  EXPECT_FLOAT_EQ(s[nn::index(nn::Signal::imu1_ay)], 3.0F);
+  EXPECT_FLOAT_EQ(s[nn::index(nn::Signal::imu2_yaw_rate)], 1.5F);
 }
 
 TEST(SensorFrontend, OwnOutputsAreNotInputs) {

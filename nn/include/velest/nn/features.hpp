@@ -126,6 +126,22 @@ inline constexpr std::array<Signal, 13> kPaperFeatures{{
 // END velest paper features
 // clang-format on
 
+/// The per-wheel and per-IMU signals, indexed like velest's per-sensor arrays:
+/// wheels FL, FR, RL, RR (estimation::Wheel), IMUs 1, 2 (estimation::ImuId),
+/// each IMU's ax, ay, yaw rate. The app's frontend fills a SignalFrame through
+/// these and its substitutions (estimator.cpp) read and write through them.
+inline constexpr std::array<Signal, 4> kWheelSpeedSignals{Signal::wheel_speed_fl, Signal::wheel_speed_fr,
+                                                          Signal::wheel_speed_rl, Signal::wheel_speed_rr};
+inline constexpr std::array<Signal, 4> kWheelTorqueSignals{Signal::torque_fl, Signal::torque_fr, Signal::torque_rl,
+                                                           Signal::torque_rr};
+inline constexpr std::array<std::array<Signal, 3>, 2> kImuSignals{
+    {{Signal::imu1_ax, Signal::imu1_ay, Signal::imu1_yaw_rate},
+     {Signal::imu2_ax, Signal::imu2_ay, Signal::imu2_yaw_rate}}};
+/// Where ax, ay and the yaw rate are in each row of kImuSignals.
+inline constexpr std::size_t kImuAx = 0;
+inline constexpr std::size_t kImuAy = 1;
+inline constexpr std::size_t kImuYawRate = 2;
+
 /// All signals, in SignalFrame order (e.g. all four torques).
 inline constexpr std::array<Signal, kSignalCount> kAllSignals = [] {
   std::array<Signal, kSignalCount> a{};
