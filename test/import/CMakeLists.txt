@@ -25,6 +25,12 @@ if(NOT CMAKE_CROSSCOMPILING AND TARGET velest-import)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/legacy_layout.sh $<TARGET_FILE:velest-import> ${CMAKE_CURRENT_BINARY_DIR}/legacy_layout)
   set_tests_properties(test_import_legacy_layout PROPERTIES LABELS integration TIMEOUT 60)
 endif()
+# --out into a folder that does not exist: candump and export make it; under a file, one line names it.
+if(NOT CMAKE_CROSSCOMPILING AND TARGET velest-import)
+  add_test(NAME test_import_out_dir
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/out_dir.sh $<TARGET_FILE:velest-import> ${CMAKE_CURRENT_BINARY_DIR}/out_dir)
+  set_tests_properties(test_import_out_dir PROPERTIES LABELS unit TIMEOUT 60)
+endif()
 # The worked example (tools/import/README.md) with a 3-epoch budget: import, splits, training, replay, table.
 # Release host builds only (its C++ tools are covered under the sanitizers by the tests above).
 if(NOT CMAKE_CROSSCOMPILING AND NOT VELEST_SANITIZE AND EXISTS /usr/bin/python3)

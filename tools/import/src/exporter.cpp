@@ -154,6 +154,7 @@ void export_csv(const Mapping& m, const app::CarConfig& car, const ExportOptions
   if (!log.open(o.log.c_str())) {
     throw ImportError(o.log + ": cannot open");
   }
+  create_parent_directory(o.out);
   std::FILE* out = std::fopen(o.out.c_str(), "w");
   if (out == nullptr) {
     throw ImportError(o.out + ": cannot create");

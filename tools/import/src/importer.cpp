@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <initializer_list>
 #include <limits>
@@ -986,8 +987,21 @@ CandumpImport import_candump(const std::string& log, const std::string& config_p
 }
 
 // ------------------------------------------------------------------------------------------ writing
+void create_parent_directory(const std::string& path) {
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  if (dir.empty()) {
+    return;
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) {
+    throw ImportError(dir.string() + ": cannot create the output folder (" + ec.message() + ")");
+  }
+}
+
 void write_drive(const ImportedDrive& d, const std::string& out_base, const std::string& split,
                  const std::string& mapping_path, const app::CarConfig& car) {
+  create_parent_directory(out_base);
   const std::string drive_name =
       out_base.substr(out_base.find_last_of('/') == std::string::npos ? 0 : out_base.find_last_of('/') + 1);
   drivers::CandumpWriter log;

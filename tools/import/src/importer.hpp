@@ -116,7 +116,12 @@ struct CandumpImport {
 [[nodiscard]] CandumpImport import_candump(const std::string& log, const std::string& config_path, double rate_hz,
                                            const ImportedDrive* reference);
 
-/// Writes <out_base>.log, <out_base>.truth.csv (the reference columns) and <out_base>.meta.toml.
+/// Creates the folder `path` is in (and its parents), as `velest-sim drive --out` does; an
+/// ImportError naming the folder and the system's reason if it cannot.
+void create_parent_directory(const std::string& path);
+
+/// Writes <out_base>.log, <out_base>.truth.csv (the reference columns) and <out_base>.meta.toml,
+/// creating <out_base>'s folder if it is missing.
 void write_drive(const ImportedDrive& d, const std::string& out_base, const std::string& split,
                  const std::string& mapping_path, const app::CarConfig& car);
 
