@@ -34,6 +34,15 @@ if(NOT CMAKE_CROSSCOMPILING AND TARGET velest-nn AND EXISTS /usr/bin/python3)
     set_tests_properties(test_nn_train_velocity_inputs PROPERTIES LABELS "integration" TIMEOUT 300
       ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
   endif()
+  # Reserved (held-out, benchmark) drives: velest-sim drive refuses their seeds without --heldout, marks
+  # them reserved, velest-features carries the mark, train.py refuses them (--data and --val) (~5 s).
+  if(TARGET velest-sim AND TARGET velest-features)
+    add_test(NAME test_nn_train_refuses_reserved
+      COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/train/test_reserved.py $<TARGET_FILE:velest-sim>
+              $<TARGET_FILE:velest-features>)
+    set_tests_properties(test_nn_train_refuses_reserved PROPERTIES LABELS "integration" TIMEOUT 120
+      ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+  endif()
   # The training tools' modules import each other without a cycle.
   add_test(NAME test_nn_train_imports COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/train/test_imports.py)
   set_tests_properties(test_nn_train_imports PROPERTIES LABELS "unit" TIMEOUT 60)

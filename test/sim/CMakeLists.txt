@@ -19,6 +19,11 @@ if(NOT CMAKE_CROSSCOMPILING)
   add_test(NAME test_sim_dataset_refuses_reserved COMMAND velest-sim dataset --out reserved-refused --seed 9101)
   set_tests_properties(test_sim_dataset_refuses_reserved PROPERTIES LABELS "unit"
     PASS_REGULAR_EXPRESSION "dataset seed 9101 is reserved for velest's held-out drives and benchmark")
+  # So does velest-sim drive (a benchmark seed here), unless --heldout says it is a held-out drive.
+  add_test(NAME test_sim_drive_refuses_reserved
+    COMMAND velest-sim drive --out reserved-refused/bench --seed 9150 --duration 1)
+  set_tests_properties(test_sim_drive_refuses_reserved PROPERTIES LABELS "unit"
+    PASS_REGULAR_EXPRESSION "drive bench's seed 9150 is reserved for velest's held-out drives and benchmark.*one of the benchmark's drive seeds")
 endif()
 velest_add_test(test_sim_can_log LABELS integration SOURCES can_log_test.cpp LIBS velest_sim velest_drivers)
 # Generates the whole standard dataset twice (determinism, Table I composition).

@@ -43,6 +43,7 @@ TEST(Truth, FileFormatIsStable) {
   EXPECT_EQ(comments[2], "# seed: 3");
   EXPECT_EQ(comments[4], "# surface: gravel");
   EXPECT_NE(std::find(comments.begin(), comments.end(), "# t0_unix_s: 1780308000.000000"), comments.end());
+  EXPECT_NE(std::find(comments.begin(), comments.end(), "# reserved: false"), comments.end()) << "seeds 3 and 4";
   EXPECT_EQ(header.rfind("t_s,vx_m_s,vy_m_s,yaw_rate_rad_s,ax_m_s2,ay_m_s2,beta_rad,beta_rear_rad,slip_fl,slip_fr,"
                          "slip_rl,slip_rr,x_m,y_m,psi_rad,surface,event,",
                          0),

@@ -3,7 +3,8 @@
 # training, tuning or model selection uses (the standard dataset and tools/reproduce.sh derive their
 # seeds with derive_seed(seed, 1000 + i) etc. from dataset seeds 1-9; these are plain seeds 9101-9124
 # and track seeds 9201-9224, reserved with the benchmark's in tools/sim/include/velest/sim/reserved_seeds.hpp
-# and read from `velest-sim reserved heldout`; velest-sim dataset refuses them). Figures measured on
+# and read from `velest-sim reserved heldout`; velest-sim dataset, and velest-sim drive without --heldout,
+# refuse them, and the drives' files say reserved = true, which tools/train refuses). Figures measured on
 # them are given beside the test split's.
 #
 #   tools/eval/heldout.sh [build-dir] [out-dir]     -> out-dir/<drive>.{log,truth.csv,meta.toml}, manifest.csv
@@ -31,7 +32,7 @@ drive() {  # name track surface aggression temp seed [extra args]
     exit 1
   fi
   "$sim" drive --out "$out/$name" --track "$track" --surface "$surface" --aggression "$aggr" --temp "$temp" \
-    --seed "$seed" --fault frame_loss:all@0-end:0.0005 "$@" >/dev/null
+    --seed "$seed" --fault frame_loss:all@0-end:0.0005 --heldout "$@" >/dev/null
   rows+=("$name,heldout,$surface,$track,$aggr,$temp,$seed")
 }
 i=0

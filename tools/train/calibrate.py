@@ -31,6 +31,7 @@ GAUSS_1, GAUSS_2 = 0.682689, 0.954500
 def drive_errors(model, features, path, outputs, warmup, against):
     """(errors, variances) [steps, n_out] of one drive, physical units, the model's present scale."""
     t = vf.read_feature_file(path)
+    vf.refuse_reserved(path, t, "calibrate")
     x = np.stack([t.column(f) for f in features], axis=1).astype(np.float32)
     # inputs not there yet (the first samples, inside the warm-up): the training mean, as train.py's
     # whole-drive validation does (the app holds the network's state over them instead)

@@ -17,6 +17,9 @@ Inputs are chosen by name (--features paper|all|a,b,c), outputs likewise
 columns (the reference pipeline) or truth.<output> (--target truth). Without
 --val, the last --val-fraction of every drive is the validation split (a split
 by time range). A fixed --seed reproduces a run (on the CPU bit for bit).
+A feature file whose meta says reserved=true (one of velest's held-out or
+benchmark drives: velest-sim marks them, velest-features copies the mark) is
+refused, in --data and in --val alike.
 
 Writes OUT/model.vnn (the best validation epoch), OUT/best.pt, OUT/last.pt
 (checkpoints; --resume OUT/last.pt continues) and OUT/history.csv.
@@ -157,6 +160,7 @@ def expand(patterns) -> list[str]:
 
 def load_drive(path, features, outputs, target):
     t = vf.read_feature_file(path)
+    vf.refuse_reserved(path, t, "train")
     missing = [f for f in features if not t.has(f)]
     prefix = vf.TARGET_PREFIX if target == "target" else vf.TRUTH_PREFIX
     missing += [prefix + o for o in outputs if not t.has(prefix + o)]

@@ -106,6 +106,25 @@ class FeatureTable:
     def has(self, name: str) -> bool:
         return name in self.columns
 
+    def meta_fields(self) -> dict[str, str]:
+        """The meta text's `key=value` lines."""
+        return dict(line.split("=", 1) for line in self.meta.splitlines() if "=" in line)
+
+    def reserved(self) -> bool:
+        """One of velest's held-out or benchmark drives: velest-sim marks a drive whose seeds are
+        reserved (reserved_seeds.hpp) `reserved: true` in its truth file, and velest-features copies
+        that into the meta. No training, tuning or model selection may use such a drive."""
+        return self.meta_fields().get("reserved", "").strip() == "true"
+
+
+def refuse_reserved(path, table: FeatureTable, tool: str) -> None:
+    """Exits with one line naming the file if it is a reserved (held-out or benchmark) drive."""
+    if table.reserved():
+        drive = table.meta_fields().get("drive", "?")
+        raise SystemExit(f"{tool}: {path}: drive {drive} is one of velest's reserved held-out or benchmark drives "
+                         f"(meta reserved=true; seeds in `velest-sim reserved`): no training, tuning or model "
+                         f"selection may use it")
+
 
 class FormatError(Exception):
     pass

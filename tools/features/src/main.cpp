@@ -213,7 +213,8 @@ int run(const Options& o) {
   table.meta = "source=" + o.log + "\ncar=" + car.name + "\n";
   if (truth) {
     for (const auto& [k, v] : truth->comments) {
-      if (k == "drive" || k == "seed" || k == "surface" || k == "ambient_C" || k == "track") {
+      // reserved: velest-sim's word that the drive is a held-out or benchmark one (tools/train refuses it)
+      if (k == "drive" || k == "seed" || k == "reserved" || k == "surface" || k == "ambient_C" || k == "track") {
         table.meta.append(k).append("=").append(v).append("\n");
       }
     }

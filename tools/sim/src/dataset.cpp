@@ -109,15 +109,8 @@ void check_not_reserved(std::uint64_t seed, const std::vector<PlannedDrive>& pla
     throw std::invalid_argument(reserved_seed_message("dataset seed", seed));
   }
   for (const PlannedDrive& p : plan) {
-    const DriveSpec& d = p.spec;
-    if (is_reserved_seed(d.seed)) {
-      throw std::invalid_argument(reserved_seed_message("drive " + d.name + "'s seed", d.seed));
-    }
-    if (uses_track_seed(d.track) && is_reserved_seed(d.track_seed)) {
-      throw std::invalid_argument(reserved_seed_message("drive " + d.name + "'s track seed", d.track_seed));
-    }
-    if (d.variation && is_reserved_seed(d.variation->seed)) {
-      throw std::invalid_argument(reserved_seed_message("drive " + d.name + "'s variation seed", d.variation->seed));
+    if (const auto why = reserved_seed_in(p.spec)) {
+      throw std::invalid_argument(*why);
     }
   }
 }

@@ -6,6 +6,7 @@
 #include <memory>
 #include <stdexcept>
 
+#include "velest/sim/reserved_seeds.hpp"
 #include "velest/sim/vehicle.hpp"
 
 namespace velest::sim {
@@ -274,6 +275,19 @@ std::string event_names(const DriveResult& r, const TruthRow& row) {
   return s;
 }
 
+std::optional<std::string> reserved_seed_in(const DriveSpec& d) {
+  if (is_reserved_seed(d.seed)) {
+    return reserved_seed_message("drive " + d.name + "'s seed", d.seed);
+  }
+  if (uses_track_seed(d.track) && is_reserved_seed(d.track_seed)) {
+    return reserved_seed_message("drive " + d.name + "'s track seed", d.track_seed);
+  }
+  if (d.variation && is_reserved_seed(d.variation->seed)) {
+    return reserved_seed_message("drive " + d.name + "'s variation seed", d.variation->seed);
+  }
+  return std::nullopt;
+}
+
 void write_truth_csv(const DriveResult& r, const std::string& path) {
   File f = open_out(path);
   std::FILE* o = f.get();
@@ -293,6 +307,7 @@ void write_truth_csv(const DriveResult& r, const std::string& path) {
                r.track_length_m);
   std::fprintf(o, "# t0_unix_s: %.6f\n", sp.t0_unix_s);
   std::fprintf(o, "# rate_hz: %.0f\n", kTruthRate_hz);
+  std::fprintf(o, "# reserved: %s\n", reserved_seed_in(sp) ? "true" : "false");  // a held-out or benchmark drive
   for (const Fault& ft : r.faults) {
     std::fprintf(o, "# fault: %s\n", fault_label(ft).c_str());
   }
@@ -327,6 +342,7 @@ void write_meta(const DriveResult& r, const std::string& path, std::size_t frame
   std::fprintf(o, "name = \"%s\"\n", sp.name.c_str());
   std::fprintf(o, "split = \"%s\"\n", sp.split.c_str());
   std::fprintf(o, "seed = %llu\n", static_cast<unsigned long long>(sp.seed));
+  std::fprintf(o, "reserved = %s\n", reserved_seed_in(sp) ? "true" : "false");
   std::fprintf(o, "track = \"%s\"\ntrack_kind = \"%s\"\ntrack_length_m = %.1f\n", r.track_name.c_str(),
                std::string(track_kind_name(sp.track)).c_str(), r.track_length_m);
   std::fprintf(o, "surface = \"%s\"\nambient_C = %.1f\naggression = %.2f\n",

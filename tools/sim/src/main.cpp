@@ -34,6 +34,8 @@ void usage() {
       "                   [--track-seed N] [--length M] [--surface flat|gravel|bumpy|wet] [--temp C]\n"
       "                   [--duration S] [--aggression A] [--seed N] [--t0 UNIX_S] [--fault SPEC]...\n"
       "                   [--vary N]   (a randomised car and sensors drawn from N; --temp, --aggression override)\n"
+      "                   [--heldout]  (one of velest's own held-out drives, tools/eval/heldout.sh: without it a\n"
+      "                                seed of `reserved` is refused; with it the files say reserved = true)\n"
       "      SPEC: kind:stream@start[-end][:probability], kind = freeze|dropout|frame_loss|checksum_burst,\n"
       "            stream = imu1|imu2|inverter_fl|inverter_fr|inverter_rl|inverter_rr|steering|optical|gnss|all\n"
       "            e.g. freeze:imu2@149  dropout:inverter_rl@20-21.5  frame_loss:all@0-end:0.002\n"
@@ -134,8 +136,13 @@ int cmd_drive(const std::vector<std::string>& a) {
   bool temp_given = false;
   bool aggression_given = false;
   std::uint64_t vary_seed = 0;
+  bool heldout = false;
   for (std::size_t i = 0; i < a.size(); ++i) {
     const std::string& o = a[i];
+    if (o == "--heldout") {
+      heldout = true;
+      continue;
+    }
     if (i + 1 >= a.size()) {
       fail("option " + o + " needs a value");
     }
@@ -210,6 +217,11 @@ int cmd_drive(const std::vector<std::string>& a) {
   }
   const std::filesystem::path p(out);
   d.name = p.filename().string();
+  if (const auto why = reserved_seed_in(d); why && !heldout) {
+    fail("drive: " + *why +
+         " (velest's own held-out drives, tools/eval/heldout.sh, pass --heldout; the benchmark's are made by "
+         "velest-sim benchmark)");
+  }
   const std::string dir = p.has_parent_path() ? p.parent_path().string() : ".";
   std::filesystem::create_directories(dir);
   const DriveResult r = run_drive(d);

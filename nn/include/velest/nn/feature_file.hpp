@@ -15,7 +15,7 @@
 /// | rows | u64 |
 /// | columns | u32 |
 /// | per column: name, unit | u8 length + bytes each |
-/// | meta | u16 length + bytes: free text, `key=value` lines (source, seed, surface, ...) |
+/// | meta | u16 length + bytes: free text, `key=value` lines (source, seed, reserved, surface, ...) |
 /// | data | f32 [rows x columns], row-major |
 /// | CRC-32 of every byte before it | u32 |
 ///
@@ -24,6 +24,8 @@
 /// `truth.<output>` (simulator only), and any other `[a-z0-9_.]` name
 /// (ignored by training). A file may hold any subset of the signals: training
 /// picks the features its configuration names and refuses files that lack one.
+/// Meta `reserved=true` (copied from velest-sim's truth file): one of velest's held-out or
+/// benchmark drives (tools/sim/include/velest/sim/reserved_seeds.hpp); tools/train refuses it.
 /// NaN in a cell means "no value" (e.g. before the first sample of a sensor);
 /// training drops windows that contain one.
 

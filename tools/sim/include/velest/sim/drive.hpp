@@ -100,6 +100,13 @@ Track make_track(const DriveSpec& spec);
 DriveResult run_drive(const DriveSpec& spec, const CarParams& car = kDefaultCar,
                       const SensorSpecs& sensors = kDefaultSensors);
 
+/// The message (reserved_seed_message) for the first of the drive's seeds that is one of velest's
+/// reserved held-out seeds (reserved_seeds.hpp): its drive seed, its track seed where its layout
+/// uses one, its variation seed; none if no seed is reserved. Such a drive is a held-out or benchmark
+/// drive: its truth and meta files say `reserved` (velest-features copies it into the feature file,
+/// and tools/train refuses it), and only the benchmark and `velest-sim drive --heldout` make one.
+[[nodiscard]] std::optional<std::string> reserved_seed_in(const DriveSpec& d);
+
 /// Writers. Each throws std::runtime_error if the file cannot be written.
 void write_truth_csv(const DriveResult& r, const std::string& path);
 void write_meta(const DriveResult& r, const std::string& path, std::size_t frames_written);

@@ -44,9 +44,20 @@ static_assert(kHeldOutDriveSeeds.last < kBenchmarkDriveSeeds.first &&
 /// The error message for a reserved seed used where training data is made ("dataset seed", "drive
 /// train_autox_flat's track seed"...).
 inline std::string reserved_seed_message(const std::string& what, std::uint64_t s) {
+  const auto range = [](const SeedRange& r) { return std::to_string(r.first) + "-" + std::to_string(r.last); };
+  std::string set;
+  if (kBenchmarkDriveSeeds.contains(s)) {
+    set = "; it is one of the benchmark's drive seeds (" + range(kBenchmarkDriveSeeds) + ", velest-sim benchmark)";
+  } else if (kBenchmarkTrackSeeds.contains(s)) {
+    set = "; it is one of the benchmark's track seeds (" + range(kBenchmarkTrackSeeds) + ", velest-sim benchmark)";
+  } else if (kHeldOutDriveSeeds.contains(s)) {
+    set = "; it is one of the held-out drive seeds (" + range(kHeldOutDriveSeeds) + ", tools/eval/heldout.sh)";
+  } else if (kHeldOutTrackSeeds.contains(s)) {
+    set = "; it is one of the held-out track seeds (" + range(kHeldOutTrackSeeds) + ", tools/eval/heldout.sh)";
+  }
   return what + " " + std::to_string(s) + " is reserved for velest's held-out drives and benchmark (seeds " +
-         std::to_string(kReservedSeeds.first) + "-" + std::to_string(kReservedSeeds.last) +
-         ", tools/sim/include/velest/sim/reserved_seeds.hpp): no training data may use it";
+         range(kReservedSeeds) + ", tools/sim/include/velest/sim/reserved_seeds.hpp): no training data may use it" +
+         set;
 }
 
 }  // namespace velest::sim
