@@ -1,8 +1,15 @@
 #include "velest/app/can_layouts.hpp"
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstdio>
+#include <optional>
 
+#include "velest/drivers/candump.hpp"
+#include "velest/drivers/codec.hpp"
 #include "velest/drivers/dbc_loader.hpp"
+#include "velest/drivers/velest_db.hpp"
 
 namespace velest::app {
 namespace {
@@ -97,6 +104,53 @@ std::vector<std::string> load_can_layouts(const CanConfig& can, const std::strin
   out.source = can.dbc + (can.mapping.empty() ? "" : " + " + can.mapping) + "; outputs from " +
                (own_outputs.message_count == 0 ? std::string{"velest.dbc (built in)"} : can.dbc);
   return errors;
+}
+
+LogLayoutCheck check_log_layout(const std::string& path, const drivers::CanLayout& input) {
+  LogLayoutCheck c;
+  drivers::CandumpReader log;
+  if (path == "-" || !log.open(path.c_str())) {
+    return c;
+  }
+  drivers::Decoder decoder{input};
+  struct Last {
+    std::int64_t t_ns;
+    double rpm;
+  };
+  std::array<std::optional<Last>, drivers::Inverter::kInstances> last{};
+  constexpr std::int64_t kMinDtNs = 5'000'000;  // frames closer than this: as if 5 ms apart (receive jitter)
+  drivers::CandumpRecord r;
+  for (std::size_t frames = 0; frames < kLayoutCheckFrames && c.pairs < kLayoutCheckPairs && log.next(r); ++frames) {
+    const drivers::DecodeResult d = decoder.decode(r.frame);
+    const auto* inv = d.get<drivers::Inverter>();
+    if (inv == nullptr || inv->instance >= last.size()) {
+      continue;
+    }
+    const Last now{r.timestamp_ns, static_cast<double>(inv->motor_speed_rpm)};
+    auto& prev = last[inv->instance];
+    if (prev && now.t_ns >= prev->t_ns && now.t_ns - prev->t_ns <= kLayoutCheckMaxGapNs) {
+      ++c.pairs;
+      const double dt_s = static_cast<double>(std::max(now.t_ns - prev->t_ns, kMinDtNs)) * 1e-9;
+      if (std::abs(now.rpm - prev->rpm) > kLayoutCheckMaxRpmPerS * dt_s) {
+        ++c.jumps;
+      }
+    }
+    prev = now;
+  }
+  return c;
+}
+
+std::string log_layout_error(const std::string& path, const LogLayoutCheck& c, const CanLayouts& layouts) {
+  return path + ": " + std::to_string(c.jumps) + " of the first " + std::to_string(c.pairs) +
+         " consecutive inverter frames change the motor speed faster than a motor can (over " +
+         std::to_string(static_cast<long long>(kLayoutCheckMaxRpmPerS)) +
+         " rpm/s): the log is not in the CAN layout this configuration decodes (" + layouts.source +
+         "; velest's own is " + std::string{drivers::kDbcVersion} +
+         "). A velest-can-1.0 log reads so (drivers/README.md, \"Layout versions\"): convert it once with "
+         "velest-import candump --config car-1.0.toml --out new/drive " +
+         path +
+         ", car-1.0.toml being the car file with [can] dbc = \".../drivers/legacy/velest-can-1.0.dbc\", or "
+         "read it with that configuration";
 }
 
 }  // namespace velest::app

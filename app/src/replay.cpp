@@ -168,6 +168,12 @@ int replay_command(const ReplayOptions& o) {
     std::fprintf(stderr, "velest: %s: cannot open the log\n", o.log.c_str());
     return 1;
   }
+  // A log in another CAN layout (a velest-can-1.0 one) decodes without an error into wrong values:
+  // stop before replaying it.
+  if (const LogLayoutCheck c = check_log_layout(o.log, s.layouts.input); c.mismatch()) {
+    std::fprintf(stderr, "velest: %s\n", log_layout_error(o.log, c, s.layouts).c_str());
+    return 1;
+  }
   log.report_to(stderr, o.log.c_str());
   drivers::CandumpCursor cursor{log};
   cursor.set_jump_limit(s.config.max_gap_ns);  // jumps back are the guard's (replay_loop)

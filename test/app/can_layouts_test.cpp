@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -293,6 +294,52 @@ TEST(CanLayouts, TheSampleDriveInTheTeamsLayoutEstimatesTheSame) {
     EXPECT_LT(worst, 0.25) << "output " << o;
     std::printf("output %zu: rms difference %.2e m/s, worst %.2e m/s\n", o, rms, worst);
   }
+}
+
+// A log in another layout decodes without an error into wrong values; its inverter frames give it
+// away. velest-can-1.0 read as 2.0: the torque's low bits in the speed's top bits.
+TEST(LogLayoutCheck, AVelestCan10LogReadAsTodaysLayoutIsAMismatch) {
+  const std::string old_log = src("test/data/can/velest-can-1.0.head.log");
+  const app::LogLayoutCheck c = app::check_log_layout(old_log, app::builtin_can_layouts().input);
+  std::printf("velest-can-1.0 log read as 2.0: %zu of %zu pairs jump\n", c.jumps, c.pairs);
+  EXPECT_GT(c.pairs, 500U);
+  EXPECT_GT(c.jumps * 2, c.pairs);
+  EXPECT_TRUE(c.mismatch());
+  const std::string e = app::log_layout_error(old_log, c, app::builtin_can_layouts());
+  EXPECT_EQ(e.rfind(old_log + ": " + std::to_string(c.jumps) + " of the first " + std::to_string(c.pairs), 0), 0U) << e;
+  EXPECT_NE(e.find("velest's own is " + std::string{drv::kDbcVersion}), std::string::npos) << e;
+  EXPECT_NE(e.find("drivers/legacy/velest-can-1.0.dbc"), std::string::npos) << e;
+  EXPECT_EQ(e.find('\n'), std::string::npos) << "one line";
+
+  // read with its own DBC, the same log is a plausible drive
+  app::CanLayouts legacy;
+  app::CanConfig can;
+  can.dbc = src("drivers/legacy/velest-can-1.0.dbc");
+  ASSERT_TRUE(app::load_can_layouts(can, "car.toml", legacy).empty());
+  const app::LogLayoutCheck l = app::check_log_layout(old_log, legacy.input);
+  EXPECT_GT(l.pairs, 1000U);
+  EXPECT_EQ(l.jumps, 0U);
+  EXPECT_FALSE(l.mismatch());
+}
+
+TEST(LogLayoutCheck, TodaysDrivesAndLogsWithoutInvertersPass) {
+  const app::LogLayoutCheck c =
+      app::check_log_layout(src("test/data/sim/sample.log"), app::builtin_can_layouts().input);
+  EXPECT_EQ(c.pairs, app::kLayoutCheckPairs) << "reads no more than it needs";
+  EXPECT_EQ(c.jumps, 0U);
+  EXPECT_FALSE(c.mismatch());
+  // the sample drive in the team's layout, with the team's DBC: no jumps either
+  app::CanLayouts team_layouts;
+  ASSERT_TRUE(app::load_can_layouts(team(), "car.toml", team_layouts).empty());
+  const app::LogLayoutCheck none = app::check_log_layout(src("test/data/sim/sample.log"), team_layouts.input);
+  EXPECT_EQ(none.pairs, 0U) << "velest.dbc's inverter identifiers are not the team's";
+  EXPECT_FALSE(none.mismatch());
+  EXPECT_FALSE(app::check_log_layout("-", app::builtin_can_layouts().input).mismatch()) << "stdin is not read";
+  EXPECT_EQ(app::check_log_layout(testing::TempDir() + "no-such.log", app::builtin_can_layouts().input).pairs, 0U);
+  // a few jumps (a glitch) are not a layout
+  EXPECT_FALSE((app::LogLayoutCheck{2000, 9}).mismatch());
+  EXPECT_FALSE((app::LogLayoutCheck{2000, 150}).mismatch());
+  EXPECT_TRUE((app::LogLayoutCheck{2000, 200}).mismatch());
 }
 
 }  // namespace

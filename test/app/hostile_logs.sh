@@ -7,7 +7,9 @@
 #   - the drive's lines in reverse order (was: silently 1 cycle);
 #   - a CAN FD log (was: one message per line, uncapped);
 #   - --weights naming a directory (was: uncaught std::ios_base::failure, exit 134);
-#   - [estimator] max_gap_s out of range (one line naming the key).
+#   - [estimator] max_gap_s out of range (one line naming the key);
+#   - a velest-can-1.0 log (was: decoded silently wrong as velest-can-2.0): one line naming the
+#     layouts and the fix; with the 1.0 DBC in the configuration it replays.
 #   hostile_logs.sh <velest> <drive.log> <work-dir>
 set -euo pipefail
 : "${VELEST_SOURCE_DIR:?set VELEST_SOURCE_DIR to the source tree}"
@@ -90,4 +92,24 @@ rc=0
 "$velest" replay "$log" --config bad.toml 2> badcfg.err || rc=$?
 [ "$rc" -eq 1 ] || fail "max_gap_s = 0: exit $rc: $(cat badcfg.err)"
 grep -q "\[estimator\].max_gap_s" badcfg.err || fail "max_gap_s = 0: the key is not named: $(cat badcfg.err)"
+# 7. a velest-can-1.0 log read with today's layout, then with its own DBC
+old="$VELEST_SOURCE_DIR/test/data/can/velest-can-1.0.head.log"
+rm -f old.csv
+rc=0
+"$velest" replay "$old" --output mkf --weights "" --out old.csv 2> old.err || rc=$?
+[ "$rc" -eq 1 ] || fail "velest-can-1.0 log: exit $rc, expected 1: $(cat old.err)"
+[ ! -e old.csv ] || fail "velest-can-1.0 log: estimates written before the refusal"
+grep -q "velest-can-1.0.head.log: [0-9]* of the first [0-9]* consecutive inverter frames change the motor speed" old.err ||
+  fail "velest-can-1.0 log: the refusal does not give the figures: $(cat old.err)"
+grep -q "velest's own is velest-can-2.0). A velest-can-1.0 log reads so" old.err &&
+  grep -q "drivers/legacy/velest-can-1.0.dbc" old.err || fail "velest-can-1.0 log: the fix is not named: $(cat old.err)"
+[ "$(grep -vc '^velest: velest.dbc\|^velest: no weights\|^velest: .*output' old.err)" -le 1 ] ||
+  fail "velest-can-1.0 log: more than one line of refusal: $(cat old.err)"
+sed "s#^dbc = \"\"#dbc = \"$VELEST_SOURCE_DIR/drivers/legacy/velest-can-1.0.dbc\"#" \
+  "$VELEST_SOURCE_DIR/app/config/fs-car.toml" > legacy.toml
+grep -q "^dbc = \"$VELEST_SOURCE_DIR/drivers/legacy" legacy.toml || fail "app/config/fs-car.toml has no dbc = \"\""
+rc=0
+"$velest" replay "$old" --config legacy.toml --output mkf --weights "" --out old.csv 2> legacy.err || rc=$?
+[ "$rc" -eq 0 ] || fail "velest-can-1.0 log with its DBC: exit $rc: $(cat legacy.err)"
+[ "$(rows old.csv)" -gt 500 ] || fail "velest-can-1.0 log with its DBC: $(rows old.csv) rows"
 echo "hostile_logs: ok"

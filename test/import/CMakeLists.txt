@@ -20,9 +20,11 @@ if(NOT CMAKE_CROSSCOMPILING AND TARGET velest-import)
 endif()
 # A velest-can-1.0 log converted by velest-import candump with drivers/legacy/velest-can-1.0.dbc
 # is byte for byte the sample drive in today's layout.
-if(NOT CMAKE_CROSSCOMPILING AND TARGET velest-import)
+# Read as today's layout, velest-import and velest-features refuse it.
+if(NOT CMAKE_CROSSCOMPILING AND TARGET velest-import AND TARGET velest-features)
   add_test(NAME test_import_legacy_layout
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/legacy_layout.sh $<TARGET_FILE:velest-import> ${CMAKE_CURRENT_BINARY_DIR}/legacy_layout)
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/legacy_layout.sh $<TARGET_FILE:velest-import> ${CMAKE_CURRENT_BINARY_DIR}/legacy_layout
+            $<TARGET_FILE:velest-features>)
   set_tests_properties(test_import_legacy_layout PROPERTIES LABELS integration TIMEOUT 60)
 endif()
 # --out into a folder that does not exist: candump and export make it; under a file, one line names it.

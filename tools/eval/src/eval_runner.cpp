@@ -115,6 +115,9 @@ std::string run_drive(const RunOptions& opt, std::FILE* out, RunSummary& summary
   if (!reader.open(opt.log_path.c_str())) {
     return opt.log_path + ": cannot open";
   }
+  if (const app::LogLayoutCheck c = app::check_log_layout(opt.log_path, opt.layouts.input); c.mismatch()) {
+    return app::log_layout_error(opt.log_path, c, opt.layouts);  // another layout's log (a velest-can-1.0 one)
+  }
   reader.report_to(nullptr, opt.log_path.c_str());
   // The app's decode and conversion of bus units into estimator samples (the same code the ECU runs).
   app::FrameInput input{opt.layouts.input, opt.car};

@@ -174,6 +174,10 @@ int run(const Options& o) {
     std::fprintf(stderr, "velest-features: %s: cannot open\n", o.log.c_str());
     return 1;
   }
+  if (const auto c = velest::app::check_log_layout(o.log, layouts.input); c.mismatch()) {
+    std::fprintf(stderr, "velest-features: %s\n", velest::app::log_layout_error(o.log, c, layouts).c_str());
+    return 1;  // another layout's log (a velest-can-1.0 one) would give wrong features
+  }
   log.report_to(stderr, o.log.c_str());
   velest::app::FrameInput input{layouts.input, car};
   velest::estimation::ZeroOrderHold zoh;

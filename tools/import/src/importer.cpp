@@ -936,6 +936,9 @@ CandumpImport import_candump(const std::string& log, const std::string& config_p
   if (!reader.open(log.c_str())) {
     throw ImportError(log + ": cannot open");
   }
+  if (const app::LogLayoutCheck c = app::check_log_layout(log, layouts.input); c.mismatch()) {
+    throw ImportError(app::log_layout_error(log, c, layouts));  // another layout's log (a velest-can-1.0 one)
+  }
   reader.report_to(stderr, log.c_str());
   drivers::Decoder decoder{layouts.input};
   drivers::Encoder encoder;

@@ -9,6 +9,8 @@
 /// velest.dbc. Either way an input frame whose identifier collides with an
 /// output frame is refused at start-up, naming both.
 
+#include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -31,5 +33,32 @@ struct CanLayouts {
 /// and the line; `out` is complete only when there are none. Start-up only.
 [[nodiscard]] std::vector<std::string> load_can_layouts(const CanConfig& can, const std::string& config_path,
                                                         CanLayouts& out);
+
+/// A candump log against the layout that will decode it (start-up, off the cyclic path). A log
+/// recorded in another layout decodes without an error (the CRCs and counters pass) into wrong
+/// values; its inverter frames show it: consecutive frames of one inverter (at most
+/// kLayoutCheckMaxGapNs apart) whose decoded motor speed changes faster than any motor can
+/// (kLayoutCheckMaxRpmPerS). A velest-can-1.0 log read as velest-can-2.0 has the torque's low bits
+/// in the speed's top bits: 487 of the first 711 pairs of test/data/can/velest-can-1.0.head.log
+/// jump by 65536 rpm or more; velest's own drives, and that log read with its own DBC, none.
+inline constexpr double kLayoutCheckMaxRpmPerS = 1e6;  ///< 176 g at the reference car's tyre (gear 14, r 0.231 m)
+inline constexpr std::int64_t kLayoutCheckMaxGapNs = 100'000'000;
+inline constexpr std::size_t kLayoutCheckPairs = 2000;     ///< pairs read at the most
+inline constexpr std::size_t kLayoutCheckFrames = 200000;  ///< frames read at the most (a log without inverters)
+
+struct LogLayoutCheck {
+  std::size_t pairs{0};  ///< consecutive frames of one inverter compared
+  std::size_t jumps{0};  ///< of them, a motor speed change no motor makes
+  /// Ten jumps or more, and at least one pair in ten: not a glitch, the layout.
+  [[nodiscard]] bool mismatch() const noexcept { return jumps >= 10 && jumps * 10 >= pairs; }
+};
+
+/// Reads the first inverter frames of the log at `path` (a file; "-", stdin, is not read: no
+/// pairs) decoded with `input`. A log that cannot be opened has no pairs (the caller's open says why).
+[[nodiscard]] LogLayoutCheck check_log_layout(const std::string& path, const drivers::CanLayout& input);
+
+/// The error line for a mismatch: the log, the figures, the layout used (`layouts.source`) and how
+/// to read a velest-can-1.0 log (drivers/README.md, "Layout versions").
+[[nodiscard]] std::string log_layout_error(const std::string& path, const LogLayoutCheck& c, const CanLayouts& layouts);
 
 }  // namespace velest::app
