@@ -174,6 +174,10 @@ int run(const Options& o) {
     std::fprintf(stderr, "velest-features: %s: cannot open\n", o.log.c_str());
     return 1;
   }
+  if (const auto c = velest::app::check_log_layout(o.log, layouts.input); c.mismatch()) {
+    std::fprintf(stderr, "velest-features: %s\n", velest::app::log_layout_error(o.log, c, layouts).c_str());
+    return 1;  // another layout's log (a velest-can-1.0 one) would give wrong features
+  }
   log.report_to(stderr, o.log.c_str());
   velest::app::FrameInput input{layouts.input, car};
   velest::estimation::ZeroOrderHold zoh;
@@ -213,7 +217,8 @@ int run(const Options& o) {
   table.meta = "source=" + o.log + "\ncar=" + car.name + "\n";
   if (truth) {
     for (const auto& [k, v] : truth->comments) {
-      if (k == "drive" || k == "seed" || k == "surface" || k == "ambient_C" || k == "track") {
+      // reserved: velest-sim's word that the drive is a held-out or benchmark one (tools/train refuses it)
+      if (k == "drive" || k == "seed" || k == "reserved" || k == "surface" || k == "ambient_C" || k == "track") {
         table.meta.append(k).append("=").append(v).append("\n");
       }
     }

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <initializer_list>
 #include <limits>
@@ -935,6 +936,9 @@ CandumpImport import_candump(const std::string& log, const std::string& config_p
   if (!reader.open(log.c_str())) {
     throw ImportError(log + ": cannot open");
   }
+  if (const app::LogLayoutCheck c = app::check_log_layout(log, layouts.input); c.mismatch()) {
+    throw ImportError(app::log_layout_error(log, c, layouts));  // another layout's log (a velest-can-1.0 one)
+  }
   reader.report_to(stderr, log.c_str());
   drivers::Decoder decoder{layouts.input};
   drivers::Encoder encoder;
@@ -986,8 +990,21 @@ CandumpImport import_candump(const std::string& log, const std::string& config_p
 }
 
 // ------------------------------------------------------------------------------------------ writing
+void create_parent_directory(const std::string& path) {
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  if (dir.empty()) {
+    return;
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) {
+    throw ImportError(dir.string() + ": cannot create the output folder (" + ec.message() + ")");
+  }
+}
+
 void write_drive(const ImportedDrive& d, const std::string& out_base, const std::string& split,
                  const std::string& mapping_path, const app::CarConfig& car) {
+  create_parent_directory(out_base);
   const std::string drive_name =
       out_base.substr(out_base.find_last_of('/') == std::string::npos ? 0 : out_base.find_last_of('/') + 1);
   drivers::CandumpWriter log;
