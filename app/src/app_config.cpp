@@ -165,10 +165,6 @@ AppConfig read(ConfigReader& r, std::vector<std::string>& errors) {
   const std::string kernel = r.string_or("gru", "kernel", "auto");
   if (const nn::KernelParse k = nn::parse_kernel(kernel); !k.kernel) {
     r.fail("gru", "kernel", k.error);
-  } else if (static_cast<int>(*k.kernel) > static_cast<int>(drivers::NnKernel::kNeon)) {  // the DBC's last value
-    r.fail("gru", "kernel",
-           "kernel \"" + kernel + "\" has no value in VELEST_DIAG_IDENT.nn_kernel (drivers/velest.dbc), so the " +
-               "diagnostics could not say which kernel ran; use auto or avx2");
   } else {
     c.gru.kernel = *k.kernel;
   }

@@ -70,18 +70,20 @@ std::vector<std::string> load_can_layouts(const CanConfig& can, const std::strin
   out.input = loaded;
   const CanLayout own_outputs = sent_frames(loaded);
   const CanLayout builtin_outputs = sent_frames(drivers::default_layout());
+  // VELEST_DIAG_NETWORK_RUN was added to velest-can-2.0 later: a DBC without it (velest-can-1.0's, or a
+  // team's written before it) is complete, and that frame is not sent (Pipeline::cycle skips it).
+  std::string missing;
+  for (std::size_t i = 0; i < builtin_outputs.message_count; ++i) {
+    const auto& m = builtin_outputs.messages[i];
+    if (own_outputs.index_of(m.kind, m.instance) < 0 && m.kind != drivers::MessageKind::kDiagNetworkRun) {
+      missing += (missing.empty() ? "" : ", ") + std::string{drivers::kind_name(m.kind)};
+    }
+  }
   if (own_outputs.message_count == 0) {
     out.output = drivers::default_layout();
-  } else if (own_outputs.message_count == builtin_outputs.message_count) {
+  } else if (missing.empty()) {
     out.output = loaded;
   } else {
-    std::string missing;
-    for (std::size_t i = 0; i < builtin_outputs.message_count; ++i) {
-      const auto& m = builtin_outputs.messages[i];
-      if (own_outputs.index_of(m.kind, m.instance) < 0) {
-        missing += (missing.empty() ? "" : ", ") + std::string{drivers::kind_name(m.kind)};
-      }
-    }
     errors.push_back(config_path + ": [can].dbc: " + can.dbc +
                      " maps some of velest's output frames but not all (missing: " + missing +
                      "); map all of them or none (then velest.dbc's are sent)");

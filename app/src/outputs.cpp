@@ -5,12 +5,20 @@
 
 #include "velest/nn/kernel.hpp"
 
-// The DBC's NnKernel values are nn::Kernel's (drivers/velest.dbc VAL_ 1042 nn_kernel).
+// The DBC's NnKernel values are nn::Kernel's (drivers/velest.dbc VAL_ 1044 nn_kernel), and the ident's
+// 2-bit family (VAL_ 1042 nn_kernel) has the first four of them.
 static_assert(static_cast<int>(velest::drivers::NnKernel::kReference) ==
                   static_cast<int>(velest::nn::Kernel::reference) &&
               static_cast<int>(velest::drivers::NnKernel::kSse2) == static_cast<int>(velest::nn::Kernel::sse2) &&
               static_cast<int>(velest::drivers::NnKernel::kAvx2) == static_cast<int>(velest::nn::Kernel::avx2) &&
-              static_cast<int>(velest::drivers::NnKernel::kNeon) == static_cast<int>(velest::nn::Kernel::neon));
+              static_cast<int>(velest::drivers::NnKernel::kNeon) == static_cast<int>(velest::nn::Kernel::neon) &&
+              static_cast<int>(velest::drivers::NnKernel::kAvx512) == static_cast<int>(velest::nn::Kernel::avx512));
+static_assert(
+    static_cast<int>(velest::drivers::NnKernelFamily::kReference) ==
+        static_cast<int>(velest::drivers::NnKernel::kReference) &&
+    static_cast<int>(velest::drivers::NnKernelFamily::kSse2) == static_cast<int>(velest::drivers::NnKernel::kSse2) &&
+    static_cast<int>(velest::drivers::NnKernelFamily::kAvx2) == static_cast<int>(velest::drivers::NnKernel::kAvx2) &&
+    static_cast<int>(velest::drivers::NnKernelFamily::kNeon) == static_cast<int>(velest::drivers::NnKernel::kNeon));
 
 namespace velest::app {
 namespace {
@@ -26,6 +34,11 @@ constexpr T sat(std::uint64_t v) noexcept {
 }
 
 float f(double v) noexcept { return static_cast<float>(v); }
+
+// The ident's 2-bit kernel family: AVX-512 is of the AVX2 family (VELEST_DIAG_NETWORK_RUN names it).
+drivers::NnKernelFamily family_of(nn::Kernel k) noexcept {
+  return k == nn::Kernel::avx512 ? drivers::NnKernelFamily::kAvx2 : static_cast<drivers::NnKernelFamily>(k);
+}
 
 // NaN (no uncertainty from the source) is sent as the field's maximum: "unknown, assume large".
 float std_or_max(double v, float max) noexcept { return std::isfinite(v) ? static_cast<float>(v) : max; }
@@ -97,7 +110,7 @@ void OutputEncoder::diagnostics(const Estimator& est, const DiagnosticsInput& in
   id.model_id = in.model_id;
   id.config_id = in.config_id;
   id.estimator = est.estimate().source;
-  id.nn_kernel = static_cast<drivers::NnKernel>(nn::selected_kernel());
+  id.nn_kernel = family_of(nn::selected_kernel());
   out[2] = enc_.encode(id, sequence);
 
   const EstimatorCounters& c = est.counters();
@@ -107,6 +120,13 @@ void OutputEncoder::diagnostics(const Estimator& est, const DiagnosticsInput& in
   net.high_variance = sat<std::uint16_t>(c.fused_state_high_variance);
   net.state = est.estimate().network;
   out[3] = enc_.encode(net, sequence);
+
+  drivers::DiagNetworkRun run{};
+  run.nn_kernel = static_cast<drivers::NnKernel>(nn::selected_kernel());
+  run.nn_precision = in.nn_precision;
+  run.wheel_substituted = sat<std::uint16_t>(c.gru_wheel_substituted);
+  run.imu_substituted = sat<std::uint16_t>(c.gru_imu_substituted);
+  out[4] = enc_.encode(run, sequence);
 }
 
 }  // namespace velest::app

@@ -10,6 +10,8 @@ Pipeline::Pipeline(const AppConfig& config, GruModel& model, std::uint32_t model
       diagnostics_every_{config.diagnostics_every} {
   diag_.model_id = model_id;
   diag_.config_id = config_id;
+  diag_.nn_precision =
+      config.gru.precision == GruPrecision::kFixed ? drivers::NnPrecision::kFixed : drivers::NnPrecision::kFloat;
 }
 
 void Pipeline::on_frame(const drivers::CanFrame& frame, estimation::TimeNs t_ns) noexcept {
@@ -40,7 +42,10 @@ std::size_t Pipeline::cycle(estimation::TimeNs t_ns, std::array<drivers::CanFram
     std::array<drivers::CanFrame, kDiagnosticsFrames> diag{};
     encoder_.diagnostics(estimator_, d, index / diagnostics_every_, diag);
     for (const auto& f : diag) {
-      out[n++] = f;
+      // A frame the output layout lacks (velest-can-1.0's DBC has no VELEST_DIAG_NETWORK_RUN) is not sent.
+      if (f.id != 0 || f.len != 0) {
+        out[n++] = f;
+      }
     }
   }
   ++cycles_;

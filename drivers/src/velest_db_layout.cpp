@@ -8,7 +8,7 @@ namespace {
 
 constexpr CanLayout make_default_layout() noexcept {
   CanLayout l{};
-  l.message_count = 16;
+  l.message_count = 17;
   {  // IMU1
     MessageLayout& m = l.messages[0];
     m.name = fixed_name("IMU1");
@@ -262,6 +262,22 @@ constexpr CanLayout make_default_layout() noexcept {
     m.signals[1] = SignalLayout{0, 65535, 1.0, 0.0, 16, 16, ByteOrder::kIntel, false, true};  // out_of_range
     m.signals[2] = SignalLayout{0, 65535, 1.0, 0.0, 32, 16, ByteOrder::kIntel, false, true};  // high_variance
     m.signals[3] = SignalLayout{0, 6, 1.0, 0.0, 48, 4, ByteOrder::kIntel, false, true};  // state
+  }
+  {  // VELEST_DIAG_NETWORK_RUN
+    MessageLayout& m = l.messages[16];
+    m.name = fixed_name("VELEST_DIAG_NETWORK_RUN");
+    m.id = 0x414;
+    m.kind = MessageKind::kDiagNetworkRun;
+    m.instance = 0;
+    m.dlc = 8;
+    m.cycle_ms = 100;
+    m.signal_count = 4;
+    m.counter = SignalLayout{0, 15, 1.0, 0.0, 52, 4, ByteOrder::kIntel, false, true};
+    m.crc = SignalLayout{0, 255, 1.0, 0.0, 56, 8, ByteOrder::kIntel, false, true};
+    m.signals[0] = SignalLayout{0, 4, 1.0, 0.0, 0, 4, ByteOrder::kIntel, false, true};  // nn_kernel
+    m.signals[1] = SignalLayout{0, 1, 1.0, 0.0, 4, 2, ByteOrder::kIntel, false, true};  // nn_precision
+    m.signals[2] = SignalLayout{0, 65535, 1.0, 0.0, 8, 16, ByteOrder::kIntel, false, true};  // wheel_substituted
+    m.signals[3] = SignalLayout{0, 65535, 1.0, 0.0, 24, 16, ByteOrder::kIntel, false, true};  // imu_substituted
   }
   return l;
 }

@@ -84,12 +84,7 @@ std::string_view kernel_name(Kernel k) noexcept {
 
 std::span<const Kernel> available_kernels() noexcept { return {available().list.data(), available().n}; }
 
-Kernel best_kernel() noexcept {
-  // avx512 is faster than avx2 on this VM's Zen 4 (nn/README.md), but VELEST_DIAG_IDENT.nn_kernel (2 bits,
-  // all four values taken, no free bit in the frame) cannot report it: auto stops at avx2 until the DBC can.
-  const auto all = available_kernels();
-  return all.back() == Kernel::avx512 ? all[all.size() - 2] : all.back();
-}
+Kernel best_kernel() noexcept { return available_kernels().back(); }
 
 KernelParse parse_kernel(std::string_view text) {
   if (text == "auto") {

@@ -4,10 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <iterator>
 #include <string>
 #include <vector>
 
 #include "velest/app/app_config.hpp"
+#include "velest/nn/kernel.hpp"
 
 using testing::ElementsAre;
 using testing::HasSubstr;
@@ -106,17 +108,24 @@ TEST(ConfigReader, MissingFileIsOneClearError) {
   EXPECT_THAT(r.errors().front(), HasSubstr("/nonexistent/car.toml"));
 }
 
-// A kernel the diagnostics ident cannot report (VELEST_DIAG_IDENT.nn_kernel) is
-// refused: the frame would otherwise say another kernel ran.
-TEST(AppConfig, AKernelTheIdentCannotReportIsOneClearError) {
+// "avx512" is a kernel like the others (VELEST_DIAG_NETWORK_RUN.nn_kernel reports it): accepted where
+// this CPU runs it, one clear error where it does not.
+TEST(AppConfig, Avx512IsAcceptedWhereTheCpuRunsItAndOneClearErrorElsewhere) {
   std::vector<std::string> errors;
-  (void)velest::app::parse_app_config("[gru]\nkernel = \"avx512\"\n", "car.toml", errors);
-  EXPECT_THAT(errors, testing::Contains(HasSubstr("[gru].kernel"))) << testing::PrintToString(errors);
-  const bool named = std::any_of(errors.begin(), errors.end(), [](const std::string& e) {
-    return e.find("kernel") != std::string::npos && (e.find("VELEST_DIAG_IDENT.nn_kernel") != std::string::npos ||
-                                                     e.find("cannot run here") != std::string::npos);
-  });
-  EXPECT_TRUE(named) << testing::PrintToString(errors);  // "cannot run here" on a CPU without AVX-512
+  const velest::app::AppConfig c = velest::app::parse_app_config("[gru]\nkernel = \"avx512\"\n", "car.toml", errors);
+  const auto have = velest::nn::available_kernels();
+  const bool runs_here = std::find(have.begin(), have.end(), velest::nn::Kernel::avx512) != have.end();
+  // (The other errors are the car keys this one-table file lacks.)
+  std::vector<std::string> kernel_errors;
+  std::copy_if(errors.begin(), errors.end(), std::back_inserter(kernel_errors),
+               [](const std::string& e) { return e.find("[gru].kernel") != std::string::npos; });
+  if (runs_here) {
+    EXPECT_TRUE(kernel_errors.empty()) << testing::PrintToString(kernel_errors);
+    EXPECT_EQ(c.gru.kernel, velest::nn::Kernel::avx512);
+  } else {
+    ASSERT_EQ(kernel_errors.size(), 1U) << testing::PrintToString(errors);
+    EXPECT_THAT(kernel_errors.front(), HasSubstr("cannot run here"));
+  }
   std::vector<std::string> fine;
   (void)velest::app::parse_app_config("[gru]\nkernel = \"reference\"\n", "car.toml", fine);
   for (const std::string& e : fine) {

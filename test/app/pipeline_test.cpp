@@ -18,8 +18,10 @@
 #include "grid_csv.hpp"
 #include "sample_drive.hpp"
 #include "test_paths.hpp"
+#include "velest/app/can_layouts.hpp"
 #include "velest/app/startup.hpp"
 #include "velest/drivers/candump.hpp"
+#include "velest/nn/kernel.hpp"
 #include "velest/platform/alloc_counter.hpp"
 
 namespace {
@@ -418,3 +420,75 @@ void expect_reset_is_a_new_pipeline(app::OutputPolicy policy, app::GruModel& mod
   }
 }
 }  // namespace
+
+// VELEST_DIAG_NETWORK_RUN names the kernel exactly (VELEST_DIAG_IDENT's 2-bit family has no AVX-512), the
+// precision, and counts the network steps with substituted inputs as the estimator does: the sample drive
+// with the rear-left inverter silent from 10 to 12 s (wheel substitute) and its IMU2 freeze at 18 s.
+TEST(Pipeline, TheNetworkRunFrameNamesTheKernelPrecisionAndSubstitutions) {
+  app::GruModel model;
+  const auto err = app::load_gru(src("nn/models/rnn1.vnn"), 200.0F, model);
+  ASSERT_FALSE(err) << *err;
+  const app::AppConfig config = reference_config();  // the fused default, substitutes on
+  const auto pipe = std::make_unique<app::Pipeline>(config, model, 0, 0);
+  const Drive& d = sample();
+  std::array<drv::CanFrame, app::kMaxCycleFrames> out{};
+  drv::Decoder dec;
+  std::size_t next = 0;
+  std::size_t runs = 0;
+  drv::DiagNetworkRun last{};
+  drv::DiagIdent ident{};
+  for (std::size_t k = 0; k < d.truth.rows(); ++k) {
+    const TimeNs t = d.t0 + static_cast<TimeNs>(k) * est::kGridPeriodNs;
+    while (next < d.frames.size() && d.frames[next].timestamp_ns <= t) {
+      const drv::CandumpRecord& rec = d.frames[next++];
+      const double ts = static_cast<double>(rec.timestamp_ns - d.t0) * 1e-9;
+      if (rec.frame.id == 0x112U && ts >= 10.0 && ts < 12.0) {  // INVERTER_RL
+        continue;
+      }
+      pipe->on_frame(rec.frame, rec.timestamp_ns);
+    }
+    const std::size_t n = pipe->cycle(t, out);
+    for (std::size_t i = app::kEstimateFrames; i < n; ++i) {
+      const drv::DecodeResult r = dec.decode(out[i]);
+      ASSERT_TRUE(r.ok()) << "frame " << i << " at " << k;
+      if (const auto* m = r.get<drv::DiagNetworkRun>()) {
+        // Every frame is a total since start, equal to the estimator's counter at this cycle.
+        const app::EstimatorCounters& c = pipe->estimator().counters();
+        ASSERT_EQ(m->wheel_substituted, std::min<std::uint64_t>(c.gru_wheel_substituted, 65535U));
+        ASSERT_EQ(m->imu_substituted, std::min<std::uint64_t>(c.gru_imu_substituted, 65535U));
+        last = *m;
+        ++runs;
+      } else if (const auto* id = r.get<drv::DiagIdent>()) {
+        ident = *id;
+      }
+    }
+  }
+  ASSERT_GT(runs, 100U);
+  const velest::nn::Kernel k = velest::nn::selected_kernel();
+  EXPECT_EQ(static_cast<int>(last.nn_kernel), static_cast<int>(k));
+  EXPECT_EQ(static_cast<int>(ident.nn_kernel),
+            k == velest::nn::Kernel::avx512 ? static_cast<int>(drv::NnKernelFamily::kAvx2) : static_cast<int>(k));
+  EXPECT_EQ(last.nn_precision, drv::NnPrecision::kFloat);
+  // 2 s of the silent inverter at 200 Hz, less the staleness timeout before the wheel counts as silent.
+  EXPECT_GT(last.wheel_substituted, 300U);
+  EXPECT_LT(last.wheel_substituted, 400U);
+  EXPECT_GT(last.imu_substituted, 0U);
+}
+
+// A layout without VELEST_DIAG_NETWORK_RUN (velest-can-1.0's DBC) sends the other frames, not an empty one.
+TEST(Pipeline, AFrameTheOutputLayoutLacksIsNotSent) {
+  app::AppConfig config = reference_config();
+  config.can.dbc = src("drivers/legacy/velest-can-1.0.dbc");
+  app::CanLayouts layouts;
+  const std::vector<std::string> errors = app::load_can_layouts(config.can, "car.toml", layouts);
+  ASSERT_TRUE(errors.empty()) << errors.front();
+  app::GruModel none;
+  const auto pipe = std::make_unique<app::Pipeline>(config, none, 0, 0, layouts);
+  std::array<drv::CanFrame, app::kMaxCycleFrames> out{};
+  const std::size_t n = pipe->cycle(0, out);  // grid index 0: a diagnostics instant
+  EXPECT_EQ(n, app::kMaxCycleFrames - 1);
+  for (std::size_t i = 0; i < n; ++i) {
+    EXPECT_NE(out[i].id, 0U) << i;
+    EXPECT_EQ(out[i].len, 8U) << i;
+  }
+}

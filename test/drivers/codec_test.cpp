@@ -235,8 +235,10 @@ TEST(Codec, TypedRoundTrip) {
   EXPECT_EQ(r.get<GnssVelocity>()->fix_type, GnssFixType::kRtkFixed);
   EXPECT_EQ(r.get<GnssVelocity>()->num_satellites, 17);
 
-  DiagIdent id{
-      .model_id = 0xDEADBEEFU, .config_id = 0xBEEF, .estimator = EstimatorSource::kFused, .nn_kernel = NnKernel::kNeon};
+  DiagIdent id{.model_id = 0xDEADBEEFU,
+               .config_id = 0xBEEF,
+               .estimator = EstimatorSource::kFused,
+               .nn_kernel = NnKernelFamily::kNeon};
   r = dec.decode(encode(id, 1));
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(*r.get<DiagIdent>(), id);

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// velest's own CAN frames: the estimate (three frames every cycle) and the
-/// diagnostics (three frames at every `diagnostics_every`-th grid instant), encoded with
+/// diagnostics (kDiagnosticsFrames frames at every `diagnostics_every`-th grid instant), encoded with
 /// the drivers' codecs from drivers/velest.dbc, alive counters included.
 
 #include <array>
@@ -23,12 +23,14 @@ struct DiagnosticsInput {
   std::uint64_t decode_errors{0};
   std::uint64_t bus_errors{0};
   std::uint64_t ring_overflows{0};
-  std::uint32_t model_id{0};   ///< CRC-32 of the weights file, 0: no network
-  std::uint16_t config_id{0};  ///< low 16 bits of the configuration file's CRC-32
+  std::uint32_t model_id{0};                                        ///< CRC-32 of the weights file, 0: no network
+  std::uint16_t config_id{0};                                       ///< low 16 bits of the configuration file's CRC-32
+  drivers::NnPrecision nn_precision{drivers::NnPrecision::kFloat};  ///< [gru] precision
 };
 
 inline constexpr std::size_t kEstimateFrames = 3;
-inline constexpr std::size_t kDiagnosticsFrames = 4;
+/// VELEST_DIAG_TIMING, _STATUS, _IDENT, _NETWORK and _NETWORK_RUN.
+inline constexpr std::size_t kDiagnosticsFrames = 5;
 
 class OutputEncoder {
  public:

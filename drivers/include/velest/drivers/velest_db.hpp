@@ -39,7 +39,7 @@ enum class LoopState : std::uint8_t {
   kFault = 3,
 };
 
-enum class NnKernel : std::uint8_t {
+enum class NnKernelFamily : std::uint8_t {
   kReference = 0,
   kSse2 = 1,
   kAvx2 = 2,
@@ -54,6 +54,19 @@ enum class NetworkState : std::uint8_t {
   kStaleInput = 4,
   kOutOfRange = 5,
   kHighVariance = 6,
+};
+
+enum class NnKernel : std::uint8_t {
+  kReference = 0,
+  kSse2 = 1,
+  kAvx2 = 2,
+  kNeon = 3,
+  kAvx512 = 4,
+};
+
+enum class NnPrecision : std::uint8_t {
+  kFloat = 0,
+  kFixed = 1,
 };
 
 /// One entry per message struct (a struct may cover several frames: `instance`).
@@ -71,8 +84,9 @@ enum class MessageKind : std::uint8_t {
   kDiagStatus,
   kDiagIdent,
   kDiagNetwork,
+  kDiagNetworkRun,
 };
-inline constexpr std::size_t kMessageKindCount = 13;
+inline constexpr std::size_t kMessageKindCount = 14;
 /// Most signals (counter and CRC excluded) of any message struct.
 inline constexpr std::size_t kMaxSignals = 10;
 /// Physical values of one message's signals in canonical order (the struct's field order).
@@ -271,7 +285,7 @@ struct DiagIdent {
   std::uint32_t model_id{};  ///< model_id (0..4.29497e+09)
   std::uint16_t config_id{};  ///< config_id (0..65535)
   EstimatorSource estimator{};  ///< estimator (0..3)
-  NnKernel nn_kernel{};  ///< The float network's kernel, chosen at start-up ([gru] kernel; auto: the best the CPU runs): reference (plain C++), SSE2, AVX2 (with FMA) or NEON. (0..3)
+  NnKernelFamily nn_kernel{};  ///< The network's kernel family, chosen at start-up ([gru] kernel; auto: the best the CPU runs): reference (plain C++), SSE2, AVX2 (with FMA; also when the AVX-512 kernel runs, which these 2 bits have no value for) or NEON. VELEST_DIAG_NETWORK_RUN.nn_kernel names the kernel exactly. (0..3)
   friend constexpr bool operator==(const DiagIdent&, const DiagIdent&) = default;
 };
 
@@ -291,8 +305,24 @@ struct DiagNetwork {
   friend constexpr bool operator==(const DiagNetwork&, const DiagNetwork&) = default;
 };
 
+/// velest diagnostics: how the network runs, 10 Hz. Counts are network steps since start, saturating at the field's maximum.
+/// Frame VELEST_DIAG_NETWORK_RUN, ID 0x414.
+struct DiagNetworkRun {
+  static constexpr MessageKind kKind = MessageKind::kDiagNetworkRun;
+  static constexpr std::uint32_t kId = 0x414;
+  static constexpr std::uint8_t kInstances = 1;
+  static constexpr std::uint32_t kCycleMs = 100;
+  static constexpr std::size_t kSignals = 4;
+  static constexpr bool kSentByVelest = true;  ///< DBC sender VELEST
+  NnKernel nn_kernel{};  ///< The network's kernel, chosen at start-up ([gru] kernel; auto: the best the CPU runs): reference (plain C++), SSE2, AVX2 (with FMA), NEON or AVX-512. Values 0-3 are VELEST_DIAG_IDENT.nn_kernel's. (0..4)
+  NnPrecision nn_precision{};  ///< The network's arithmetic ([gru] precision): float or 16-bit fixed point. (0..1)
+  std::uint16_t wheel_substituted{};  ///< Network steps with a silent inverter's wheel speed and torque taken from its axle partner ([estimator] gru_substitute_missing_wheel). (0..65535)
+  std::uint16_t imu_substituted{};  ///< Network steps with a frozen or silent IMU's inputs taken from the other IMU ([estimator] gru_substitute_frozen_imu). (0..65535)
+  friend constexpr bool operator==(const DiagNetworkRun&, const DiagNetworkRun&) = default;
+};
+
 /// A decoded message, or std::monostate when there is none.
-using Message = std::variant<std::monostate, Imu1, Imu2, Inverter, Steering, OpticalVelocity, GnssVelocity, EstimateVelocity, EstimateAcceleration, EstimateStd, DiagTiming, DiagStatus, DiagIdent, DiagNetwork>;
+using Message = std::variant<std::monostate, Imu1, Imu2, Inverter, Steering, OpticalVelocity, GnssVelocity, EstimateVelocity, EstimateAcceleration, EstimateStd, DiagTiming, DiagStatus, DiagIdent, DiagNetwork, DiagNetworkRun>;
 
 /// Canonical signal names of each kind (the DBC signal names, in struct order).
 inline constexpr std::array<std::array<std::string_view, kMaxSignals>, kMessageKindCount> kSignalNames{{
@@ -309,13 +339,14 @@ inline constexpr std::array<std::array<std::string_view, kMaxSignals>, kMessageK
     {"imu1_ok", "imu2_ok", "inverter_fl_ok", "inverter_fr_ok", "inverter_rl_ok", "inverter_rr_ok", "steering_ok", "decode_errors", "bus_errors", "ring_overflows"},  // DiagStatus
     {"model_id", "config_id", "estimator", "nn_kernel"},  // DiagIdent
     {"gated", "out_of_range", "high_variance", "state"},  // DiagNetwork
+    {"nn_kernel", "nn_precision", "wheel_substituted", "imu_substituted"},  // DiagNetworkRun
 }};
-inline constexpr std::array<std::size_t, kMessageKindCount> kSignalCounts{3, 3, 2, 1, 3, 5, 6, 5, 6, 4, 10, 4, 4};
-inline constexpr std::array<std::string_view, kMessageKindCount> kKindNames{"Imu1", "Imu2", "Inverter", "Steering", "OpticalVelocity", "GnssVelocity", "EstimateVelocity", "EstimateAcceleration", "EstimateStd", "DiagTiming", "DiagStatus", "DiagIdent", "DiagNetwork"};
+inline constexpr std::array<std::size_t, kMessageKindCount> kSignalCounts{3, 3, 2, 1, 3, 5, 6, 5, 6, 4, 10, 4, 4, 4};
+inline constexpr std::array<std::string_view, kMessageKindCount> kKindNames{"Imu1", "Imu2", "Inverter", "Steering", "OpticalVelocity", "GnssVelocity", "EstimateVelocity", "EstimateAcceleration", "EstimateStd", "DiagTiming", "DiagStatus", "DiagIdent", "DiagNetwork", "DiagNetworkRun"};
 
 /// Frames per kind (the `instance` range).
-inline constexpr std::array<std::uint8_t, kMessageKindCount> kInstanceCounts{1, 1, 4, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1};
-inline constexpr std::array<bool, kMessageKindCount> kSentByVelest{false, false, false, false, false, false, true, true, true, true, true, true, true};
+inline constexpr std::array<std::uint8_t, kMessageKindCount> kInstanceCounts{1, 1, 4, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1};
+inline constexpr std::array<bool, kMessageKindCount> kSentByVelest{false, false, false, false, false, false, true, true, true, true, true, true, true, true};
 
 /// True for velest's own outputs (DBC sender VELEST), false for what velest receives.
 [[nodiscard]] constexpr bool sent_by_velest(MessageKind kind) noexcept {
@@ -486,7 +517,7 @@ constexpr void from_values(const SignalValues& v, DiagIdent& m) noexcept {
   m.model_id = static_cast<std::uint32_t>(v[0]);
   m.config_id = static_cast<std::uint16_t>(v[1]);
   m.estimator = static_cast<EstimatorSource>(static_cast<std::uint8_t>(v[2]));
-  m.nn_kernel = static_cast<NnKernel>(static_cast<std::uint8_t>(v[3]));
+  m.nn_kernel = static_cast<NnKernelFamily>(static_cast<std::uint8_t>(v[3]));
 }
 constexpr void to_values(const DiagNetwork& m, SignalValues& v) noexcept {
   v[0] = static_cast<double>(m.gated);
@@ -499,6 +530,18 @@ constexpr void from_values(const SignalValues& v, DiagNetwork& m) noexcept {
   m.out_of_range = static_cast<std::uint16_t>(v[1]);
   m.high_variance = static_cast<std::uint16_t>(v[2]);
   m.state = static_cast<NetworkState>(static_cast<std::uint8_t>(v[3]));
+}
+constexpr void to_values(const DiagNetworkRun& m, SignalValues& v) noexcept {
+  v[0] = static_cast<double>(m.nn_kernel);
+  v[1] = static_cast<double>(m.nn_precision);
+  v[2] = static_cast<double>(m.wheel_substituted);
+  v[3] = static_cast<double>(m.imu_substituted);
+}
+constexpr void from_values(const SignalValues& v, DiagNetworkRun& m) noexcept {
+  m.nn_kernel = static_cast<NnKernel>(static_cast<std::uint8_t>(v[0]));
+  m.nn_precision = static_cast<NnPrecision>(static_cast<std::uint8_t>(v[1]));
+  m.wheel_substituted = static_cast<std::uint16_t>(v[2]);
+  m.imu_substituted = static_cast<std::uint16_t>(v[3]);
 }
 
 /// The message struct of `kind` built from physical values (values must be in range).
@@ -579,6 +622,12 @@ constexpr void from_values(const SignalValues& v, DiagNetwork& m) noexcept {
     }
     case MessageKind::kDiagNetwork: {
       DiagNetwork m;
+      (void)instance;
+      from_values(v, m);
+      return m;
+    }
+    case MessageKind::kDiagNetworkRun: {
+      DiagNetworkRun m;
       (void)instance;
       from_values(v, m);
       return m;
