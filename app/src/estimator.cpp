@@ -44,14 +44,23 @@ VELEST_RT int substitute_missing_wheel(const estimation::ZohFrame& f, const esti
   std::size_t missing = estimation::kNumWheels;
   for (std::size_t w = 0; w < estimation::kNumWheels; ++w) {
     if (!fresh(f.wheel[w].age_ns)) {
-      if (missing != estimation::kNumWheels || !f.wheel[w].valid()) {
-        return -1;  // two or more silent, or one never heard (start-up: the inverters' first frames in any order)
+      if (missing != estimation::kNumWheels) {
+        return -1;  // two or more silent
       }
       missing = w;
     }
   }
   if (missing == estimation::kNumWheels) {
     return -1;
+  }
+  if (!f.wheel[missing].valid()) {
+    // Never heard: silent once each other wheel has been heard for longer than max_age_ns (what a heard wheel
+    // may go without a frame); until then it may merely be late (the inverters' first frames come in any order).
+    for (std::size_t w = 0; w < estimation::kNumWheels; ++w) {
+      if (w != missing && f.t_ns - f.wheel[w].first_t_ns <= max_age_ns) {
+        return -1;
+      }
+    }
   }
   double r = 0.0;
   int imus = 0;

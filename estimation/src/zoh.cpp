@@ -14,6 +14,9 @@ bool ZeroOrderHold::accept(Channel<T>& c, TimeNs t_ns, const T& v, bool finite) 
     ++stats_.rejected_out_of_order;
     return false;
   }
+  if (!c.any) {
+    c.first_t_ns = t_ns;
+  }
   c.value = v;
   c.t_ns = t_ns;
   ++c.count;
@@ -68,6 +71,7 @@ void ZeroOrderHold::hold(Channel<T>& c, Held<T>& h, TimeNs t_ns) noexcept {
   }
   h.value = c.value;
   h.sample_t_ns = c.t_ns;
+  h.first_t_ns = c.first_t_ns;
   if (c.t_ns > t_ns) {
     if (h.new_samples > 0) {
       ++stats_.future_stamped;

@@ -435,6 +435,99 @@ TEST(Fusion, OneSilentInverterKeepsTheNetworkInUseTwoDoNot) {
   EXPECT_EQ(count(two, app::NetworkUpdate::kApplied, 10.2, 11.9), 0U);
 }
 
+// An inverter dead from power-on (issue 15): never heard, it counts as silent
+// once the other three have been heard for longer than gru_max_input_age_ns,
+// so it gets the same substitute as one gone silent and the network keeps
+// entering the filter for the whole drive. Without it (the substitute off,
+// which for a wheel never heard is what the app did before) the estimate is
+// the MKF's alone from start to end. Rear left and front right dead; then the
+// rear left merely late (first frame at 3 s): substituted until then, its own
+// readings from its first frame on, the network never stale.
+TEST(Fusion, AnInverterDeadFromPowerOnKeepsTheNetworkInUse) {
+  app::GruModel model;
+  load(model, bundled(), "fused_dead_wheel.vnn");
+  const FusionRun& clean = bundled_fused();
+  const auto dead = [](std::uint32_t id, double until_s) {
+    return
+        [id, until_s](const drv::CandumpRecord& r, double t) { return r.frame.arbitration_id() == id && t < until_s; };
+  };
+  const std::size_t rows = clean.est.size();
+  const auto gru_rmse = [](const FusionRun& r, std::size_t i, double from_s) {
+    const auto& truth = sample().truth;
+    const auto& col = truth.columns[*truth.column(i == 0 ? "vx_m_s" : "vy_m_s")];
+    double sum = 0.0;
+    std::size_t n = 0;
+    for (auto k = static_cast<std::size_t>(from_s / 0.005); k < r.est.size(); ++k) {
+      const double e = r.est[k].gru[i] - col[k];
+      sum += e * e;
+      ++n;
+    }
+    return std::sqrt(sum / static_cast<double>(n));
+  };
+  for (const std::size_t wheel : {std::size_t{2}, std::size_t{1}}) {
+    const std::uint32_t id = drv::Inverter::kIds[wheel];
+    const FusionRun one = run(model, app::OutputPolicy::kFused, {}, dead(id, 1e9));
+    const FusionRun off = run(
+        model, app::OutputPolicy::kFused, [](app::EstimatorConfig& c) { c.gru_substitute_missing_wheel = false; },
+        dead(id, 1e9));
+    std::printf(
+        "%s dead from power-on: %llu network steps substituted of %zu; vx / vy RMSE fused %.3f / %.3f, network %.3f / "
+        "%.3f; without the substitute (MKF alone) %.3f / %.3f; fault-free fused %.3f / %.3f, network %.3f / %.3f\n",
+        wheel == 2 ? "RL" : "FR", static_cast<unsigned long long>(one.counters.gru_wheel_substituted), rows,
+        rmse(one, "vx_m_s", 0), rmse(one, "vy_m_s", 1), gru_rmse(one, 0, 2.0), gru_rmse(one, 1, 2.0),
+        rmse(off, "vx_m_s", 0), rmse(off, "vy_m_s", 1), rmse(clean, "vx_m_s", 0), rmse(clean, "vy_m_s", 1),
+        gru_rmse(clean, 0, 2.0), gru_rmse(clean, 1, 2.0));
+    expect_same_estimates(off, run(model, app::OutputPolicy::kMkf, {}, dead(id, 1e9)));  // the network never entered
+    EXPECT_EQ(off.counters.gru_wheel_substituted, 0U);
+    EXPECT_GE(one.counters.gru_wheel_substituted, rows - 30);
+    EXPECT_EQ(count(one, app::NetworkUpdate::kStaleInput, 0.1), 0U);
+    EXPECT_EQ(one.allocations, 0U);
+    EXPECT_GT(count(one, app::NetworkUpdate::kApplied, 2.0),
+              static_cast<std::size_t>(0.9 * static_cast<double>(count(clean, app::NetworkUpdate::kApplied, 2.0))));
+    // vx for both; vy for the front only: with a rear wheel's inputs from its partner the network's vy is off in the
+    // sample drive's two long corners (12-17 s: RL's torque differs from RR's two to three times there, torque
+    // vectoring the partner's torque cannot show), the same as for a rear inverter that goes silent after being
+    // heard (RL silent from 5 s: network vy RMSE 0.164 m/s, fused 0.159; RL dead without the substitute, the MKF
+    // alone: 0.128).
+    for (const std::size_t i : {std::size_t{0}, std::size_t{1}}) {
+      if (i == 1 && wheel >= 2) {
+        continue;
+      }
+      const char* col = i == 0 ? "vx_m_s" : "vy_m_s";
+      EXPECT_LT(rmse(one, col, i), std::max(1.25 * rmse(clean, col, i), rmse(clean, col, i) + 0.02)) << col;
+      if (i == 0) {
+        EXPECT_LT(rmse(one, col, i), 0.5 * (rmse(clean, col, i) + rmse(off, col, i))) << col;
+      }
+      EXPECT_LT(gru_rmse(one, i, 2.0), std::max(1.5 * gru_rmse(clean, i, 2.0), gru_rmse(clean, i, 2.0) + 0.1)) << col;
+    }
+  }
+
+  const FusionRun late = run(model, app::OutputPolicy::kFused, {}, dead(drv::Inverter::kIds[2], 3.0));
+  // The network's largest vx, vy difference from the fault-free run's: in the first 50 ms of RL's own readings,
+  // and from then to the end.
+  std::array<double, 2> worst{};
+  for (std::size_t k = 0; k < rows; ++k) {
+    const double t = static_cast<double>(k) * 0.005;
+    if (t > 3.0) {
+      double& w = worst[t < 3.05 ? 0 : 1];
+      w = std::max({w, std::fabs(late.est[k].gru[0] - clean.est[k].gru[0]),
+                    std::fabs(late.est[k].gru[1] - clean.est[k].gru[1])});
+    }
+  }
+  std::printf(
+      "RL first heard at 3 s: %llu network steps substituted; network vx, vy at most %.3f m/s off the "
+      "fault-free run's in the 50 ms after, %.4f from then on; fused vx / vy RMSE %.3f / %.3f\n",
+      static_cast<unsigned long long>(late.counters.gru_wheel_substituted), worst[0], worst[1], rmse(late, "vx_m_s", 0),
+      rmse(late, "vy_m_s", 1));
+  EXPECT_LT(worst[0], 0.15);
+  EXPECT_LT(worst[1], 0.02);
+  EXPECT_GE(late.counters.gru_wheel_substituted, static_cast<std::uint64_t>(2.9 / 0.005) - 30);
+  EXPECT_LE(late.counters.gru_wheel_substituted, static_cast<std::uint64_t>(2.95 / 0.005));
+  EXPECT_EQ(count(late, app::NetworkUpdate::kStaleInput, 0.1), 0U);
+  // Stale only in the first 50 ms (RL not yet silent: as many steps again recovering, in the warm-up).
+  EXPECT_LE(late.counters.gru_recovering, clean.counters.gru_recovering + 10);
+}
+
 // All four inverters silent for 5 s, then back: the network stepped 5 s on
 // held wheel speeds and torques, and its first outputs after their return are
 // off. They must not enter the filter until its state has forgotten them; no

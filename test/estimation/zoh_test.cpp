@@ -95,6 +95,24 @@ TEST(Zoh, ResetForgetsEverything) {
   EXPECT_EQ(z.stats().accepted, 0U);
 }
 
+// first_t_ns: the first accepted sample's stamp (a rejected one does not count), kept while later ones arrive, and
+// new after reset().
+TEST(Zoh, RemembersEachChannelsFirstSample) {
+  ve::ZeroOrderHold z;
+  EXPECT_FALSE(z.push(ve::WheelSample{1 * kMs, ve::Wheel::kRL, std::nan(""), 0.0}));
+  ASSERT_TRUE(z.push(ve::WheelSample{2 * kMs, ve::Wheel::kRL, 40.0, 12.0}));
+  ASSERT_TRUE(z.push(ve::WheelSample{4 * kMs, ve::Wheel::kRL, 41.0, 12.0}));
+  EXPECT_EQ(z.tick(5 * kMs).wheel[2].first_t_ns, 2 * kMs);
+  ASSERT_TRUE(z.push(ve::WheelSample{9 * kMs, ve::Wheel::kRL, 42.0, 12.0}));
+  const ve::ZohFrame& f = z.tick(10 * kMs);
+  EXPECT_EQ(f.wheel[2].first_t_ns, 2 * kMs);
+  EXPECT_EQ(f.wheel[2].sample_t_ns, 9 * kMs);
+  EXPECT_EQ(f.wheel[3].first_t_ns, 0);
+  z.reset();
+  ASSERT_TRUE(z.push(ve::WheelSample{20 * kMs, ve::Wheel::kRL, 43.0, 12.0}));
+  EXPECT_EQ(z.tick(25 * kMs).wheel[2].first_t_ns, 20 * kMs);
+}
+
 TEST(Zoh, PushAndTickDoNotAllocate) {
   ASSERT_TRUE(velest::platform::alloc_counter_linked());
   ve::ZeroOrderHold z;

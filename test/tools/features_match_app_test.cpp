@@ -11,7 +11,8 @@
 //  - With the substitution switched off in the configuration, the frozen
 //    values stay in the file.
 //  - One inverter silent ([estimator] gru_substitute_missing_wheel): the same
-//    substitute from its axle partner in both, bit for bit.
+//    substitute from its axle partner in both, bit for bit; also for one dead
+//    from power-on (never heard).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -260,6 +261,45 @@ TEST_F(FeaturesMatchApp, ASilentInvertersSubstituteIsTheSameInTheFeatureFileAsIn
       std::sqrt(sub_speed / n), std::sqrt(held_speed / n), std::sqrt(sub_torque / n), std::sqrt(held_torque / n));
   EXPECT_LT(std::sqrt(sub_speed / n), 0.25 * std::sqrt(held_speed / n));
   EXPECT_LT(std::sqrt(sub_torque / n), 0.25 * std::sqrt(held_torque / n));
+}
+
+// The front right inverter dead from power-on (every frame of it cut from the
+// sample drive): never heard, it counts as silent once the other three have
+// been heard for longer than gru_max_input_age_ns, and the app and
+// velest-features give the network the same substitute from FL (moved across
+// the axle along the steered heading), bit for bit, from then to the end.
+TEST_F(FeaturesMatchApp, AnInverterDeadFromPowerOnHasTheSameSubstituteInTheFeatureFileAsInTheApp) {
+  const std::string cut = path("fr_dead.log");
+  {
+    std::ifstream in{src("test/data/sim/sample.log")};
+    std::ofstream out{cut};
+    std::size_t dropped = 0;
+    for (std::string line; std::getline(in, line);) {
+      if (line.find(" 111#") != std::string::npos) {  // Inverter::kIds[1], FR
+        ++dropped;
+        continue;
+      }
+      out << line << '\n';
+    }
+    ASSERT_GT(dropped, 2400U);
+  }
+  const nn::FeatureTable t = features("fr_dead.vfeat", 200, "", cut);
+  ASSERT_GT(t.rows(), 4000U);
+  app::EstimatorCounters counters;
+  expect_network_on_features_equals_apps(cut, t, counters);
+  EXPECT_GE(counters.gru_wheel_substituted, t.rows() - 30);
+  const std::size_t speed = col(t, Signal::wheel_speed_fr);
+  std::size_t nan_rows = 0;
+  for (std::size_t k = 0; k < t.rows(); ++k) {
+    nan_rows += std::isnan(t.at(k, speed)) ? 1U : 0U;
+  }
+  EXPECT_LE(nan_rows, 30U) << "only the start-up's rows lack FR's speed";
+  std::ifstream err{path("fr_dead.vfeat.err")};
+  std::stringstream msg;
+  msg << err.rdbuf();
+  EXPECT_NE(msg.str().find(std::to_string(counters.gru_wheel_substituted) + " with a silent wheel's from its axle"),
+            std::string::npos)
+      << msg.str();
 }
 
 TEST_F(FeaturesMatchApp, WithoutSubstitutionTheFrozenValuesStay) {

@@ -85,7 +85,8 @@ struct EstimatorConfig {
   /// one's readings (a frozen IMU otherwise feeds it a constant it never saw).
   bool gru_substitute_frozen_imu{true};
   /// While exactly one wheel's inverter is silent (its held sample older than
-  /// gru_max_input_age_ns; heard at least once) and the other three are fresh, the network's inputs
+  /// gru_max_input_age_ns, or never heard while the other three have been for
+  /// longer than that: dead from power-on) and the other three are fresh, the network's inputs
   /// of that wheel come from its axle partner (network_inputs()) and count as
   /// fresh, so one dead inverter does not take the network out. Two or more
   /// silent: no substitute, the network is skipped as for any stale input.
@@ -218,8 +219,7 @@ struct InputSubstitution {
 ///   replaced by the healthy one's;
 /// - with `config.gru_substitute_missing_wheel`, while exactly one wheel's
 ///   held sample is older than `config.gru_max_input_age_ns` (its inverter
-///   silent; one never heard gets none: at start-up the inverters' first
-///   frames come in any order) and the other three are fresh, that wheel's
+///   silent) and the other three are fresh, that wheel's
 ///   inputs from its axle partner (FL<->FR, RL<->RR), moved across the axle
 ///   by rigid-body kinematics: the wheel's ground speed along its heading
 ///   differs from the partner's by -r (y_w - y_p) cos(delta) (r the yaw rate,
@@ -235,7 +235,16 @@ struct InputSubstitution {
 ///   (the network in it) and velest-features' MKF (no network) give the same
 ///   substitute, and the network cannot feed its own error back through it.
 ///   No substitute without a fresh IMU, or for a front wheel without a fresh
-///   steering angle.
+///   steering angle. A wheel never heard (since start or reset()) counts as
+///   silent once each of the other three has been heard for longer than
+///   `config.gru_max_input_age_ns` (their first samples' Held::first_t_ns):
+///   the same time a heard wheel may go without a frame, measured from when
+///   the bus came up rather than from the grid's start (which differs between
+///   the app and velest-features), so an inverter dead from power-on gets the
+///   substitute ~50 ms into the drive, while one merely late (the inverters'
+///   first frames come in any order) has it only until its first frame,
+///   which is fresh from the cycle it arrives: from then on its own readings,
+///   as when a silent inverter comes back.
 [[nodiscard]] VELEST_RT InputSubstitution network_inputs(const estimation::ZohFrame& f,
                                                          const estimation::MixedKalmanFilter& mkf,
                                                          const EstimatorConfig& config, nn::SignalFrame& out) noexcept;

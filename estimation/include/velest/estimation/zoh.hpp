@@ -51,6 +51,7 @@ template <class T>
 struct Held {
   T value{};                     ///< the most recent accepted sample's value
   TimeNs sample_t_ns{0};         ///< its timestamp
+  TimeNs first_t_ns{0};          ///< the first accepted sample's timestamp since start or reset() (0 before it)
   TimeNs age_ns{kNeverNs};       ///< grid time minus sample time (kNeverNs before the first sample)
   std::uint32_t count{0};        ///< accepted samples since start (wraps)
   std::uint32_t new_samples{0};  ///< accepted samples since the previous tick
@@ -98,6 +99,7 @@ class ZeroOrderHold {
   struct Channel {
     T value{};
     TimeNs t_ns{0};
+    TimeNs first_t_ns{0};
     std::uint32_t count{0};
     std::uint32_t since_tick{0};
     bool any{false};
