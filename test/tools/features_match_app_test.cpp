@@ -79,6 +79,24 @@ std::size_t col(const nn::FeatureTable& t, Signal s) {
   return c.value_or(0);
 }
 
+// The sample drive without the frames whose line holds `id` (" 112#") stamped in (from_s, to_s) of the drive, written
+// to `out`; how many it cut.
+std::size_t cut_frames(const std::string& out_path, const char* id, double from_s, double to_s) {
+  std::ifstream in{src("test/data/sim/sample.log")};
+  std::ofstream out{out_path};
+  const double t0 = 1780308000.0;  // test/data/sim/sample.meta.toml
+  std::size_t dropped = 0;
+  for (std::string line; std::getline(in, line);) {
+    const double t = std::strtod(line.c_str() + 1, nullptr) - t0;
+    if (line.find(id) != std::string::npos && t > from_s && t < to_s) {
+      ++dropped;
+      continue;
+    }
+    out << line << '\n';
+  }
+  return dropped;
+}
+
 constexpr double kFreezeS = 18.0;  // test/data/sim/sample.meta.toml: freeze:imu2@18.000-end
 
 // The committed RNN-1 stepped offline on the feature file's rows gives the app
@@ -185,22 +203,7 @@ TEST_F(FeaturesMatchApp, HundredHertzRowsAreTheTwoHundredHertzEvenRows) {
 // than the held reading the network got before.
 TEST_F(FeaturesMatchApp, ASilentInvertersSubstituteIsTheSameInTheFeatureFileAsInTheApp) {
   const std::string cut = path("rl_silent.log");
-  {
-    std::ifstream in{src("test/data/sim/sample.log")};
-    std::ofstream out{cut};
-    std::string line;
-    const double t0 = 1780308000.0;  // test/data/sim/sample.meta.toml
-    std::size_t dropped = 0;
-    while (std::getline(in, line)) {
-      const double t = std::strtod(line.c_str() + 1, nullptr) - t0;
-      if (line.find(" 112#") != std::string::npos && t > 10.0 && t < 12.0) {  // Inverter::kIds[2], RL
-        ++dropped;
-        continue;
-      }
-      out << line << '\n';
-    }
-    ASSERT_GT(dropped, 190U);
-  }
+  ASSERT_GT(cut_frames(cut, " 112#", 10.0, 12.0), 190U);  // Inverter::kIds[2], RL
   const nn::FeatureTable t = features("rl_silent.vfeat", 200, "", cut);
   ASSERT_GT(t.rows(), 4000U);
   app::EstimatorCounters counters;
@@ -270,19 +273,7 @@ TEST_F(FeaturesMatchApp, ASilentInvertersSubstituteIsTheSameInTheFeatureFileAsIn
 // the axle along the steered heading), bit for bit, from then to the end.
 TEST_F(FeaturesMatchApp, AnInverterDeadFromPowerOnHasTheSameSubstituteInTheFeatureFileAsInTheApp) {
   const std::string cut = path("fr_dead.log");
-  {
-    std::ifstream in{src("test/data/sim/sample.log")};
-    std::ofstream out{cut};
-    std::size_t dropped = 0;
-    for (std::string line; std::getline(in, line);) {
-      if (line.find(" 111#") != std::string::npos) {  // Inverter::kIds[1], FR
-        ++dropped;
-        continue;
-      }
-      out << line << '\n';
-    }
-    ASSERT_GT(dropped, 2400U);
-  }
+  ASSERT_GT(cut_frames(cut, " 111#", -1.0, 1e9), 2400U);  // Inverter::kIds[1], FR: every frame
   const nn::FeatureTable t = features("fr_dead.vfeat", 200, "", cut);
   ASSERT_GT(t.rows(), 4000U);
   app::EstimatorCounters counters;
