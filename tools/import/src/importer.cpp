@@ -142,11 +142,10 @@ Slot slot_of(RefSensor s) noexcept {
 }
 
 bool is_wheel_speed(Signal s) noexcept {
-  return s == Signal::wheel_speed_fl || s == Signal::wheel_speed_fr || s == Signal::wheel_speed_rl ||
-         s == Signal::wheel_speed_rr;
+  return std::find(nn::kWheelSpeedSignals.begin(), nn::kWheelSpeedSignals.end(), s) != nn::kWheelSpeedSignals.end();
 }
 bool is_torque(Signal s) noexcept {
-  return s == Signal::torque_fl || s == Signal::torque_fr || s == Signal::torque_rl || s == Signal::torque_rr;
+  return std::find(nn::kWheelTorqueSignals.begin(), nn::kWheelTorqueSignals.end(), s) != nn::kWheelTorqueSignals.end();
 }
 std::size_t wheel_of(Signal s) noexcept { return static_cast<std::size_t>(slot_of(s).group) - 2; }
 

@@ -30,6 +30,7 @@
 #include "velest/estimation/mkf_model.hpp"
 #include "velest/estimation/tyre_model.hpp"
 #include "velest/nn/feature_file.hpp"
+#include "velest/nn/features.hpp"
 
 namespace {
 
@@ -229,9 +230,12 @@ bool load(const std::string& path, const std::string& reference, Drive& d, std::
   const std::string ref = reference.empty() ? (col("truth.vy") >= 0 ? "truth" : "target") : reference;
   const long cvx = col(ref + ".vx"), cvy = col(ref + ".vy"), cr = col(ref + ".yaw_rate"), cax = col(ref + ".ax"),
              cay = col(ref + ".ay"), cd = col("steering_angle");
-  const std::array<long, 4> ct{col("torque_fl"), col("torque_fr"), col("torque_rl"), col("torque_rr")};
-  const std::array<long, 4> cw{col("wheel_speed_fl"), col("wheel_speed_fr"), col("wheel_speed_rl"),
-                               col("wheel_speed_rr")};
+  std::array<long, 4> ct{};
+  std::array<long, 4> cw{};
+  for (std::size_t w = 0; w < 4; ++w) {
+    ct[w] = col(std::string{nn::name(nn::kWheelTorqueSignals[w])});
+    cw[w] = col(std::string{nn::name(nn::kWheelSpeedSignals[w])});
+  }
   for (const long c : {cvx, cvy, cr, cax, cay, cd, ct[0], ct[1], ct[2], ct[3], cw[0], cw[1], cw[2], cw[3]}) {
     if (c < 0) {
       err = path;
