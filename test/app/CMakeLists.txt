@@ -2,7 +2,7 @@ velest_add_test(test_config_reader LABELS unit SOURCES config_reader_test.cpp LI
 velest_add_test(test_frontend LABELS unit SOURCES frontend_test.cpp LIBS velest_app velest_alloc_counter)
 velest_add_test(test_network_inputs LABELS unit SOURCES network_inputs_test.cpp LIBS velest_app velest_alloc_counter)
 velest_add_test(test_pipeline LABELS integration SOURCES pipeline_test.cpp LIBS velest_app velest_test_sample velest_alloc_counter)
-# (about 20 replays of the sample drive: 1.5 s in release, minutes under the debug-asan preset)
+# (about 25 replays of the sample drive: 2 s in release, minutes under the debug-asan preset)
 velest_add_test(test_fusion LABELS integration SOURCES fusion_test.cpp LIBS velest_app velest_test_sample velest_alloc_counter
   TIMEOUT 900)
 

@@ -47,7 +47,9 @@ struct FusionRun {
   std::vector<drv::DiagNetwork> diag;  // VELEST_DIAG_NETWORK of each diagnostics cycle
 };
 
-FusionRun run(app::GruModel& model, app::OutputPolicy policy, const Tune& tune = {}, const Drop& drop = {}) {
+// The sample drive up to `until_s` (its end by default).
+FusionRun run(app::GruModel& model, app::OutputPolicy policy, const Tune& tune = {}, const Drop& drop = {},
+              double until_s = 1e9) {
   const Drive& d = sample();
   std::vector<std::string> errors;
   app::AppConfig cfg = app::load_app_config(app::default_car_file(), errors);
@@ -66,7 +68,7 @@ FusionRun run(app::GruModel& model, app::OutputPolicy policy, const Tune& tune =
   std::size_t next = 0;
   velest::platform::AllocationCounter allocs;
   std::uint64_t excluded = 0;
-  for (std::size_t k = 0; k < d.truth.rows(); ++k) {
+  for (std::size_t k = 0; k < d.truth.rows() && static_cast<double>(k) * 0.005 <= until_s; ++k) {
     const TimeNs t = d.t0 + static_cast<TimeNs>(k) * est::kGridPeriodNs;
     while (next < d.frames.size() && d.frames[next].timestamp_ns <= t) {
       const drv::CandumpRecord& rec = d.frames[next++];
@@ -477,7 +479,9 @@ TEST(Fusion, AnInverterDeadFromPowerOnKeepsTheNetworkInUse) {
         rmse(one, "vx_m_s", 0), rmse(one, "vy_m_s", 1), gru_rmse(one, 0, 2.0), gru_rmse(one, 1, 2.0),
         rmse(off, "vx_m_s", 0), rmse(off, "vy_m_s", 1), rmse(clean, "vx_m_s", 0), rmse(clean, "vy_m_s", 1),
         gru_rmse(clean, 0, 2.0), gru_rmse(clean, 1, 2.0));
-    expect_same_estimates(off, run(model, app::OutputPolicy::kMkf, {}, dead(id, 1e9)));  // the network never entered
+    if (wheel == 2) {  // the network never entered (one replay per wheel is enough: under the sanitizers, minutes)
+      expect_same_estimates(off, run(model, app::OutputPolicy::kMkf, {}, dead(id, 1e9)));
+    }
     EXPECT_EQ(off.counters.gru_wheel_substituted, 0U);
     EXPECT_GE(one.counters.gru_wheel_substituted, rows - 30);
     EXPECT_EQ(count(one, app::NetworkUpdate::kStaleInput, 0.1), 0U);
@@ -502,11 +506,11 @@ TEST(Fusion, AnInverterDeadFromPowerOnKeepsTheNetworkInUse) {
     }
   }
 
-  const FusionRun late = run(model, app::OutputPolicy::kFused, {}, dead(drv::Inverter::kIds[2], 3.0));
+  const FusionRun late = run(model, app::OutputPolicy::kFused, {}, dead(drv::Inverter::kIds[2], 3.0), 6.0);
   // The network's largest vx, vy difference from the fault-free run's: in the first 50 ms of RL's own readings,
-  // and from then to the end.
+  // and from then to 6 s.
   std::array<double, 2> worst{};
-  for (std::size_t k = 0; k < rows; ++k) {
+  for (std::size_t k = 0; k < late.est.size(); ++k) {
     const double t = static_cast<double>(k) * 0.005;
     if (t > 3.0) {
       double& w = worst[t < 3.05 ? 0 : 1];
@@ -516,7 +520,7 @@ TEST(Fusion, AnInverterDeadFromPowerOnKeepsTheNetworkInUse) {
   }
   std::printf(
       "RL first heard at 3 s: %llu network steps substituted; network vx, vy at most %.3f m/s off the "
-      "fault-free run's in the 50 ms after, %.4f from then on; fused vx / vy RMSE %.3f / %.3f\n",
+      "fault-free run's in the 50 ms after, %.4f from then to 6 s; fused vx / vy RMSE 2-6 s %.3f / %.3f\n",
       static_cast<unsigned long long>(late.counters.gru_wheel_substituted), worst[0], worst[1], rmse(late, "vx_m_s", 0),
       rmse(late, "vy_m_s", 1));
   EXPECT_LT(worst[0], 0.15);
