@@ -593,7 +593,7 @@ void MixedKalmanFilter::update_tyres(const ZohFrame& f) noexcept {
       const int i0 = todo[k];
       const int i1 = k + 1 < n ? todo[k + 1] : i0;  // an odd one out goes twice
       const std::array<TyreBalance, 2> two =
-          forces.at<2>({X(kVx, i0), X(kVx, i1)}, {X(kVy, i0), X(kVy, i1)}, {X(kR, i0), X(kR, i1)});
+          forces.at_two({X(kVx, i0), X(kVx, i1)}, {X(kVy, i0), X(kVy, i1)}, {X(kR, i0), X(kR, i1)});
       b[static_cast<std::size_t>(i0)] = two[0];
       b[static_cast<std::size_t>(i1)] = two[1];
     }

@@ -33,17 +33,19 @@ using Bits = std::int64_t __attribute__((vector_size(16)));
 
 inline constexpr std::int64_t kSignBit = std::numeric_limits<std::int64_t>::min();
 
-VELEST_RT inline Pair splat(double v) noexcept { return Pair{v, v}; }
-VELEST_RT inline Bits bits(Pair x) noexcept { return std::bit_cast<Bits>(x); }
-VELEST_RT inline Pair pair(Bits b) noexcept { return std::bit_cast<Pair>(b); }
+[[gnu::always_inline]] VELEST_RT inline Pair splat(double v) noexcept { return Pair{v, v}; }
+[[gnu::always_inline]] VELEST_RT inline Bits bits(Pair x) noexcept { return std::bit_cast<Bits>(x); }
+[[gnu::always_inline]] VELEST_RT inline Pair pair(Bits b) noexcept { return std::bit_cast<Pair>(b); }
 /// a where the mask lane is all ones, b where it is zero.
 template <class Mask>
-VELEST_RT inline Pair select(Mask m, Pair a, Pair b) noexcept {
+[[gnu::always_inline]] VELEST_RT inline Pair select(Mask m, Pair a, Pair b) noexcept {
   const Bits mb = std::bit_cast<Bits>(m);
   return pair((mb & bits(a)) | (~mb & bits(b)));
 }
-VELEST_RT inline Bits sign_of(Pair x) noexcept { return bits(x) & Bits{kSignBit, kSignBit}; }
-VELEST_RT inline Pair magnitude(Pair x) noexcept { return pair(bits(x) & ~Bits{kSignBit, kSignBit}); }
+[[gnu::always_inline]] VELEST_RT inline Bits sign_of(Pair x) noexcept { return bits(x) & Bits{kSignBit, kSignBit}; }
+[[gnu::always_inline]] VELEST_RT inline Pair magnitude(Pair x) noexcept {
+  return pair(bits(x) & ~Bits{kSignBit, kSignBit});
+}
 
 // tan(pi/8) and tan(3 pi/8): the bounds of atan's three argument ranges.
 inline constexpr double kTanPi8 = 0.41421356237309503;
@@ -67,7 +69,7 @@ inline constexpr double kSinS[8] = {-0.16666666666666666,   0.00833333333333321,
 }  // namespace pair_detail
 
 /// atan of each lane (rad), within 2 ulp of the correctly rounded value; atan(+-inf) = +-pi/2, NaN stays NaN.
-VELEST_RT inline Pair atan_pair(Pair x) noexcept {
+[[gnu::always_inline]] VELEST_RT inline Pair atan_pair(Pair x) noexcept {
   using namespace pair_detail;
   const Pair a = magnitude(x);
   const auto mid = a > splat(kTanPi8);
@@ -98,7 +100,7 @@ VELEST_RT inline Pair atan_pair(Pair x) noexcept {
 
 /// sin of each lane, within 2 ulp of the correctly rounded value for |x| <= pi (not reduced beyond:
 /// callers keep to that range, tyre_model.hpp checks it).
-VELEST_RT inline Pair sin_pair(Pair x) noexcept {
+[[gnu::always_inline]] VELEST_RT inline Pair sin_pair(Pair x) noexcept {
   using namespace pair_detail;
   const Pair a = magnitude(x);
   // sin(a) = sin(pi - a): b in [0, pi/2].

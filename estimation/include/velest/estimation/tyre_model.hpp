@@ -106,14 +106,22 @@ class TyreForces {
     return at<1>({vx_m_s}, {vy_m_s}, {r_rad_s})[0];
   }
 
+  /// at<2>() through the best code this CPU runs: on x86-64 GCC builds an x86-64-v3 (AVX2) clone and the
+  /// portable one (target_clones; the dynamic linker picks one at load time, never in the cycle), so the
+  /// installed build evaluates the pairs as the bench preset does. The same bits either way: only IEEE
+  /// +, -, *, / and bit operations, no contraction (-ffp-contract=off). Defined in tyre_model.cpp.
+  VELEST_RT [[nodiscard]] std::array<TyreBalance, 2> at_two(const std::array<double, 2>& vx_m_s,
+                                                            const std::array<double, 2>& vy_m_s,
+                                                            const std::array<double, 2>& r_rad_s) const noexcept;
+
   /// The balances at N points (vx[k], vy[k], r[k]), each bit for bit at()'s. The wheels' Magic Formulas
   /// run as pairs (front, rear of each point) through atan_pair and sin_pair (pair_math.hpp), stage by
   /// stage over all 2 N pairs: the pairs' chains (a division and three atan, then a sin) are independent,
   /// so the CPU overlaps them; one point's two chains alone leave it waiting on their latency.
   template <std::size_t N>
-  VELEST_RT [[nodiscard]] std::array<TyreBalance, N> at(const std::array<double, N>& vx_m_s,
-                                                        const std::array<double, N>& vy_m_s,
-                                                        const std::array<double, N>& r_rad_s) const noexcept {
+  VELEST_RT [[nodiscard, gnu::always_inline]] inline std::array<TyreBalance, N> at(
+      const std::array<double, N>& vx_m_s, const std::array<double, N>& vy_m_s,
+      const std::array<double, N>& r_rad_s) const noexcept {
     constexpr std::size_t kPairs = N * kNumWheels / 2;  // pair q: point q / 2, wheels 2 (q % 2) and 2 (q % 2) + 1
     std::array<Pair, kPairs> u{};
     std::array<Pair, kPairs> v{};
