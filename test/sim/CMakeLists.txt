@@ -31,6 +31,9 @@ velest_add_test(test_sim_dataset LABELS slow SOURCES dataset_test.cpp LIBS veles
 if(NOT CMAKE_CROSSCOMPILING)
   velest_add_test(test_sim_calibration LABELS unit SOURCES calibration_test.cpp LIBS velest_sim)
   velest_add_test(test_sim_sample LABELS unit SOURCES sample_test.cpp LIBS velest_sim)
+  # The driver's technique: trail braking, corner-exit power oversteer, hairpins (chaotic like the
+  # calibration: its thresholds are the host's figures).
+  velest_add_test(test_sim_driver LABELS unit SOURCES driver_test.cpp LIBS velest_sim)
 endif()
 
 # libFuzzer target: the simulator's track CSV (the fuzz preset, .ci/fuzz.sh).

@@ -12,6 +12,16 @@ Driver::Driver(const CarParams& car, const Track& track, const DriverParams& p) 
 
 double Driver::entry_factor() const { return 1.0 + 0.5 * (p_.aggression - 1.0); }
 double Driver::over_rotation() const { return std::max(0.0, 2.0 * (p_.aggression - 1.0)); }
+double Driver::trail_braking() const { return std::clamp((p_.aggression - 0.9) / 0.3, 0.0, 1.0); }
+double Driver::power_oversteer() const { return std::clamp((p_.aggression - 1.0) / 0.2, 0.0, 1.0); }
+
+double Driver::brake_share(double use) const {
+  const double u = std::clamp(use, 0.0, 1.0);
+  const double circle = std::sqrt(1.0 - u * u);
+  const double straight = std::max(0.0, 1.0 - u / 0.2);  // off the brake by a fifth of the grip
+  const double t = trail_braking();
+  return t * circle + (1.0 - t) * straight;
+}
 
 double Driver::lat_capacity(double v) const {
   const double fz = (car_.mass_kg * kGravity_m_s2 + car_.downforce_N_s2_m2 * v * v) / 4.0;
@@ -22,16 +32,12 @@ double Driver::lat_capacity(double v) const {
 void Driver::build_speed_profile() {
   const std::size_t n = track_.size();
   const double ds = track_.ds_m();
-  const double mu = p_.grip_estimate * entry_factor();
   const double m = car_.mass_kg;
   const double g = kGravity_m_s2;
-  const double c_down = car_.downforce_N_s2_m2;
   v_profile_.assign(n, p_.max_speed_m_s);
-  (void)mu;
-  (void)g;
-  (void)c_down;
   const auto window = static_cast<std::ptrdiff_t>(std::lround(2.0 / ds));
-  std::vector<double> kappa(n, 0.0);
+  kappa_.assign(n, 0.0);
+  std::vector<double>& kappa = kappa_;
   for (std::size_t i = 0; i < n; ++i) {
     double k = 0.0;
     for (std::ptrdiff_t d = -window; d <= window; ++d) {
@@ -41,12 +47,17 @@ void Driver::build_speed_profile() {
       k = std::max(k, std::abs(track_.curvature(static_cast<std::size_t>(jj))));
     }
     kappa[i] = k;
+    // hairpins: the steering the corner's geometry takes leaves less than the front slip
+    // angle of the grip limit (about 0.12 rad): plan less grip there, so that the car is
+    // slow and turns on lock instead of pushing wide with the steering at its stop
+    const double room = car_.steering.max_angle_rad - std::atan(car_.wheelbase_m() * k);
+    const double steer_room = std::clamp(room / 0.12, 0.5, 1.0);
     // largest v with v^2 k <= mu_eff(v) (g + c v^2 / m): bisection (mu_eff falls with load)
     double lo = 0.0;
     double hi = p_.max_speed_m_s;
     for (int it = 0; it < 40; ++it) {
       const double v = 0.5 * (lo + hi);
-      if (v * v * k <= lat_capacity(v)) {
+      if (v * v * k <= steer_room * lat_capacity(v)) {
         lo = v;
       } else {
         hi = v;
@@ -55,10 +66,15 @@ void Driver::build_speed_profile() {
     v_profile_[i] = lo;
   }
   // friction-circle-limited acceleration and braking passes
+  auto lat_use = [&](std::size_t i, double v) { return std::min(1.0, v * v * kappa[i] / lat_capacity(v)); };
   auto long_avail = [&](std::size_t i, double v, double a_max) {
-    const double a_lat_max = lat_capacity(v);
-    const double use = std::min(1.0, v * v * kappa[i] / a_lat_max);
+    const double use = lat_use(i, v);
     return a_max * std::sqrt(std::max(0.05, 1.0 - use * use));
+  };
+  // braking: on the friction circle for a trail braker; a calm driver's braking ends
+  // where the corner begins, so the profile reaches the corner speed before turn-in
+  auto brake_avail = [&](std::size_t i, double v, double a_max) {
+    return a_max * std::max(0.05, brake_share(lat_use(i, v)));
   };
   const double a_brake = 0.85 * p_.grip_estimate * g;
   const double a_drive = 0.8 * p_.grip_estimate * g;
@@ -75,7 +91,7 @@ void Driver::build_speed_profile() {
         continue;
       }
       const double vj = v_profile_[j];
-      v_profile_[i] = std::min(v_profile_[i], std::sqrt(vj * vj + 2.0 * long_avail(j, vj, a_brake) * ds));
+      v_profile_[i] = std::min(v_profile_[i], std::sqrt(vj * vj + 2.0 * brake_avail(j, vj, a_brake) * ds));
     }
     for (std::size_t i = 0; i < n; ++i) {  // forward (traction and power)
       const std::size_t j = i + 1 < n ? i + 1 : (track_.closed() ? 0 : i);
@@ -189,36 +205,54 @@ VehicleInput Driver::control(const VehicleState& s, const VehicleOutputs& o, dou
   const double L = c.wheelbase_m();
   const double k_r = 0.12;
   // steer so that the front axle points along the commanded path; in a slide the
-  // body sideslip is added back (countersteer) and the yaw-rate error damps
-  const double steer = std::atan(L * kappa_cmd) + 0.6 * beta + k_r * (r_des - s.r_rad_s);
+  // body sideslip is added back (countersteer) and the yaw-rate error damps. A
+  // driver who provokes power oversteer counter-steers by more of the sideslip.
+  const double po = power_oversteer();
+  const double k_beta = 0.6 + 0.4 * po;
+  const double steer = std::atan(L * kappa_cmd) + k_beta * beta + k_r * (r_des - s.r_rad_s);
   in.steer_cmd_rad = std::clamp(steer, -c.steering.max_angle_rad, c.steering.max_angle_rad);
 
   // --- longitudinal: speed profile ---
+  auto index_ahead = [&](double metres) {
+    const auto k = static_cast<std::size_t>(std::lround(std::max(0.0, metres) / track_.ds_m()));
+    return track_.closed() ? (idx_ + k) % track_.size() : std::min(track_.size() - 1, idx_ + k);
+  };
+  // corner exit: in a corner whose curvature falls over the next 3 m
+  const bool exiting = kappa_[idx_] > 1.0 / 40.0 && kappa_[index_ahead(3.0)] < 0.9 * kappa_[idx_];
   double v_ref = 0.0;
   if (phase_ == DriverPhase::kLaunch) {
     v_ref = p_.max_speed_m_s + 10.0;
   } else if (phase_ == DriverPhase::kDriving) {
-    const double ahead = std::max(0.0, 0.25 * v);
-    const std::size_t ai =
-        track_.closed()
-            ? (idx_ + static_cast<std::size_t>(std::lround(ahead / track_.ds_m()))) % track_.size()
-            : std::min(track_.size() - 1, idx_ + static_cast<std::size_t>(std::lround(ahead / track_.ds_m())));
-    v_ref = std::min(v_profile_[ai], v_profile_[idx_] + 0.5);
+    // on the exit, an aggressive driver looks further ahead and is on the power earlier
+    const double early = exiting ? po : 0.0;
+    const std::size_t ai = index_ahead(0.25 * v + 4.0 * early);
+    v_ref = std::min(v_profile_[ai], v_profile_[idx_] + 0.5 + 1.5 * early);
   }
   const double err = v_ref - s.vx_m_s;
   speed_int_ = std::clamp(speed_int_ + dt_s * err, -2.0, 2.0);
   double a_cmd = 3.0 * err + 0.5 * speed_int_;
+  if (phase_ == DriverPhase::kDriving && exiting && s.vx_m_s < v_ref + 1.0) {
+    // power on the exit before the speed profile asks for it: the rear, with most of the
+    // torque, goes past its peak slip and the stability limit below bounds the slide
+    a_cmd = std::max(a_cmd, po * 0.5 * p_.grip_estimate * kGravity_m_s2);
+  }
   if (phase_ == DriverPhase::kBraking) {
     a_cmd = -0.6 * p_.grip_estimate * kGravity_m_s2;
   }
   const double drag = c.drag_N_s2_m2 * s.vx_m_s * s.vx_m_s;
-  const double f_cmd = m * a_cmd + drag;
+  double f_cmd = m * a_cmd + drag;
+  if (phase_ == DriverPhase::kDriving && f_cmd < 0.0) {
+    // braking shares the grip with the cornering the car does now: a trail braker
+    // tapers it on the friction circle, a calm driver is off the brake by turn-in
+    const double use_now = std::abs(s.vx_m_s * s.r_rad_s) / lat_capacity(v);
+    f_cmd = std::max(f_cmd, -m * 0.85 * p_.grip_estimate * kGravity_m_s2 * brake_share(use_now));
+  }
 
   // --- torque allocation, torque vectoring, traction control ---
   std::array<double, kWheels> f_wheel{};
   std::array<double, kWheels> brake{};
   if (f_cmd >= 0.0) {
-    const double front_share = std::clamp(0.42 - 1.5 * (p_.aggression - 1.0), 0.1, 0.5);
+    const double front_share = std::clamp(0.42 - 1.5 * (p_.aggression - 1.0) - (exiting ? 0.1 * po : 0.0), 0.05, 0.5);
     f_wheel[kFL] = f_wheel[kFR] = 0.5 * front_share * f_cmd;
     f_wheel[kRL] = f_wheel[kRR] = 0.5 * (1.0 - front_share) * f_cmd;
   } else {
@@ -261,7 +295,9 @@ VehicleInput Driver::control(const VehicleState& s, const VehicleOutputs& o, dou
     }
     // traction control (PI on slip ratio): drive and regen; the target falls with
     // the slip angle (combined slip leaves less longitudinal grip)
-    const double target = p_.slip_target * std::max(0.3, 1.0 - alpha_rear / 0.2);
+    // on the exit the power-oversteer driver lets the rear spin past the peak
+    const double rear_boost = (i >= 2 && exiting) ? 1.0 + po : 1.0;
+    const double target = p_.slip_target * rear_boost * std::max(0.3, 1.0 - alpha_rear / 0.2);
     const double kp = 40.0;  // Nm per unit slip above target
     const double slip = o.kappa[i];
     if (t >= 0.0) {

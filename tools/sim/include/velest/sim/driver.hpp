@@ -6,6 +6,10 @@
 /// allocation with torque vectoring, traction control and regenerative/
 /// hydraulic braking. `aggression` > 1 enters corners above the steady-state
 /// limit and shifts torque rearwards: the rear axle slides (high sideslip).
+/// Technique by aggression: trail braking (braking continues past turn-in on the
+/// friction circle; a calm driver brakes in a straight line) and corner-exit power
+/// oversteer (early throttle, the rear past its peak slip, caught by counter-steer
+/// within the sideslip stability limit). tools/sim/README.md, "The driver".
 
 #include <vector>
 
@@ -48,12 +52,22 @@ class Driver {
   [[nodiscard]] double lat_capacity(double v_m_s) const;  ///< planned lateral acceleration limit
   [[nodiscard]] double entry_factor() const;              ///< corner speeds above the planned limit
   [[nodiscard]] double over_rotation() const;             ///< extra yaw asked of torque vectoring
+  /// How far braking reaches into the corner, 0 (brakes in a straight line, releases
+  /// before turn-in) to 1 (trail brakes on the friction circle) [-].
+  [[nodiscard]] double trail_braking() const;
+  /// Corner-exit power oversteer, 0 (none) to 1: throttle before the exit, rear slip past its
+  /// peak (traction control lets the rear spin up), counter-steer to catch it [-].
+  [[nodiscard]] double power_oversteer() const;
+  /// Longitudinal acceleration available under a lateral use `use` of the grip (0..1) [-]:
+  /// the friction circle for a trail braker, released by turn-in for a calm driver.
+  [[nodiscard]] double brake_share(double use) const;
   void project(const VehicleState& s);
 
   CarParams car_;
   const Track& track_;
   DriverParams p_;
   std::vector<double> v_profile_;
+  std::vector<double> kappa_;  ///< |curvature|, the largest within +-2 m [1/m]
   std::size_t idx_ = 0;
   double progress_m_ = 0.0;
   double lat_err_m_ = 0.0;
