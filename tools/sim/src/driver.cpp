@@ -189,11 +189,15 @@ VehicleInput Driver::control(const VehicleState& s, const VehicleOutputs& o, dou
     return in;
   }
 
+  // the track sample `metres` ahead of the car's (wrapped on a closed track, clamped on an open one)
+  auto index_ahead = [&](double metres) {
+    const auto k = static_cast<std::size_t>(std::lround(std::max(0.0, metres) / track_.ds_m()));
+    return track_.closed() ? (idx_ + k) % track_.size() : std::min(track_.size() - 1, idx_ + k);
+  };
+
   // --- lateral: pure pursuit on the velocity vector, yaw-rate feedback ---
   const double look = std::clamp(2.5 + 0.28 * v, 3.0, 10.0);
-  const std::size_t ti =
-      track_.closed() ? (idx_ + static_cast<std::size_t>(std::lround(look / track_.ds_m()))) % track_.size()
-                      : std::min(track_.size() - 1, idx_ + static_cast<std::size_t>(std::lround(look / track_.ds_m())));
+  const std::size_t ti = index_ahead(look);
   const double dx = track_.x(ti) - s.x_m;
   const double dy = track_.y(ti) - s.y_m;
   const double beta = v > 1.0 ? std::atan2(s.vy_m_s, s.vx_m_s) : 0.0;
@@ -213,10 +217,6 @@ VehicleInput Driver::control(const VehicleState& s, const VehicleOutputs& o, dou
   in.steer_cmd_rad = std::clamp(steer, -c.steering.max_angle_rad, c.steering.max_angle_rad);
 
   // --- longitudinal: speed profile ---
-  auto index_ahead = [&](double metres) {
-    const auto k = static_cast<std::size_t>(std::lround(std::max(0.0, metres) / track_.ds_m()));
-    return track_.closed() ? (idx_ + k) % track_.size() : std::min(track_.size() - 1, idx_ + k);
-  };
   // corner exit: in a corner whose curvature falls over the next 3 m
   const bool exiting = kappa_[idx_] > 1.0 / 40.0 && kappa_[index_ahead(3.0)] < 0.9 * kappa_[idx_];
   double v_ref = 0.0;
