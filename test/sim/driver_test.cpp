@@ -129,7 +129,7 @@ Technique measure(std::uint64_t track_seed, double aggression) {
 
 class Driver : public ::testing::TestWithParam<std::uint64_t> {};
 
-// Measured (track seeds 1, 2): trail 0.24, 0.34 at aggression 1.2; 0.02, 0.00 at 0.8 (before the
+// Measured (track seeds 1, 2): trail 0.24, 0.35 at aggression 1.2; 0.02, 0.00 at 0.8 (before the
 // technique: 0.19-0.29 at every aggression, the calm driver braking into the corner too).
 TEST_P(Driver, TrailBrakesWhenAggressiveAndBrakesInAStraightLineWhenCalm) {
   const Technique hot = measure(GetParam(), 1.2);
@@ -139,9 +139,10 @@ TEST_P(Driver, TrailBrakesWhenAggressiveAndBrakesInAStraightLineWhenCalm) {
   EXPECT_GT(hot.trail, 3.0 * calm.trail + 0.05);
 }
 
-// Measured (track seeds 1, 2): power oversteer 0.25, 0.31 of the exit samples at aggression 1.2,
-// 0.02, 0.03 at 0.8; rear slip ratio 0.067, 0.058 against the front's 0.002; wound off lock (less
-// steering than the kinematic angle) in all of them.
+// Measured (track seeds 1, 2): power oversteer 0.26, 0.30 of the exit samples at aggression 1.2,
+// 0.02, 0.03 at 0.8; rear slip ratio 0.067, 0.058 against the front's 0.003; wound off lock (less
+// steering than the kinematic angle) in all of them. With the rear sliding more than the front that
+// follows from the geometry unless the driver adds lock: the check catches one who steers into it.
 TEST_P(Driver, PowerOversteersOutOfCornersWhenAggressiveAndCatchesIt) {
   const Technique hot = measure(GetParam(), 1.2);
   const Technique calm = measure(GetParam(), 0.8);
@@ -151,10 +152,10 @@ TEST_P(Driver, PowerOversteersOutOfCornersWhenAggressiveAndCatchesIt) {
   EXPECT_GT(hot.wound_off, 0.8);
 }
 
-// Measured (track seeds 1, 2): peak rear-axle sideslip 9.6, 8.3 deg, lateral error 1.36, 0.97 m at
-// aggression 1.2 (the layouts are 3-4 m wide); more than a lap in 58 s of driving. Not yet at 1.3:
-// on track seed 1 the car runs 5.6 m wide (16 deg; 6.6 m and 17.8 deg before the technique, the
-// entry speed 15 % above the planned grip).
+// Measured (track seeds 1, 2): peak rear-axle sideslip 9.6, 8.3 deg, lateral error 1.23, 0.97 m at
+// aggression 1.2 (the layouts are 3-4 m wide); more than a lap in 58 s of driving. Not yet at 1.25-1.3:
+// on track seeds 1-4 the car runs up to 4.1 m wide (17 deg; up to 6.6 m and 17.8 deg before the
+// technique), its entries 13-15 % over the planned grip in tight sequences.
 TEST_P(Driver, NoDriveSpinsOrLeavesTheTrackAndTheLapCompletes) {
   for (double aggression : {0.8, 1.0, 1.2}) {
     const Technique t = measure(GetParam(), aggression);
@@ -166,7 +167,7 @@ TEST_P(Driver, NoDriveSpinsOrLeavesTheTrackAndTheLapCompletes) {
 
 // Hairpins (centreline radius under 7 m) are driven slowly with a large steering angle, not cut
 // and not pinned at the steering limit. Measured (track seeds 1, 2; aggression 0.8, 1.2): mean
-// speed 6.7-7.8 m/s, peak steer 0.40 rad (the limit), at the limit 0.10-0.31 of the hairpin samples,
+// speed 6.1-7.8 m/s, peak steer 0.40 rad (the limit), at the limit 0.10-0.31 of the hairpin samples,
 // lateral error 0.64-1.23 m. Before the speed profile planned for the steering room: 7.8-8.8 m/s
 // and up to 0.51 at the limit.
 TEST_P(Driver, DrivesHairpinsSlowlyWithALargeSteeringAngle) {

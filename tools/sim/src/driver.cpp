@@ -231,7 +231,12 @@ VehicleInput Driver::control(const VehicleState& s, const VehicleOutputs& o, dou
   const double err = v_ref - s.vx_m_s;
   speed_int_ = std::clamp(speed_int_ + dt_s * err, -2.0, 2.0);
   double a_cmd = 3.0 * err + 0.5 * speed_int_;
-  if (phase_ == DriverPhase::kDriving && exiting && s.vx_m_s < v_ref + 1.0) {
+  // on full lock the front axle has nothing left: the driver lifts instead of pushing wide
+  const bool on_lock = std::abs(steer) >= c.steering.max_angle_rad;
+  if (phase_ == DriverPhase::kDriving && on_lock) {
+    a_cmd = std::min(a_cmd, 0.0);
+  }
+  if (phase_ == DriverPhase::kDriving && exiting && !on_lock && s.vx_m_s < v_ref + 1.0) {
     // power on the exit before the speed profile asks for it: the rear, with most of the
     // torque, goes past its peak slip and the stability limit below bounds the slide
     a_cmd = std::max(a_cmd, po * 0.5 * p_.grip_estimate * kGravity_m_s2);
