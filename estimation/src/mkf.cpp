@@ -103,6 +103,7 @@ void MixedKalmanFilter::reset() noexcept {
   have_time_ = false;
   prev_r_ = 0.0;
   rdot_ = 0.0;
+  rdot_restart_ = true;
   vx_wheel_ = 0.0;
   t_wheel_ns_ = 0;
   have_wheel_ = false;
@@ -171,6 +172,7 @@ void MixedKalmanFilter::step(const ZohFrame& f) noexcept {
       hold.vel_m_s2 = cfg_.validity.max_accel_m_s2;
       P_ += process_noise(hold, dt);
       ++stats_.holds;
+      rdot_restart_ = true;
     } else {
       predict(dt);
     }
@@ -204,7 +206,15 @@ void MixedKalmanFilter::step(const ZohFrame& f) noexcept {
   }
   bound_covariance();
 
-  if (dt > 0.0) {
+  // The yaw acceleration is the yaw-rate estimate differenced. The first cycle with an IMU after a
+  // hold (or a restart) corrects a yaw rate the filter did not know, it does not follow the car's
+  // rotation: mid-corner after 5 s without sensors that jump (0.08 -> 0.49 rad/s in one cycle) made
+  // rdot 17 rad/s^2, whose lever-arm term put the next accelerometer update's ay 2.1 m/s^2 off at
+  // std 0.34 (app_mkf_faults). The differencing starts over from this cycle's yaw rate instead.
+  if (rdot_restart_ && any_imu) {
+    rdot_ = 0.0;
+    rdot_restart_ = false;
+  } else if (dt > 0.0) {
     const double raw = (x_(kR) - prev_r_) / dt;
     const double alpha = dt / (cfg_.yaw_acc_filter_s + dt);
     rdot_ += alpha * (raw - rdot_);
