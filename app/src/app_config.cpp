@@ -140,6 +140,8 @@ AppConfig read(ConfigReader& r, std::vector<std::string>& errors) {
     bound = r.number_or(e, "gru_max_std_" + out, 1e-6, 1e6, bound);
     double& fmax = c.estimator.fused_filter_max_std[nn::index(o)];
     fmax = r.number_or(e, "fused_filter_max_std_" + out, 1e-6, 1e6, fmax);
+    double& gmax = c.estimator.fused_gate_max_std[nn::index(o)];
+    gmax = r.number_or(e, "fused_gate_max_std_" + out, 1e-6, 1e6, gmax);
     double& k = c.estimator.fused_variance_inflation[nn::index(o)];
     k = r.number_or(e, "fused_variance_inflation_" + out, 1.0, 1e6, k);
   }

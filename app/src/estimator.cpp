@@ -392,8 +392,9 @@ NetworkUpdate Estimator::fuse_network(bool fresh) noexcept {
         continue;
       }
       const double var = std::max(sd * sd, 1e-12);
+      const double gate_sd = std::min(sd, config_.fused_gate_max_std[i]);
       const double nu = out_.gru[i] - x(j);
-      if (!(nu * nu <= kGate1Dof * (P(j, j) + var))) {
+      if (!(nu * nu <= kGate1Dof * (P(j, j) + std::max(gate_sd * gate_sd, 1e-12)))) {
         if (config_.fused_reacquire_after == 0 || gated_run_[i] < config_.fused_reacquire_after) {
           ++gated_run_[i];
           gated = true;

@@ -119,6 +119,13 @@ struct EstimatorConfig {
   /// while with the paper MKF a network 4 m/s off in vx captured the filter
   /// through it (fused vx RMSE 1.56 m/s on the sample drive, 0.22 without).
   std::uint32_t fused_reacquire_after{0};
+  /// kFused: the gate takes the network's std as at most this (Output order): a network cannot widen
+  /// the gate by predicting a large variance. Its 200 Hz outputs are not independent, so a gate wide
+  /// enough for one step accepts a bias at every step and the filter follows it: on the launch of the
+  /// sample drive the RNN-1's vx std rose to 0.5-1.2 m/s, the gate to 5.6 m/s, and a network 4 m/s off
+  /// captured the fused vx on 3 of 6 sensor seeds (test_fusion). 0.5 m/s is the RNN-1's vx std's 96th
+  /// percentile on the test and validation drives (vy's never passes 0.15).
+  std::array<double, nn::kOutputCount> fused_gate_max_std{0.5, 0.5, 0.2, 2.0, 2.0};
   /// Fallback: a fused output whose predicted std exceeds this bound (Output
   /// order, the outputs' units) is not fused that step (the others still are).
   std::array<double, nn::kOutputCount> gru_max_std{2.0, 1.0, 0.2, 2.0, 2.0};

@@ -222,10 +222,10 @@ class MixedKalmanFilter {
   Covariance P_{Covariance::Identity()};
   TimeNs last_t_ns_{0};
   bool have_time_{false};
-  bool have_wheel_{false};  // kSingleTrack: a wheel update has been applied (vx_wheel_, t_wheel_ns_)
+  bool have_wheel_{false};   // kSingleTrack: a wheel update has been applied (vx_wheel_, t_wheel_ns_)
+  bool rdot_restart_{true};  // the next cycle with an IMU starts the yaw-acceleration differencing over
   double prev_r_{0.0};
   double rdot_{0.0};
-  bool rdot_restart_{true};  ///< the next cycle with an IMU starts the yaw-acceleration differencing over
   // Outage bound (kSingleTrack): vx after the last applied wheel update, and when.
   double vx_wheel_{0.0};
   TimeNs t_wheel_ns_{0};
