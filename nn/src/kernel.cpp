@@ -84,7 +84,13 @@ std::string_view kernel_name(Kernel k) noexcept {
 
 std::span<const Kernel> available_kernels() noexcept { return {available().list.data(), available().n}; }
 
-Kernel best_kernel() noexcept { return available_kernels().back(); }
+Kernel best_kernel() noexcept {
+  // avx512 is not auto's: alone its Rnn1 step takes 0.90-0.94 of avx2's time on this VM's Zen 4, but in
+  // the whole cycle (bench_cycle, fused float 3.19-3.27 us against 3.08-3.17) and in the replay it is no
+  // faster (nn/README.md). It stays selectable, and VELEST_DIAG_NETWORK_RUN reports it.
+  const auto all = available_kernels();
+  return all.back() == Kernel::avx512 ? all[all.size() - 2] : all.back();
+}
 
 KernelParse parse_kernel(std::string_view text) {
   if (text == "auto") {

@@ -64,8 +64,9 @@ TEST(Kernel, AutoIsTheBestAvailableAndTheReferenceIsAlwaysThere) {
   const auto all = available_kernels();
   ASSERT_FALSE(all.empty());
   EXPECT_EQ(all.front(), Kernel::reference);
-  // auto: the fastest this CPU runs (avx512 included: VELEST_DIAG_NETWORK_RUN reports it).
-  EXPECT_EQ(best_kernel(), all.back());
+  // auto: the fastest this CPU runs, but avx512 (no faster than avx2 in the whole cycle: nn/README.md).
+  EXPECT_EQ(best_kernel(), all.back() == Kernel::avx512 ? all[all.size() - 2] : all.back());
+  EXPECT_NE(best_kernel(), Kernel::avx512);
   EXPECT_EQ(parse_kernel("auto").kernel, best_kernel());
   EXPECT_EQ(selected_kernel(), best_kernel());
 #if defined(__x86_64__)
@@ -75,7 +76,7 @@ TEST(Kernel, AutoIsTheBestAvailableAndTheReferenceIsAlwaysThere) {
   const bool avx512 = avx2 && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
                       __builtin_cpu_supports("avx512vl");
   // What the installed binary must run on such a CPU.
-  EXPECT_EQ(best_kernel(), avx512 ? Kernel::avx512 : avx2 ? Kernel::avx2 : Kernel::sse2);
+  EXPECT_EQ(best_kernel(), avx2 ? Kernel::avx2 : Kernel::sse2);
   EXPECT_EQ(all.back() == Kernel::avx512, avx512);  // offered (and tested above) wherever the CPU has it
 #elif defined(__ARM_NEON)
   EXPECT_EQ(best_kernel(), Kernel::neon);

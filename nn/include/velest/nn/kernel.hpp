@@ -41,7 +41,8 @@ enum class Kernel : std::uint8_t { reference, sse2, avx2, neon, avx512 };
 /// The kernels this binary holds and this CPU runs, reference first, fastest last.
 [[nodiscard]] std::span<const Kernel> available_kernels() noexcept;
 
-/// What `auto` picks: the last of available_kernels() (avx512 where the CPU has it: nn/README.md measures it).
+/// What `auto` picks: the last of available_kernels() but avx512 (the one before it then: in the whole
+/// cycle avx512 measured no faster than avx2, nn/README.md).
 [[nodiscard]] Kernel best_kernel() noexcept;
 
 /// Parses a `[gru] kernel` value: "auto" or a kernel's name. The error names
