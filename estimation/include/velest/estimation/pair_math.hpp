@@ -11,9 +11,10 @@
 /// not depend on the other lane.
 ///
 /// Accuracy against glibc's correctly rounded functions, measured by test_pair_math over millions of
-/// arguments: at most 2 ulp for atan on all doubles and for sin on [-pi, pi], the range C atan(.) of a
-/// Magic Formula with C < 2 reaches. The coefficients are least-squares fits on Chebyshev nodes in
-/// 50-digit arithmetic (mpmath), rounded to double: the reduced argument z = t^2 of
+/// arguments: at most 2 ulp for atan on 2^-40 <= |x| <= 2^40 (and glibc's value at 0 and +-inf), and
+/// for sin on [-pi, pi], the range C atan(.) of a Magic Formula with C < 2 reaches. The coefficients
+/// are least-squares fits on Chebyshev nodes in 50-digit arithmetic (mpmath), rounded to double: the
+/// reduced argument z = t^2 of
 ///   atan(t) = t + t z P(z), |t| <= tan(pi/8),   sin(b) = b + b z S(z), |b| <= pi/2.
 
 #include <bit>
