@@ -45,8 +45,8 @@ export OPENBLAS_NUM_THREADS=1 MALLOC_MMAP_THRESHOLD_=4294967296 MALLOC_TRIM_THRE
 mkdir -p "$out"/{dataset,eval,features}
 
 # One dataset: drives, reference targets, feature files (step 1-3).
-prepare() {  # dataset-dir eval-dir features-dir seed
-  "$build/tools/sim/velest-sim" dataset --out "$1" --seed "$4" | tail -n 1
+prepare() {  # dataset-dir eval-dir features-dir seed [velest-sim dataset options]
+  "$build/tools/sim/velest-sim" dataset --out "$1" --seed "$4" "${@:5}" | tail -n 1
   "$py" tools/eval/velest_eval.py run --dataset "$1" --split all --out "$2" \
     --runner "$build/tools/eval/velest-eval-run" >/dev/null
   "$py" tools/eval/velest_eval.py targets --dataset "$1" --split all --out "$2" >/dev/null
@@ -61,9 +61,12 @@ echo "reproduce: 1-3/6 the standard dataset (seed 1): drives, reference targets,
 prepare "$out/dataset" "$out/eval" "$out/features" 1
 data=(--data "$out/features/train_*.vfeat")
 for seed in $extra_seeds; do
-  echo "reproduce: 1-3/6 more training drives (seed $seed): drives, reference targets, features"
+  # every extra seed: half its autocross drives on Formula Student rules layouts; even seeds: randomised cars
+  options=(--fs-rules-layouts)
+  if [ $((seed % 2)) = 0 ]; then options+=(--randomise); fi
+  echo "reproduce: 1-3/6 more training drives (seed $seed, ${options[*]}): drives, reference targets, features"
   x="$out/more/seed$seed"
-  prepare "$x/dataset" "$x/eval" "$x/features" "$seed"
+  prepare "$x/dataset" "$x/eval" "$x/features" "$seed" "${options[@]}"
   rm -f "$x"/dataset/*.log "$x"/eval/*.csv  # only the feature files are needed from here on
   data+=(--data "$x/features/*.vfeat")
 done

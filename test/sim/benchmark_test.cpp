@@ -77,11 +77,11 @@ TEST(Benchmark, TheDatasetGeneratorRefusesReservedSeeds) {
   }
   EXPECT_FALSE(std::filesystem::exists(dir));  // refused before anything is written
   // a plan whose derived drive, track or variation seed is reserved
-  std::vector<PlannedDrive> plan = standard_plan(3, true);
+  std::vector<PlannedDrive> plan = standard_plan(3, {.randomise = true});
   EXPECT_NO_THROW(check_not_reserved(3, plan));
   plan[2].spec.track_seed = 9205;  // train_autox_flat (a fixed track's seed is not used)
   EXPECT_THROW(check_not_reserved(3, plan), std::invalid_argument);
-  plan = standard_plan(3, true);
+  plan = standard_plan(3, {.randomise = true});
   plan[2].spec.variation->seed = 9140;
   EXPECT_THROW(check_not_reserved(3, plan), std::invalid_argument);
   plan = standard_plan(3);
@@ -93,8 +93,8 @@ TEST(Benchmark, RandomisedDatasetIsOptIn) {
   for (const PlannedDrive& p : standard_plan(1)) {
     EXPECT_FALSE(p.spec.variation.has_value()) << p.spec.name;
   }
-  const auto a = standard_plan(1, true);
-  const auto b = standard_plan(1, true);
+  const auto a = standard_plan(1, {.randomise = true});
+  const auto b = standard_plan(1, {.randomise = true});
   for (std::size_t i = 0; i < a.size(); ++i) {
     ASSERT_TRUE(a[i].spec.variation.has_value());
     EXPECT_EQ(a[i].spec.variation->mass_scale, b[i].spec.variation->mass_scale);

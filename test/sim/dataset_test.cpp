@@ -134,5 +134,41 @@ TEST(DatasetPlan, DifferentSeedsDifferentDrives) {
   EXPECT_EQ(a[2].spec.name, b[2].spec.name);
 }
 
+TEST(DatasetPlan, FsRulesLayoutsTakeEverySecondAutocrossDriveAndNothingElse) {
+  const auto plain = standard_plan(5);
+  const auto mixed = standard_plan(5, {.fs_rules_layouts = true});
+  ASSERT_EQ(plain.size(), mixed.size());
+  std::size_t autocross = 0;
+  std::size_t fs_rules = 0;
+  for (std::size_t i = 0; i < plain.size(); ++i) {
+    const DriveSpec& p = plain[i].spec;
+    const DriveSpec& m = mixed[i].spec;
+    EXPECT_EQ(p.name, m.name);
+    EXPECT_EQ(p.seed, m.seed);
+    EXPECT_EQ(p.track_seed, m.track_seed);
+    EXPECT_EQ(p.surface, m.surface);
+    EXPECT_EQ(p.aggression, m.aggression);
+    if (p.track != TrackKind::kAutocross) {
+      EXPECT_EQ(m.track, p.track) << p.name;  // skidpad and acceleration stay
+      continue;
+    }
+    if (autocross++ % 2 == 1) {
+      EXPECT_EQ(m.track, TrackKind::kFsRules) << p.name;
+      EXPECT_GE(m.track_length_m, 300.0);
+      EXPECT_LE(m.track_length_m, 420.0);
+      ++fs_rules;
+    } else {
+      EXPECT_EQ(m.track, TrackKind::kAutocross) << p.name;
+      EXPECT_EQ(m.track_length_m, p.track_length_m);
+    }
+  }
+  EXPECT_EQ(autocross, 14U);
+  EXPECT_EQ(fs_rules, 7U);
+  // the options combine: a randomised car on a rules layout
+  const auto both = standard_plan(5, {.randomise = true, .fs_rules_layouts = true});
+  EXPECT_EQ(both[3].spec.track, TrackKind::kFsRules);
+  EXPECT_TRUE(both[3].spec.variation.has_value());
+}
+
 }  // namespace
 }  // namespace velest::sim

@@ -73,8 +73,9 @@ double surface_share(std::string_view split, SurfaceKind s) {
 
 }  // namespace
 
-std::vector<PlannedDrive> standard_plan(std::uint64_t seed, bool randomise) {
+std::vector<PlannedDrive> standard_plan(std::uint64_t seed, PlanOptions options) {
   std::vector<PlannedDrive> plan;
+  std::size_t autocross = 0;
   for (std::size_t i = 0; i < kPlan.size(); ++i) {
     const Entry& e = kPlan[i];
     PlannedDrive p;
@@ -95,7 +96,12 @@ std::vector<PlannedDrive> standard_plan(std::uint64_t seed, bool randomise) {
     d.t0_unix_s = kDefaultT0_unix_s + 3600.0 * static_cast<double>(i);
     // every drive: rare frame loss on the bus
     d.faults.push_back({FaultKind::kFrameLoss, -1, 0.0, 1e9, 0.0005});
-    if (randomise) {
+    if (d.track == TrackKind::kAutocross && options.fs_rules_layouts && autocross++ % 2 == 1) {
+      // the benchmark's competition layouts' length range, from the same draw
+      d.track = TrackKind::kFsRules;
+      d.track_length_m = 300.0 + (d.track_length_m - 300.0) * (120.0 / 350.0);
+    }
+    if (options.randomise) {
       d = with_variation(d, sample_variation(derive_seed(seed, 4000 + i)));
     }
     p.spec = d;
@@ -167,8 +173,8 @@ void add_scenario_faults(DriveSpec& d) {
 }
 
 std::vector<ManifestRow> generate_dataset(const std::string& dir, std::uint64_t seed, const DriveWriter& writer,
-                                          bool verbose, bool randomise) {
-  std::vector<PlannedDrive> plan = standard_plan(seed, randomise);
+                                          bool verbose, PlanOptions options) {
+  std::vector<PlannedDrive> plan = standard_plan(seed, options);
   check_not_reserved(seed, plan);
   std::filesystem::create_directories(dir);
   std::vector<DriveResult> done(plan.size());
@@ -219,8 +225,11 @@ std::vector<ManifestRow> generate_dataset(const std::string& dir, std::uint64_t 
   }
   std::fprintf(m, "# velest-sim standard dataset, seed %llu (mirrors Table I of Srinivasan et al. 2020)\n",
                static_cast<unsigned long long>(seed));
-  if (randomise) {
+  if (options.randomise) {
     std::fprintf(m, "# randomised cars and sensors: each drive's values in its meta file's [variation]\n");
+  }
+  if (options.fs_rules_layouts) {
+    std::fprintf(m, "# every second autocross drive on a layout by the Formula Student rules (track fs-rules)\n");
   }
   std::fprintf(
       m, "drive,split,surface,track,duration_s,ambient_C,aggression,seed,frames,peak_ay_g,peak_beta_rear_deg,faults\n");

@@ -1,6 +1,6 @@
 // velest-sim: the vehicle simulator's command line.
 //   velest-sim drive   --out <prefix> [options]   one drive: <prefix>.truth.csv, .log, .meta.toml
-//   velest-sim dataset --out <dir> [--seed N] [--randomise]   the standard dataset (manifest.csv)
+//   velest-sim dataset --out <dir> [--seed N] [--randomise] [--fs-rules-layouts]   the standard dataset (manifest.csv)
 //   velest-sim benchmark --out <dir>              the held-out benchmark (benchmark.hpp)
 //   velest-sim reserved [heldout|benchmark]       the reserved held-out seeds (reserved_seeds.hpp)
 //   velest-sim track   --out <file.csv> [--seed N] [--length M]   a generated autocross layout
@@ -39,7 +39,8 @@ void usage() {
       "      SPEC: kind:stream@start[-end][:probability], kind = freeze|dropout|frame_loss|checksum_burst,\n"
       "            stream = imu1|imu2|inverter_fl|inverter_fr|inverter_rl|inverter_rr|steering|optical|gnss|all\n"
       "            e.g. freeze:imu2@149  dropout:inverter_rl@20-21.5  frame_loss:all@0-end:0.002\n"
-      "  velest-sim dataset --out <dir> [--seed N] [--randomise]   (seeds of `reserved` are refused)\n"
+      "  velest-sim dataset --out <dir> [--seed N] [--randomise] [--fs-rules-layouts]\n"
+      "                   (seeds of `reserved` are refused)\n"
       "  velest-sim benchmark --out <dir>\n"
       "  velest-sim reserved [heldout|benchmark]\n"
       "  velest-sim track --out <file.csv> [--seed N] [--length M] [--layout procedural|fs-rules]\n"
@@ -235,10 +236,14 @@ int cmd_drive(const std::vector<std::string>& a) {
 int cmd_dataset(const std::vector<std::string>& a) {
   std::string out;
   std::uint64_t seed = 1;
-  bool randomise = false;
+  PlanOptions options;
   for (std::size_t i = 0; i < a.size(); ++i) {
     if (a[i] == "--randomise") {
-      randomise = true;
+      options.randomise = true;
+      continue;
+    }
+    if (a[i] == "--fs-rules-layouts") {
+      options.fs_rules_layouts = true;
       continue;
     }
     if (i + 1 >= a.size()) {
@@ -254,10 +259,10 @@ int cmd_dataset(const std::vector<std::string>& a) {
     }
   }
   if (out.empty()) {
-    fail("dataset: --out <dir> [--seed N] [--randomise]");
+    fail("dataset: --out <dir> [--seed N] [--randomise] [--fs-rules-layouts]");
   }
   const auto t0 = std::chrono::steady_clock::now();
-  const auto rows = generate_dataset(out, seed, write_drive_files, true, randomise);
+  const auto rows = generate_dataset(out, seed, write_drive_files, true, options);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   double total = 0.0;
   for (const auto& r : rows) {

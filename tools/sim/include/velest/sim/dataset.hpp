@@ -35,10 +35,19 @@ struct PlannedDrive {
   bool fill = false;
 };
 
-/// The plan of the standard dataset for `seed` (durations of fill drives unset). `randomise`: every
-/// drive gets a randomised car and sensors (variation.hpp) drawn from the seed, with its ambient
-/// temperature and aggression; without it the drives are the reference car's, as always.
-std::vector<PlannedDrive> standard_plan(std::uint64_t seed, bool randomise = false);
+/// How a dataset differs from the standard one (the defaults: the standard dataset, byte for byte).
+struct PlanOptions {
+  /// Every drive gets a randomised car and sensors (variation.hpp) drawn from the seed, with its
+  /// ambient temperature and aggression; without it the drives are the reference car's.
+  bool randomise = false;
+  /// Every second autocross drive (the 2nd, 4th, ... of the plan's autocross drives) runs on a
+  /// layout by the Formula Student rules (TrackKind::kFsRules, 300-420 m) instead of a procedural
+  /// one: the tight hairpins, slaloms and slow technical sections of real events.
+  bool fs_rules_layouts = false;
+};
+
+/// The plan of the standard dataset for `seed` (durations of fill drives unset).
+std::vector<PlannedDrive> standard_plan(std::uint64_t seed, PlanOptions options = {});
 
 /// Throws std::invalid_argument (reserved_seed_message) when `seed` or a seed of a drive of its
 /// plan is one of the reserved held-out seeds (reserved_seeds.hpp).
@@ -72,7 +81,7 @@ using DriveWriter = std::function<std::size_t(const DriveResult&, const std::str
 /// Runs the plan (fill durations computed from the split/surface targets), writes every
 /// drive with `writer` and <dir>/manifest.csv. Returns the manifest rows.
 std::vector<ManifestRow> generate_dataset(const std::string& dir, std::uint64_t seed, const DriveWriter& writer,
-                                          bool verbose = true, bool randomise = false);
+                                          bool verbose = true, PlanOptions options = {});
 
 /// Writes the truth CSV, the meta file and (when the CAN layer is built in) the candump log.
 std::size_t write_drive_files(const DriveResult& r, const std::string& dir);
