@@ -158,6 +158,30 @@ void CsvRow::fixed(double v, int decimals) noexcept {
   n_ += format_fixed(v, decimals, buf_.data() + n_);
 }
 
+template <std::size_t D>
+void CsvRow::fixed_each(std::span<const double> vs) noexcept {
+  for (const double v : vs) {
+    room(kMaxFixedChars);
+    sep();
+    n_ += format_fixed_d<D>(v, buf_.data() + n_);
+  }
+}
+
+void CsvRow::fixed(std::span<const double> vs, int decimals) noexcept {
+  switch (decimals) {
+    case 3:
+      fixed_each<3>(vs);
+      return;
+    case 6:
+      fixed_each<6>(vs);
+      return;
+    default:
+      for (const double v : vs) {
+        fixed(v, decimals);
+      }
+  }
+}
+
 void CsvRow::uint(std::uint64_t n) noexcept {
   room(20);
   sep();

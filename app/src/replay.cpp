@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <memory>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "velest/app/fixed_format.hpp"
@@ -58,11 +59,7 @@ class CsvSink {
     CsvRow row{f_};
     row.fixed(static_cast<double>(e.t_ns - t0_) * 1e-9, 3);
     row.uint(static_cast<unsigned>(e.source));
-    const auto values = [&row](const auto& vs) noexcept {
-      for (const double v : vs) {
-        row.fixed(v, 6);
-      }
-    };
+    const auto values = [&row](const auto& vs) noexcept { row.fixed(std::span<const double>{vs}, 6); };
     values(e.value);
     row.uint(valid);
     values(e.std_dev);

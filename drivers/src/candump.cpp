@@ -30,6 +30,75 @@ bool is_space(char c) noexcept { return c == ' ' || c == '\t'; }
 
 constexpr std::array<char, 16> kHex{'0', '1', '2', '3', '4', '5', '6', '7', '8', '9', 'A', 'B', 'C', 'D', 'E', 'F'};
 
+// The line as candump -L writes it, from its first character: "(" 10 digits "." 6 digits ") " interface
+// " " 3 hex digits "#" 0-8 bytes as hex pairs, nothing after. True with `rec` filled where the line has
+// exactly that shape and parse_candump_line's general rules accept it (the same values, as a test checks
+// over every shape); false otherwise, and the general parser then decides. The fixed widths let the
+// digits go without a bounds check or a branch each: replay reads every line of a log through here.
+bool parse_canonical_line(std::string_view line, CandumpRecord& rec) noexcept {
+  constexpr std::size_t kStamp = 20;  // "(1780308000.004107) "
+  const std::size_t n = line.size();
+  if (n < kStamp + 2 + 4 || line[0] != '(' || line[11] != '.' || line[18] != ')' || line[19] != ' ') {
+    return false;
+  }
+  unsigned bad = 0;
+  std::int64_t sec = 0;
+  for (std::size_t k = 1; k <= 10; ++k) {
+    const unsigned d = static_cast<unsigned char>(line[k]) - unsigned{'0'};
+    bad |= d > 9 ? 1U : 0U;
+    sec = sec * 10 + static_cast<std::int64_t>(d);
+  }
+  std::int64_t micros = 0;
+  for (std::size_t k = 12; k <= 17; ++k) {
+    const unsigned d = static_cast<unsigned char>(line[k]) - unsigned{'0'};
+    bad |= d > 9 ? 1U : 0U;
+    micros = micros * 10 + static_cast<std::int64_t>(d);
+  }
+  if (bad != 0 || sec > kMaxSeconds) {
+    return false;
+  }
+  // the interface: up to the next space, 1 to kIfNameLen - 1 characters
+  std::size_t p = kStamp;
+  const std::size_t iface_end = std::min(n, kStamp + kIfNameLen);
+  while (p < iface_end && line[p] != ' ') {
+    if (line[p] == '\t') {
+      return false;
+    }
+    ++p;
+  }
+  const std::size_t iface_len = p - kStamp;
+  if (iface_len == 0 || iface_len >= kIfNameLen || p + 5 > n || line[p] != ' ' || line[p + 4] != '#') {
+    return false;
+  }
+  const int h0 = hex_value(line[p + 1]);
+  const int h1 = hex_value(line[p + 2]);
+  const int h2 = hex_value(line[p + 3]);
+  if ((h0 | h1 | h2) < 0) {
+    return false;
+  }
+  const auto id = static_cast<std::uint32_t>((h0 << 8) | (h1 << 4) | h2);
+  p += 5;
+  const std::size_t hex = n - p;
+  if (id > CanFrame::kSffMask || hex % 2 != 0 || hex > 2 * CanFrame::kMaxLen) {
+    return false;
+  }
+  int data_bad = 0;
+  for (std::size_t b = 0; b < hex / 2; ++b) {
+    const int hi = hex_value(line[p + 2 * b]);
+    const int lo = hex_value(line[p + 2 * b + 1]);
+    data_bad |= hi | lo;
+    rec.frame.data[b] = static_cast<std::uint8_t>((hi << 4) | lo);
+  }
+  if (data_bad < 0) {
+    return false;
+  }
+  std::memcpy(rec.iface.data(), line.data() + kStamp, iface_len);
+  rec.frame.id = id;
+  rec.frame.len = static_cast<std::uint8_t>(hex / 2);
+  rec.timestamp_ns = sec * kNsPerSec + micros * 1'000;
+  return true;
+}
+
 }  // namespace
 
 std::string_view CandumpRecord::interface() const noexcept {
@@ -65,6 +134,23 @@ const char* to_string(CandumpError e) noexcept {
 }
 
 CandumpError parse_candump_line(std::string_view line, CandumpRecord& out) noexcept {
+  // candump -L's own lines (all of a log, nearly) by the fixed-width path; the rest, and every error, by
+  // the general one
+  std::string_view s = line;
+  if (!s.empty() && s.back() == '\n') {
+    s.remove_suffix(1);
+  }
+  if (!s.empty() && s.front() == '(' && !is_space(s.back()) && s.back() != '\r' && s.size() <= kCandumpMaxLine) {
+    CandumpRecord rec{};
+    if (parse_canonical_line(s, rec)) {
+      out = rec;
+      return CandumpError::kNone;
+    }
+  }
+  return detail::parse_candump_line_general(line, out);
+}
+
+CandumpError detail::parse_candump_line_general(std::string_view line, CandumpRecord& out) noexcept {
   while (!line.empty() && (line.back() == '\n' || line.back() == '\r' || is_space(line.back()))) {
     line.remove_suffix(1);
   }

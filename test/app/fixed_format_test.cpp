@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <limits>
+#include <span>
 #include <string>
 
 namespace {
@@ -97,13 +98,24 @@ TEST(FixedFormat, CsvRowWritesWhatPrintfWrites) {
       row.fixed(1e300 * (i % 2 == 0 ? 1.0 : -1.0), 6);
     }
     row.uint(0);
+    // a span of values at once, for each number of decimals (3 and 6 by their own instances)
+    const std::array<double, 5> vs{{-0.0, 2.5e-7, -123.4567895, 1e300, std::nan("")}};
+    for (int d = 0; d <= 9; ++d) {
+      row.fixed(std::span<const double>{vs}, d);
+    }
     row.end();
   }
   std::string want = printf_fixed(12.3456789, 3) + ",4294967295";
   for (int i = 0; i < 40; ++i) {
     want += "," + printf_fixed(1e300 * (i % 2 == 0 ? 1.0 : -1.0), 6);
   }
-  want += ",0\n";
+  want += ",0";
+  for (int d = 0; d <= 9; ++d) {
+    for (const double v : {-0.0, 2.5e-7, -123.4567895, 1e300, std::nan("")}) {
+      want += "," + printf_fixed(v, d);
+    }
+  }
+  want += "\n";
   std::rewind(f);
   std::string got(want.size() + 10, '\0');
   got.resize(std::fread(got.data(), 1, got.size(), f));

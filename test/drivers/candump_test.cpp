@@ -90,6 +90,68 @@ TEST(CandumpParse, MalformedLines) {
   EXPECT_EQ(parse_err(std::string(300, 'x')), CandumpError::kTooLong);
 }
 
+// parse_candump_line takes candump -L's own lines by a fixed-width path: on every line near that shape
+// (each character replaced by each of a set of characters, deleted, or doubled; lengths at each limit) it
+// must give what the general parser gives, error and record alike.
+TEST(CandumpParse, TheFixedWidthPathAgreesWithTheGeneralParser) {
+  const std::vector<std::string> seeds{
+      "(1780308000.004107) can0 110#FDFFD3FF030000BD",
+      "(1780308000.004107) can0 110#FDFFD3FF030000BD\n",
+      "(0000000000.000000) vcan0 7FF#\n",
+      "(8999999999.999999) a 000#00\n",
+      "(9000000000.000000) can0 123#0102\n",
+      "(9000000000.000001) can0 123#0102\n",
+      "(9999999999.999999) can0 123#0102\n",
+      "(1780308000.004107) interface_15chr 123#0102030405060708\n",
+      "(1780308000.004107) interface_16chrs 123#01\n",
+      "(1780308000.004107) can0 800#01\n",
+      "(1780308000.004107) can0 12345678#01\n",
+      "(1780308000.004107) can0 123#R\n",
+      "(1780308000.004107) can0 123##1AA\n",
+      "(1780308000.004107) can0 123#01.02\n",
+      "(1780308000.004107) can0 123#010203040506070809\n",
+      "(1780308000.004107) can0 123#abcdef\r\n",
+      "(1780308000.0041070) can0 123#01\n",
+      "(178030800.004107) can0 123#01\n",
+  };
+  const std::string alphabet = "0 9aAfFgG#(.)\t\r\nR-";
+  std::size_t lines = 0;
+  std::size_t fast_shaped_ok = 0;
+  const auto check = [&](const std::string& line) {
+    CandumpRecord a{};
+    CandumpRecord b{};
+    a.frame.id = b.frame.id = 0xABCDU;  // `out` untouched on an error, by both
+    const CandumpError ea = parse_candump_line(line, a);
+    const CandumpError eb = velest::drivers::detail::parse_candump_line_general(line, b);
+    ++lines;
+    ASSERT_EQ(ea, eb) << line;
+    ASSERT_EQ(a.timestamp_ns, b.timestamp_ns) << line;
+    ASSERT_EQ(a.iface, b.iface) << line;
+    ASSERT_EQ(a.frame.id, b.frame.id) << line;
+    ASSERT_EQ(a.frame.len, b.frame.len) << line;
+    ASSERT_EQ(a.frame.data, b.frame.data) << line;
+    if (ea == CandumpError::kNone && line.size() > 19 && line[0] == '(' && line[11] == '.') {
+      ++fast_shaped_ok;
+    }
+  };
+  for (const std::string& seed : seeds) {
+    check(seed);
+    for (std::size_t i = 0; i < seed.size(); ++i) {
+      for (const char c : alphabet) {
+        std::string m = seed;
+        m[i] = c;
+        check(m);
+      }
+      check(seed.substr(0, i) + seed.substr(i + 1));           // deleted
+      check(seed.substr(0, i + 1) + seed.substr(i));           // doubled
+      check(seed.substr(0, i));                                // cut
+      check(" " + seed.substr(0, i) + "\t" + seed.substr(i));  // spaced
+    }
+  }
+  EXPECT_GT(lines, 10000U);
+  EXPECT_GT(fast_shaped_ok, 500U);  // the fixed-width path was exercised, not just the fallback
+}
+
 TEST(CandumpFormat, MatchesCandumpAndParsesBack) {
   std::array<char, 64> buf{};
   CanFrame f{};

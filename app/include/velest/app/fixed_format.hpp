@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
+#include <span>
 
 namespace velest::app {
 
@@ -28,6 +29,8 @@ class CsvRow {
 
   /// ",v" (no comma before the row's first field) with `decimals` digits, as printf's "%.*f".
   void fixed(double v, int decimals) noexcept;
+  /// fixed(v, decimals) for each v in turn (the number of decimals chosen once, not per value).
+  void fixed(std::span<const double> vs, int decimals) noexcept;
   /// ",n" as printf's "%u".
   void uint(std::uint64_t n) noexcept;
   /// '\n' and the row to the stream.
@@ -35,6 +38,8 @@ class CsvRow {
 
  private:
   void room(std::size_t n) noexcept;
+  template <std::size_t D>
+  void fixed_each(std::span<const double> vs) noexcept;
   void sep() noexcept {
     if (!first_) {
       buf_[n_++] = ',';

@@ -50,7 +50,15 @@ static_assert(static_cast<std::size_t>(CandumpError::kTrailing) + 1 == kCandumpE
 [[nodiscard]] const char* to_string(CandumpError e) noexcept;
 
 /// Parses one line (a trailing "\n" or "\r\n" is allowed). `out` is written only on kNone.
+/// candump -L's own shape ("(" 10 digits "." 6 digits ") " interface " " 3 hex digits "#" hex pairs)
+/// goes by a fixed-width path, every other line by detail::parse_candump_line_general; both give the
+/// same result (CandumpParse.TheFixedWidthPathAgreesWithTheGeneralParser).
 [[nodiscard]] CandumpError parse_candump_line(std::string_view line, CandumpRecord& out) noexcept;
+
+namespace detail {
+/// The general parser alone (any spacing, 8-digit IDs, RTR, byte separators, every error).
+[[nodiscard]] CandumpError parse_candump_line_general(std::string_view line, CandumpRecord& out) noexcept;
+}  // namespace detail
 
 /// Formats "(seconds.micros) iface ID#DATA" plus '\n' into `buf`. Returns the
 /// number of characters written (no NUL), or 0 when `cap` is too small or the
