@@ -109,11 +109,15 @@ std::vector<std::string> load_can_layouts(const CanConfig& can, const std::strin
 }
 
 LogLayoutCheck check_log_layout(const std::string& path, const drivers::CanLayout& input) {
-  LogLayoutCheck c;
   drivers::CandumpReader log;
   if (path == "-" || !log.open(path.c_str())) {
-    return c;
+    return {};
   }
+  return check_log_layout(log, input);
+}
+
+LogLayoutCheck check_log_layout(drivers::CandumpReader& log, const drivers::CanLayout& input) {
+  LogLayoutCheck c;
   drivers::Decoder decoder{input};
   struct Last {
     std::int64_t t_ns;
@@ -143,14 +147,15 @@ LogLayoutCheck check_log_layout(const std::string& path, const drivers::CanLayou
 }
 
 std::string log_layout_error(const std::string& path, const LogLayoutCheck& c, const CanLayouts& layouts) {
-  return path + ": " + std::to_string(c.jumps) + " of the first " + std::to_string(c.pairs) +
+  const bool from_stdin = path == "-";
+  return (from_stdin ? std::string{"stdin"} : path) + ": " + std::to_string(c.jumps) + " of the first " + std::to_string(c.pairs) +
          " consecutive inverter frames change the motor speed faster than a motor can (over " +
          std::to_string(static_cast<long long>(kLayoutCheckMaxRpmPerS)) +
          " rpm/s): the log is not in the CAN layout this configuration decodes (" + layouts.source +
          "; velest's own is " + std::string{drivers::kDbcVersion} +
          "). A velest-can-1.0 log reads so (drivers/README.md, \"Layout versions\"): convert it once with "
          "velest-import candump --config car-1.0.toml --out new/drive " +
-         path +
+         (from_stdin ? std::string{"<the log>"} : path) +
          ", car-1.0.toml being the car file with [can] dbc = \".../drivers/legacy/velest-can-1.0.dbc\", or "
          "read it with that configuration";
 }

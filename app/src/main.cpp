@@ -22,20 +22,21 @@ void usage(std::FILE* to) {
                "  velest run --can <iface> [--config <car.toml>] [common options]\n"
                "      the 200 Hz estimator on a SocketCAN interface: reads the sensor frames, sends\n"
                "      the estimate (200 Hz) and diagnostics (10 Hz) frames on the same interface\n"
-               "  velest replay <drive.log> [--out <estimates.csv>] [--frames <out.log>] [--realtime]\n"
+               "  velest replay <drive.log | -> [--out <estimates.csv>] [--frames <out.log>] [--realtime]\n"
                "      [--iface <name>] [--t0 <unix seconds of the first grid instant>] [--cycles-at <instants.txt>]\n"
                "      [common options]\n"
-               "      the same pipeline fed from a candump -L log; deterministic unless --realtime\n"
+               "      the same pipeline fed from a candump -L log (\"-\": stdin); deterministic unless --realtime\n"
                "  velest --version\n"
                "common options:\n"
                "  --config <car.toml>   configuration (default: the reference car, app/config/fs-car.toml)\n"
                "  --weights <file.vnn>  network weights (overrides [gru].weights; \"\" for none)\n"
-               "  --output mkf|gru|gru_with_mkf_fallback   which estimate is sent (overrides [estimator].output)\n"
+               "  --output %s   which estimate is sent (default fused; overrides [estimator].output)\n"
                "  --precision float|fixed  the network's arithmetic (overrides [gru].precision)\n"
                "  --rt-priority <1..99> SCHED_FIFO/RR priority of the loop (overrides [realtime].priority)\n"
                "  --histfile <path>     run, replay --realtime: the loop's wake-up latency on exit, 1 us bins,\n"
                "                        in cyclictest's --histfile format (tools/bench/loop-latency-vs-cyclictest.sh)\n"
-               "  --quiet               no start-up and summary lines\n");
+               "  --quiet               no start-up and summary lines\n",
+               velest::app::policy_names("|").c_str());
 }
 
 // Parses the options common to both commands; returns false on an unknown one.
@@ -61,7 +62,8 @@ bool common_option(const std::string& a, int& i, int argc, char** argv, velest::
     if (auto v = value()) {
       s.policy = velest::app::parse_policy(*v);
       if (!s.policy) {
-        std::fprintf(stderr, "velest: --output %s: expected mkf, gru or gru_with_mkf_fallback\n", v->c_str());
+        std::fprintf(stderr, "velest: --output %s: expected one of %s\n", v->c_str(),
+                     velest::app::policy_names(", ").c_str());
         bad = true;
       }
     }
@@ -118,7 +120,7 @@ int replay(int argc, char** argv) {
       o.t0_ns = static_cast<std::int64_t>(std::llround(t0 * 1e6)) * 1000;
     } else if (a == "--realtime") {
       o.realtime = true;
-    } else if (!a.empty() && a[0] != '-' && o.log.empty()) {
+    } else if (!a.empty() && (a[0] != '-' || a == "-") && o.log.empty()) {  // "-": stdin
       o.log = a;
     } else {
       std::fprintf(stderr, "velest replay: unexpected argument '%s'\n", a.c_str());

@@ -7,9 +7,11 @@
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <optional>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "velest/app/fixed_format.hpp"
@@ -84,6 +86,61 @@ class CsvSink {
  private:
   std::FILE* f_{nullptr};
   TimeNs t0_{0};
+};
+
+// A stream read twice from its start: through recording() every byte taken from the source is kept;
+// replaying() gives those bytes again, then the rest of the source. For stdin, which cannot seek.
+class RereadStart {
+ public:
+  explicit RereadStart(std::FILE* source) noexcept : source_{source} {}
+  RereadStart(const RereadStart&) = delete;
+  RereadStart& operator=(const RereadStart&) = delete;
+  ~RereadStart() {
+    for (std::FILE* f : {recording_, replaying_}) {
+      if (f != nullptr) {
+        std::fclose(f);
+      }
+    }
+  }
+  std::FILE* recording() { return recording_ = open(); }
+  std::FILE* replaying() {
+    if (recording_ != nullptr) {
+      std::fclose(recording_);  // what its buffer holds is kept already
+      recording_ = nullptr;
+    }
+    replay_ = true;
+    replaying_ = open();
+    if (replaying_ != nullptr) {
+      (void)std::setvbuf(replaying_, nullptr, _IOFBF, std::size_t{1} << 20U);
+    }
+    return replaying_;
+  }
+
+ private:
+  std::FILE* open() {
+    const cookie_io_functions_t io{&RereadStart::read, nullptr, nullptr, nullptr};
+    return fopencookie(this, "r", io);
+  }
+  static ssize_t read(void* cookie, char* buf, std::size_t n) {
+    auto& self = *static_cast<RereadStart*>(cookie);
+    if (self.replay_ && self.pos_ < self.kept_.size()) {
+      const std::size_t k = std::min(n, self.kept_.size() - self.pos_);
+      std::memcpy(buf, self.kept_.data() + self.pos_, k);
+      self.pos_ += k;
+      return static_cast<ssize_t>(k);
+    }
+    const std::size_t got = std::fread(buf, 1, n, self.source_);
+    if (!self.replay_) {
+      self.kept_.append(buf, got);
+    }
+    return std::ferror(self.source_) != 0 && got == 0 ? -1 : static_cast<ssize_t>(got);
+  }
+  std::FILE* source_;
+  std::FILE* recording_{nullptr};
+  std::FILE* replaying_{nullptr};
+  std::string kept_;
+  std::size_t pos_{0};
+  bool replay_{false};
 };
 
 // One replay over any clock: frames stamped up to each deadline (mapped to
@@ -161,14 +218,26 @@ int replay_command(const ReplayOptions& o) {
   }
 
   drivers::CandumpReader log;
-  if (!log.open(o.log.c_str())) {
-    std::fprintf(stderr, "velest: %s: cannot open the log\n", o.log.c_str());
-    return 1;
-  }
   // A log in another CAN layout (a velest-can-1.0 one) decodes without an error into wrong values:
-  // stop before replaying it.
-  if (const LogLayoutCheck c = check_log_layout(o.log, s.layouts.input); c.mismatch()) {
-    std::fprintf(stderr, "velest: %s\n", log_layout_error(o.log, c, s.layouts).c_str());
+  // stop before replaying it. A file's start is read twice; stdin's bytes are kept as the check reads
+  // them and read again by the replay before the rest of the stream.
+  LogLayoutCheck layout_check;
+  std::optional<RereadStart> in;
+  if (o.log == "-") {
+    in.emplace(stdin);
+    drivers::CandumpReader start;
+    start.attach(in->recording());
+    layout_check = check_log_layout(start, s.layouts.input);
+    log.attach(in->replaying());
+  } else {
+    if (!log.open(o.log.c_str())) {
+      std::fprintf(stderr, "velest: %s: cannot open the log\n", o.log.c_str());
+      return 1;
+    }
+    layout_check = check_log_layout(o.log, s.layouts.input);
+  }
+  if (layout_check.mismatch()) {
+    std::fprintf(stderr, "velest: %s\n", log_layout_error(o.log, layout_check, s.layouts).c_str());
     return 1;
   }
   log.report_to(stderr, o.log.c_str());

@@ -36,12 +36,20 @@ const char* policy_name(OutputPolicy p) noexcept {
 }
 
 std::optional<OutputPolicy> parse_policy(const std::string& s) noexcept {
-  for (const auto p : {OutputPolicy::kMkf, OutputPolicy::kGru, OutputPolicy::kGruWithFallback, OutputPolicy::kFused}) {
+  for (const auto p : kOutputPolicies) {
     if (s == policy_name(p)) {
       return p;
     }
   }
   return std::nullopt;
+}
+
+std::string policy_names(const char* sep) {
+  std::string out;
+  for (const auto p : kOutputPolicies) {
+    out += (out.empty() ? "" : sep) + std::string{policy_name(p)};
+  }
+  return out;
 }
 
 std::vector<std::string> start_up(const StartupOptions& opts, Startup& out, GruModel& model) {

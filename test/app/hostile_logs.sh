@@ -112,4 +112,23 @@ rc=0
 "$velest" replay "$old" --config legacy.toml --output mkf --weights "" --out old.csv 2> legacy.err || rc=$?
 [ "$rc" -eq 0 ] || fail "velest-can-1.0 log with its DBC: exit $rc: $(cat legacy.err)"
 [ "$(rows old.csv)" -gt 500 ] || fail "velest-can-1.0 log with its DBC: $(rows old.csv) rows"
+# 8. the log on stdin ("-"): the layout check reads its start, and the replay reads those bytes again
+"$velest" replay "$log" --quiet --out file.csv
+"$velest" replay - --quiet --out stdin.csv < "$log"
+cmp -s file.csv stdin.csv || fail "replay of stdin differs from the replay of the file"
+cat "$log" | "$velest" replay - --quiet --out pipe.csv
+cmp -s file.csv pipe.csv || fail "replay of a pipe differs from the replay of the file"
+rm -f old.csv
+rc=0
+"$velest" replay - --output mkf --weights "" --out old.csv < "$old" 2> oldin.err || rc=$?
+[ "$rc" -eq 1 ] || fail "velest-can-1.0 log on stdin: exit $rc, expected 1: $(cat oldin.err)"
+[ ! -e old.csv ] || fail "velest-can-1.0 log on stdin: estimates written before the refusal"
+grep -q "^velest: stdin: [0-9]* of the first [0-9]* consecutive inverter frames" oldin.err ||
+  fail "velest-can-1.0 log on stdin: $(cat oldin.err)"
+# 9. the usage and the --output error name every output policy, the default (fused) first
+rc=0
+"$velest" replay "$log" --output bogus 2> policy.err || rc=$?
+[ "$rc" -ne 0 ] || fail "--output bogus accepted"
+grep -q "expected one of fused, mkf, gru, gru_with_mkf_fallback" policy.err || fail "--output bogus: $(cat policy.err)"
+grep -q -- "--output fused|mkf|gru|gru_with_mkf_fallback" policy.err || fail "usage: $(cat policy.err)"
 echo "hostile_logs: ok"

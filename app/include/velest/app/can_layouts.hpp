@@ -17,6 +17,10 @@
 #include "velest/app/app_config.hpp"
 #include "velest/drivers/can_layout.hpp"
 
+namespace velest::drivers {
+class CandumpReader;
+}  // namespace velest::drivers
+
 namespace velest::app {
 
 struct CanLayouts {
@@ -53,11 +57,14 @@ struct LogLayoutCheck {
   [[nodiscard]] bool mismatch() const noexcept { return jumps >= 10 && jumps * 10 >= pairs; }
 };
 
-/// Reads the first inverter frames of the log at `path` (a file; "-", stdin, is not read: no
-/// pairs) decoded with `input`. A log that cannot be opened has no pairs (the caller's open says why).
+/// Reads the first inverter frames of the log at `path` (a file; "-", stdin, is not read here: no
+/// pairs; velest replay checks stdin through the overload below, and reads the checked bytes again)
+/// decoded with `input`. A log that cannot be opened has no pairs (the caller's open says why).
 [[nodiscard]] LogLayoutCheck check_log_layout(const std::string& path, const drivers::CanLayout& input);
+/// The same on the records `log` gives from where it stands (it reads as many as the check needs).
+[[nodiscard]] LogLayoutCheck check_log_layout(drivers::CandumpReader& log, const drivers::CanLayout& input);
 
-/// The error line for a mismatch: the log, the figures, the layout used (`layouts.source`) and how
+/// The error line for a mismatch: the log ("-": stdin), the figures, the layout used (`layouts.source`) and how
 /// to read a velest-can-1.0 log (drivers/README.md, "Layout versions").
 [[nodiscard]] std::string log_layout_error(const std::string& path, const LogLayoutCheck& c, const CanLayouts& layouts);
 
