@@ -3,8 +3,11 @@
 #   1. the standard dataset (velest-sim dataset, seed 1: 18 drives, 32 min, the paper's Table I split), and
 #      as more training data all drives of `velest-sim dataset` with the extra seeds (8 x 18 drives,
 #      4 h 18 min; no autocross track and no drive seed repeats a seed-1 drive's; skidpad and
-#      acceleration are the standard layouts in every seed): with the paper's 22 min of training
-#      data the network's vy error is 2.8x what it is with 4.7 h (tools/train/README.md, "How much data");
+#      acceleration are the standard layouts in every seed), each with --fs-rules-layouts (half its
+#      autocross drives on Formula Student rules layouts: hairpins, slaloms, slow technical sections)
+#      and the even seeds with --randomise (every drive its own car and sensors, aggression 1.0-1.3):
+#      how much the amount of data matters is tools/train/learning_curve.sh's table
+#      (tools/train/README.md, "How much data");
 #   2. the reference targets (reference-mode MKF + non-causal Gaussian smoothing) of every drive;
 #   3. one feature file per drive through the app's decode + zero-order hold + frozen-IMU substitution
 #      (velest-features);

@@ -148,7 +148,8 @@ LogLayoutCheck check_log_layout(drivers::CandumpReader& log, const drivers::CanL
 
 std::string log_layout_error(const std::string& path, const LogLayoutCheck& c, const CanLayouts& layouts) {
   const bool from_stdin = path == "-";
-  return (from_stdin ? std::string{"stdin"} : path) + ": " + std::to_string(c.jumps) + " of the first " + std::to_string(c.pairs) +
+  return (from_stdin ? std::string{"stdin"} : path) + ": " + std::to_string(c.jumps) + " of the first " +
+         std::to_string(c.pairs) +
          " consecutive inverter frames change the motor speed faster than a motor can (over " +
          std::to_string(static_cast<long long>(kLayoutCheckMaxRpmPerS)) +
          " rpm/s): the log is not in the CAN layout this configuration decodes (" + layouts.source +

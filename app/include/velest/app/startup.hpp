@@ -4,8 +4,8 @@
 /// the network, the identities sent in the diagnostics. Every failure is one
 /// line naming the file and the key or the reason.
 
-#include <cstdio>
 #include <array>
+#include <cstdio>
 #include <optional>
 #include <string>
 #include <vector>
