@@ -7,7 +7,6 @@
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <memory>
 #include <optional>
 #include <span>
@@ -125,7 +124,7 @@ class RereadStart {
     auto& self = *static_cast<RereadStart*>(cookie);
     if (self.replay_ && self.pos_ < self.kept_.size()) {
       const std::size_t k = std::min(n, self.kept_.size() - self.pos_);
-      std::memcpy(buf, self.kept_.data() + self.pos_, k);
+      std::copy_n(self.kept_.data() + self.pos_, k, buf);
       self.pos_ += k;
       return static_cast<ssize_t>(k);
     }

@@ -79,7 +79,7 @@ bool parse_canonical_line(std::string_view line, CandumpRecord& rec) noexcept {
   const auto id = static_cast<std::uint32_t>((h0 << 8) | (h1 << 4) | h2);
   p += 5;
   const std::size_t hex = n - p;
-  if (id > CanFrame::kSffMask || hex % 2 != 0 || hex > 2 * CanFrame::kMaxLen) {
+  if (id > CanFrame::kSffMask || hex % 2 != 0 || hex > 2 * std::size_t{CanFrame::kMaxLen}) {
     return false;
   }
   int data_bad = 0;
