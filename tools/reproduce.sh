@@ -73,8 +73,7 @@ for seed in $extra_seeds; do
   rm -f "$x"/dataset/*.log "$x"/eval/*.csv  # only the feature files are needed from here on
   data+=(--data "$x/features/*.vfeat")
 done
-recipe=(--activation tanh --batch 32 --lr 1e-3 --lr-schedule cosine --lr-min 1e-5 --loss output_rmse
-        --clip 1 --dropout 0.075 --window 500 --stride 100 --warmup 200 --val-mode drives --patience 10 --seed 1)
+. tools/train/recipe.sh  # recipe=(...), the options of step 4
 if [ "${REPRODUCE_FROM_COMMITTED:-0}" = 1 ]; then
   echo "reproduce: 4/6 skipped: starting from the committed nn/models/rnn1.vnn and rnn2.vnn"
   for arch in rnn1 rnn2; do mkdir -p "$out/$arch" && cp "nn/models/$arch.vnn" "$out/$arch/mean.vnn"; done

@@ -9,7 +9,7 @@
 #     "-" for none) on top of the standard training split, e.g. "22min:-" "1h:2" "1h_leaky:2:--activation leaky_relu"
 #   -> out-dir/<run>/model.vnn, out-dir/<run>.train.log, out-dir/learning_curve.md
 #
-# The default runs: the paper's 22 min (the standard training split), + seed 2 (55 min), + seeds 2-3 (1.6 h),
+# The default runs: the paper's 22 min (the standard training split), + seed 2 (55 min), + seeds 2-3 (1.45 h),
 # and at 55 min leaky-ReLU instead of tanh and no output dropout instead of 7.5 %. The full 4.7 h is
 # tools/reproduce.sh's own model (nn/models/rnn1.vnn). On the 2-core development machine: about 35 min.
 set -euo pipefail
@@ -21,15 +21,15 @@ epochs=${4:-16}
 shift $(($# < 4 ? $# : 4))
 runs=("$@")
 if [ ${#runs[@]} = 0 ]; then
-  runs=("22min:-" "55min:2" "1.6h:2,3" "55min_leaky_relu:2:--activation leaky_relu" "55min_dropout0:2:--dropout 0")
+  runs=("22min:-" "55min:2" "1.45h:2,3" "55min_leaky_relu:2:--activation leaky_relu" "55min_dropout0:2:--dropout 0")
 fi
 py=/usr/bin/python3
 export OPENBLAS_NUM_THREADS=1
 [ -d "$repro/features" ] || { echo "learning_curve: no $repro/features (run tools/reproduce.sh first)" >&2; exit 1; }
 mkdir -p "$out"
 # the committed recipe (tools/reproduce.sh step 4); a run's options come after it and override it
-recipe=(--arch rnn1 --activation tanh --batch 32 --lr 1e-3 --lr-schedule cosine --lr-min 1e-5 --loss output_rmse
-        --clip 1 --dropout 0.075 --window 500 --stride 100 --warmup 200 --val-mode drives --patience 10 --seed 1)
+. tools/train/recipe.sh
+recipe=(--arch rnn1 "${recipe[@]}")
 bench="$out/benchmark"
 if [ ! -f "$bench/drives/manifest.csv" ]; then
   "$build/tools/sim/velest-sim" benchmark --out "$bench/drives" >/dev/null
