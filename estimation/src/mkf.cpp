@@ -31,20 +31,20 @@ double slip_ratio_clamped(const SlipMapConfig& c, double torque_nm, double radiu
 /// Chi-square quantiles at probability 0.999 for 1 to 5 degrees of freedom.
 constexpr std::array<double, kStateDim> kChi2_999{{kChi2_999_1dof, kChi2_999_2dof, 16.266, 18.467, 20.515}};
 
-/// kf_update with H selecting K of the states (indices idx[0..K)), measurement noise diagonal.
+/// The update of K of the states (indices idx[0..K)) by an observation of them, measurement noise diagonal.
 template <int K>
 UpdateResult observe_states(State& x, Covariance& P, const std::array<int, kStateDim>& idx,
                             const StateObservation& o) noexcept {
-  Mat<K, kStateDim> H = Mat<K, kStateDim>::Zero();
+  std::array<int, static_cast<std::size_t>(K)> states{};
   Vec<K> z;
   Mat<K, K> R = Mat<K, K>::Zero();
   for (int k = 0; k < K; ++k) {
+    states[static_cast<std::size_t>(k)] = idx[static_cast<std::size_t>(k)];
     const auto i = static_cast<std::size_t>(idx[static_cast<std::size_t>(k)]);
-    H(k, idx[static_cast<std::size_t>(k)]) = 1.0;
     z(k) = o.value[i];
     R(k, k) = o.variance[i];
   }
-  return kf_update<kStateDim, K>(x, P, H, z, R, kChi2_999[K - 1]);
+  return kf_update_states<kStateDim, K>(x, P, states, z, R, kChi2_999[K - 1]);
 }
 
 /// a and b are the same double, bit for bit: a pure function gives the same result for both.
@@ -354,16 +354,12 @@ void MixedKalmanFilter::record(MkfUpdate u, const UpdateResult& r) noexcept {
 }
 
 void MixedKalmanFilter::update_standstill() noexcept {
-  Mat<3, kStateDim> H = Mat<3, kStateDim>::Zero();
-  H(0, kR) = 1.0;
-  H(1, kAx) = 1.0;
-  H(2, kAy) = 1.0;
   const Vec<3> z = Vec<3>::Zero();
   Mat<3, 3> R = Mat<3, 3>::Zero();
   R(0, 0) = cfg_.imu[0].gyro_rad_s * cfg_.imu[0].gyro_rad_s;
   R(1, 1) = cfg_.imu[0].accel_m_s2 * cfg_.imu[0].accel_m_s2;
   R(2, 2) = R(1, 1);
-  record(MkfUpdate::kStandstill, kf_update<kStateDim, 3>(x_, P_, H, z, R, 0.0));
+  record(MkfUpdate::kStandstill, kf_update_states<kStateDim, 3>(x_, P_, {kR, kAx, kAy}, z, R, 0.0));
 }
 
 void MixedKalmanFilter::update_imu(const ZohFrame& f, std::size_t i) noexcept {
@@ -381,26 +377,21 @@ void MixedKalmanFilter::update_imu(const ZohFrame& f, std::size_t i) noexcept {
   const ImuBias& b = bias_[i];
   const MkfImuNoise& n = cfg_.imu[i];
   {
-    Mat<1, kStateDim> H = Mat<1, kStateDim>::Zero();
-    H(0, kR) = 1.0;
     Vec<1> z;
     z << h.value.yaw_rate_rad_s - b.yaw_rate_rad_s;
     Mat<1, 1> R;
     R << n.gyro_rad_s * n.gyro_rad_s;
-    record(yaw, kf_update<kStateDim, 1>(x_, P_, H, z, R, cfg_.gate_1dof));
+    record(yaw, kf_update_states<kStateDim, 1>(x_, P_, {kR}, z, R, cfg_.gate_1dof));
   }
   {
     // Lever arm: the accelerometer at p reads a + rdot x p + r x (r x p); remove the rotational
     // terms with the current yaw-rate and yaw-acceleration estimates, keeping the update linear.
     const Vec2& p = geo_.imu_m[i];
     const Vec<2> rot = accel_at_point(0.0, 0.0, x_(kR), rdot_, p);
-    Mat<2, kStateDim> H = Mat<2, kStateDim>::Zero();
-    H(0, kAx) = 1.0;
-    H(1, kAy) = 1.0;
     Vec<2> z;
     z << h.value.ax_m_s2 - b.ax_m_s2 - rot(0), h.value.ay_m_s2 - b.ay_m_s2 - rot(1);
     const Mat<2, 2> R = Mat<2, 2>::Identity() * (n.accel_m_s2 * n.accel_m_s2);
-    record(acc, kf_update<kStateDim, 2>(x_, P_, H, z, R, cfg_.gate_2dof));
+    record(acc, kf_update_states<kStateDim, 2>(x_, P_, {kAx, kAy}, z, R, cfg_.gate_2dof));
   }
 }
 
@@ -697,12 +688,10 @@ void MixedKalmanFilter::update_vy_prior(double dt) noexcept {
   if (!(dt > 0.0)) {
     return;
   }
-  Mat<1, kStateDim> H = Mat<1, kStateDim>::Zero();
-  H(0, kVy) = 1.0;
   const Vec<1> z = Vec<1>::Zero();
   Mat<1, 1> R;
   R << cfg_.tyre.vy_prior_m_s * cfg_.tyre.vy_prior_m_s / dt;
-  record(MkfUpdate::kVyPrior, kf_update<kStateDim, 1>(x_, P_, H, z, R, 0.0));
+  record(MkfUpdate::kVyPrior, kf_update_states<kStateDim, 1>(x_, P_, {kVy}, z, R, 0.0));
 }
 
 void MixedKalmanFilter::bound_outage(TimeNs t) noexcept {

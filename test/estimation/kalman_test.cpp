@@ -1,10 +1,13 @@
 // The generic KF and UKF updates: closed forms, the UKF's reduction to the KF
-// on linear measurements, the UKF's moments against Monte Carlo, gating.
+// on linear measurements, the UKF's moments against Monte Carlo, gating, the update of measured states
+// against the general update.
 #include "velest/estimation/kalman.hpp"
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <cstddef>
 #include <random>
 
 namespace ve = velest::estimation;
@@ -194,4 +197,68 @@ TEST(KfUpdate, NonFiniteMeasurementIsRefused) {
   EXPECT_EQ((ve::kf_update<2, 1>(x, P, H, z, R, 0.0).outcome), ve::UpdateOutcome::kSingular);
   EXPECT_TRUE(x.allFinite());
   EXPECT_TRUE(P.allFinite());
+}
+
+namespace {
+
+// kf_update_states() on the states idx against kf_update() with H's unit rows, on random (x, P, z, R):
+// every bit of x, P and the NIS equal, and the same outcome (some innovations gated).
+template <int Nz>
+void expect_state_update_is_general_update(const std::array<int, static_cast<std::size_t>(Nz)>& idx, int seed) {
+  std::mt19937 rng(static_cast<std::mt19937::result_type>(seed));
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int trial = 0; trial < 500; ++trial) {
+    Mat<5, 5> A;
+    for (int i = 0; i < 25; ++i) {
+      A(i) = n(rng);
+    }
+    const Mat<5, 5> P0 = A * A.transpose() + 0.1 * Mat<5, 5>::Identity();
+    Vec<5> x0;
+    for (int i = 0; i < 5; ++i) {
+      x0(i) = 10.0 * n(rng);
+    }
+    Mat<Nz, 5> H = Mat<Nz, 5>::Zero();
+    Vec<Nz> z;
+    Mat<Nz, Nz> R = Mat<Nz, Nz>::Zero();
+    for (int k = 0; k < Nz; ++k) {
+      const int i = idx[static_cast<std::size_t>(k)];
+      H(k, i) = 1.0;
+      z(k) = x0(i) + 3.0 * n(rng);
+      R(k, k) = std::exp(n(rng));
+    }
+    const double gate = trial % 2 == 0 ? 0.0 : 6.0;
+    Vec<5> xg = x0;
+    Mat<5, 5> Pg = P0;
+    Vec<5> xs = x0;
+    Mat<5, 5> Ps = P0;
+    const ve::UpdateResult rg = ve::kf_update<5, Nz>(xg, Pg, H, z, R, gate);
+    const ve::UpdateResult rs = ve::kf_update_states<5, Nz>(xs, Ps, idx, z, R, gate);
+    ASSERT_EQ(rg.outcome, rs.outcome) << "trial " << trial;
+    ASSERT_EQ(rg.nis, rs.nis) << "trial " << trial;
+    for (int i = 0; i < 5; ++i) {
+      ASSERT_EQ(xg(i), xs(i)) << "trial " << trial << " x(" << i << ")";
+    }
+    for (int i = 0; i < 25; ++i) {
+      ASSERT_EQ(Pg(i), Ps(i)) << "trial " << trial << " P(" << i << ")";
+    }
+  }
+}
+
+}  // namespace
+
+TEST(KfUpdate, StateUpdateIsTheGeneralUpdateBitForBit) {
+  expect_state_update_is_general_update<1>({2}, 1);
+  expect_state_update_is_general_update<1>({1}, 2);
+  expect_state_update_is_general_update<2>({3, 4}, 3);
+  expect_state_update_is_general_update<2>({0, 1}, 4);
+  expect_state_update_is_general_update<3>({2, 3, 4}, 5);
+}
+
+TEST(Symmetrize, EachPairGetsItsMeanAndTheDiagonalStays) {
+  Mat<3, 3> P;
+  P << 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0;
+  ve::symmetrize<3>(P);
+  Mat<3, 3> want;
+  want << 1.0, 3.0, 5.0, 3.0, 5.0, 7.0, 5.0, 7.0, 9.0;
+  EXPECT_EQ(P, want);
 }

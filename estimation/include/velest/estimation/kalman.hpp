@@ -7,7 +7,9 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <array>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <type_traits>
 #include <utility>
@@ -39,10 +41,17 @@ struct UpdateResult {
 };
 
 /// Makes P exactly symmetric.
+/// Makes P exactly symmetric: 0.5 (P + P') element by element. The diagonal is left as it is (0.5 (p + p)
+/// is p for every finite p) and each pair of off-diagonal elements gets one mean (+ commutes in IEEE).
 template <int N>
 VELEST_RT inline void symmetrize(Mat<N, N>& P) noexcept {
-  const Mat<N, N> Pt = P.transpose();
-  P = 0.5 * (P + Pt);
+  for (int j = 1; j < N; ++j) {
+    for (int i = 0; i < j; ++i) {
+      const double m = 0.5 * (P(i, j) + P(j, i));
+      P(i, j) = m;
+      P(j, i) = m;
+    }
+  }
 }
 
 /// S^-1 B for the Cholesky factor of a 1x1 or 2x2 S and a right-hand side of C columns: the operations
@@ -81,15 +90,14 @@ VELEST_RT inline Mat<Nz, C> solve_columns(const Eigen::LLT<Mat<Nz, Nz>>& llt, co
   }
 }
 
-/// Linear KF update of (x, P) with z = H x + v, v ~ N(0, R). `gate` is the
-/// chi-square threshold on the NIS (<= 0: no gating). Joseph form keeps P
-/// positive semi-definite.
-template <int Nx, int Nz>
-VELEST_RT UpdateResult kf_update(Vec<Nx>& x, Mat<Nx, Nx>& P, const Mat<Nz, Nx>& H, const Vec<Nz>& z,
-                                 const Mat<Nz, Nz>& R, double gate) noexcept {
+namespace detail {
+/// The KF update once its innovation nu, innovation covariance S = H P H' + R and H P are known;
+/// `times_ht(A)` gives A H' for an Nx x Nx A. kf_update() and kf_update_states() differ only in how they
+/// form these.
+template <int Nx, int Nz, class TimesHt>
+VELEST_RT UpdateResult kf_finish(Vec<Nx>& x, Mat<Nx, Nx>& P, const Vec<Nz>& nu, Mat<Nz, Nz> S, const Mat<Nz, Nx>& HP,
+                                 const Mat<Nz, Nz>& R, double gate, const TimesHt& times_ht) noexcept {
   UpdateResult res;
-  const Vec<Nz> nu = z - H * x;
-  Mat<Nz, Nz> S = H * P * H.transpose() + R;
   symmetrize<Nz>(S);
   const Eigen::LLT<Mat<Nz, Nz>> llt(S);
   if (llt.info() != Eigen::Success || !nu.allFinite()) {
@@ -104,7 +112,6 @@ VELEST_RT UpdateResult kf_update(Vec<Nx>& x, Mat<Nx, Nx>& P, const Mat<Nz, Nx>& 
     return res;
   }
   // K = P H' S^-1, computed as (S^-1 H P)' since S and P are symmetric.
-  const Mat<Nz, Nx> HP = H * P;
   const Mat<Nx, Nz> K = solve_columns<Nz, Nx>(llt, HP).transpose();
   x += K * nu;
   // Joseph form (I - K H) P (I - K H)' + K R K', with the product taken through the rank-Nz structure of
@@ -112,11 +119,53 @@ VELEST_RT UpdateResult kf_update(Vec<Nx>& x, Mat<Nx, Nx>& P, const Mat<Nz, Nx>& 
   // product (not the expanded P - K S K'), so it keeps the Joseph form's tolerance of a rounded gain, in
   // 100 Nz multiplications instead of the dense products' 250 + 25 Nz for Nx = 5.
   const Mat<Nx, Nx> AP = P - K * HP;
-  const Mat<Nx, Nz> APHt = AP * H.transpose();
+  const Mat<Nx, Nz> APHt = times_ht(AP);
   P = AP - APHt * K.transpose() + K * R * K.transpose();
   symmetrize<Nx>(P);
   res.outcome = UpdateOutcome::kApplied;
   return res;
+}
+}  // namespace detail
+
+/// Linear KF update of (x, P) with z = H x + v, v ~ N(0, R). `gate` is the
+/// chi-square threshold on the NIS (<= 0: no gating). Joseph form keeps P
+/// positive semi-definite.
+template <int Nx, int Nz>
+VELEST_RT UpdateResult kf_update(Vec<Nx>& x, Mat<Nx, Nx>& P, const Mat<Nz, Nx>& H, const Vec<Nz>& z,
+                                 const Mat<Nz, Nz>& R, double gate) noexcept {
+  const Vec<Nz> nu = z - H * x;
+  const Mat<Nz, Nz> S = H * P * H.transpose() + R;
+  const Mat<Nz, Nx> HP = H * P;
+  return detail::kf_finish<Nx, Nz>(x, P, nu, S, HP, R, gate,
+                                   [&H](const Mat<Nx, Nx>& A) noexcept -> Mat<Nx, Nz> { return A * H.transpose(); });
+}
+
+/// kf_update() for a measurement of Nz of the states themselves, z = x(idx) + v (H's row k the unit row
+/// of state idx[k]; the indices distinct and in [0, Nx)). H x, H P H' and P H' are then selections of x and
+/// P: the values kf_update() computes as products with H's zeros (each a sum of one term and exact zeros,
+/// for finite x and P), without the multiplications by H (test: KfUpdate.StateUpdateIsTheGeneralUpdateBitForBit).
+template <int Nx, int Nz>
+VELEST_RT UpdateResult kf_update_states(Vec<Nx>& x, Mat<Nx, Nx>& P,
+                                        const std::array<int, static_cast<std::size_t>(Nz)>& idx, const Vec<Nz>& z,
+                                        const Mat<Nz, Nz>& R, double gate) noexcept {
+  Vec<Nz> nu;
+  Mat<Nz, Nz> S;
+  Mat<Nz, Nx> HP;
+  for (int a = 0; a < Nz; ++a) {
+    const int ia = idx[static_cast<std::size_t>(a)];
+    nu(a) = z(a) - x(ia);
+    HP.row(a) = P.row(ia);
+    for (int b = 0; b < Nz; ++b) {
+      S(a, b) = P(ia, idx[static_cast<std::size_t>(b)]) + R(a, b);
+    }
+  }
+  return detail::kf_finish<Nx, Nz>(x, P, nu, S, HP, R, gate, [&idx](const Mat<Nx, Nx>& A) noexcept {
+    Mat<Nx, Nz> APHt;
+    for (int b = 0; b < Nz; ++b) {
+      APHt.col(b) = A.col(idx[static_cast<std::size_t>(b)]);
+    }
+    return APHt;
+  });
 }
 
 /// Scaled unscented transform parameters (Wan and van der Merwe).
