@@ -4,6 +4,8 @@
 #include <cmath>
 #include <filesystem>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "velest/drivers/velest_db.hpp"
 
@@ -120,8 +122,11 @@ AppConfig read(ConfigReader& r, std::vector<std::string>& errors) {
   read_tyre(r, c.mkf.tyre);
 
   constexpr std::string_view e = "estimator";
-  c.estimator.policy =
-      static_cast<OutputPolicy>(r.choice_or(e, "output", {"mkf", "gru", "gru_with_mkf_fallback", "fused"}, 3));
+  std::vector<std::string_view> policies;
+  for (const OutputPolicy p : kOutputPolicies) {
+    policies.emplace_back(policy_name(p));
+  }
+  c.estimator.policy = kOutputPolicies[r.choice_or(e, "output", policies, 0)];  // the first: the default
   const std::string fused = r.string_or(e, "fused_outputs", "vx,vy");
   c.estimator.fused_outputs.fill(false);
   for (std::size_t start = 0; start <= fused.size();) {

@@ -95,6 +95,37 @@ VELEST_RT int substitute_missing_wheel(const estimation::ZohFrame& f, const esti
 
 }  // namespace
 
+const char* policy_name(OutputPolicy p) noexcept {
+  switch (p) {
+    case OutputPolicy::kMkf:
+      return "mkf";
+    case OutputPolicy::kGru:
+      return "gru";
+    case OutputPolicy::kGruWithFallback:
+      return "gru_with_mkf_fallback";
+    case OutputPolicy::kFused:
+      return "fused";
+  }
+  return "?";
+}
+
+std::optional<OutputPolicy> parse_policy(const std::string& s) noexcept {
+  for (const auto p : kOutputPolicies) {
+    if (s == policy_name(p)) {
+      return p;
+    }
+  }
+  return std::nullopt;
+}
+
+std::string policy_names(const char* sep) {
+  std::string out;
+  for (const auto p : kOutputPolicies) {
+    out += (out.empty() ? "" : sep) + std::string{policy_name(p)};
+  }
+  return out;
+}
+
 InputSubstitution network_inputs(const estimation::ZohFrame& f, const estimation::MixedKalmanFilter& mkf,
                                  const EstimatorConfig& config, nn::SignalFrame& out) noexcept {
   fill_signals(f, out);

@@ -21,37 +21,6 @@ std::optional<std::uint32_t> file_crc(const std::string& path) {
 
 }  // namespace
 
-const char* policy_name(OutputPolicy p) noexcept {
-  switch (p) {
-    case OutputPolicy::kMkf:
-      return "mkf";
-    case OutputPolicy::kGru:
-      return "gru";
-    case OutputPolicy::kGruWithFallback:
-      return "gru_with_mkf_fallback";
-    case OutputPolicy::kFused:
-      return "fused";
-  }
-  return "?";
-}
-
-std::optional<OutputPolicy> parse_policy(const std::string& s) noexcept {
-  for (const auto p : kOutputPolicies) {
-    if (s == policy_name(p)) {
-      return p;
-    }
-  }
-  return std::nullopt;
-}
-
-std::string policy_names(const char* sep) {
-  std::string out;
-  for (const auto p : kOutputPolicies) {
-    out += (out.empty() ? "" : sep) + std::string{policy_name(p)};
-  }
-  return out;
-}
-
 std::vector<std::string> start_up(const StartupOptions& opts, Startup& out, GruModel& model) {
   std::vector<std::string> errors;
   const std::string path = opts.config_path.empty() ? default_car_file() : opts.config_path;

@@ -62,6 +62,15 @@ namespace velest::app {
 
 enum class OutputPolicy : std::uint8_t { kMkf, kGru, kGruWithFallback, kFused };
 
+/// Every output policy, the default first: what --output and [estimator] output accept.
+inline constexpr std::array<OutputPolicy, 4> kOutputPolicies{
+    {OutputPolicy::kFused, OutputPolicy::kMkf, OutputPolicy::kGru, OutputPolicy::kGruWithFallback}};
+
+[[nodiscard]] const char* policy_name(OutputPolicy p) noexcept;
+[[nodiscard]] std::optional<OutputPolicy> parse_policy(const std::string& s) noexcept;
+/// The policies' names joined by `sep` ("fused|mkf|gru|gru_with_mkf_fallback" for "|").
+[[nodiscard]] std::string policy_names(const char* sep);
+
 /// What became of the network's outputs in the fused estimate this cycle:
 /// kNone (not the fused policy, or no network), kApplied (entered the MKF),
 /// kGated (the chi-square gate rejected every fused state), kNotReady

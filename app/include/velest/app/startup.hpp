@@ -45,13 +45,4 @@ struct Startup {
 /// set and the system denied it; do not start. `degraded`: something was denied.
 [[nodiscard]] bool set_up_realtime_or_report(const AppConfig& config, bool quiet, bool& degraded);
 
-/// Every output policy, the default first: what --output and [estimator] output accept.
-inline constexpr std::array<OutputPolicy, 4> kOutputPolicies{
-    {OutputPolicy::kFused, OutputPolicy::kMkf, OutputPolicy::kGru, OutputPolicy::kGruWithFallback}};
-
-[[nodiscard]] const char* policy_name(OutputPolicy p) noexcept;
-[[nodiscard]] std::optional<OutputPolicy> parse_policy(const std::string& s) noexcept;
-/// The policies' names joined by `sep` ("fused|mkf|gru|gru_with_mkf_fallback" for "|").
-[[nodiscard]] std::string policy_names(const char* sep);
-
 }  // namespace velest::app
