@@ -13,10 +13,11 @@
 #      (velest-features);
 #   4. RNN-1 (GRU 64) and RNN-2 (GRU 32x2) (tools/train/train.py), side by side, one core each: the
 #      paper's recipe (input/output normalisation, 500-step windows whose first 200 steps are outside the
-#      RMSE loss, Adam, gradient clipping, 7.5% output dropout, early stopping on the validation split)
-#      with what measured better here (tools/train/README.md): the mean of the five outputs' RMSEs as the
-#      loss, batch 32, Adam from 1e-3 with a cosine decay over the epochs, validation on whole drives as
-#      the app runs them, and a tanh candidate (leaky-ReLU was worse on validation with this recipe);
+#      RMSE loss, Adam, gradient clipping, early stopping on the validation split) with what measured
+#      better here (tools/train/README.md): the mean of the five outputs' RMSEs as the loss, batch 32, Adam
+#      from 1e-3 with a cosine decay over the epochs, validation on whole drives as the app runs them, no
+#      output dropout (the paper's 7.5% was worse on validation with this much data) and a tanh candidate
+#      (leaky-ReLU was worse on validation with this recipe);
 #      validation = the standard dataset's 4 validation drives;
 #   4b. each model's variance head (a Gaussian output head, weights format version 2): the GRU layers and
 #      the mean head stay as trained in step 4, bit for bit (--freeze-mean), and a log-variance dense layer
@@ -33,10 +34,11 @@
 #   tools/reproduce.sh [build-dir] [out-dir] [epochs] [extra seeds, e.g. "2 3 4 5 6 7 8" or ""]
 # nn/models/rnn1.vnn and rnn2.vnn came from
 #   tools/reproduce.sh build/release build/reproduce
-# (16 epochs; best validation of both at epoch 16). Training took 34 min (RNN-1) and 53 min (RNN-2),
-# side by side on the shared 2-core machine; the whole script 58 min wall. Their variance heads came from
-#   REPRODUCE_FROM_COMMITTED=1 tools/reproduce.sh build/release build/reproduce
-# on the models of commit e95ab5e (3 epochs each, 3.4 min for RNN-1, 2.2 min for RNN-2, one core).
+# (stop 23: steps 4 and 4b on the feature files of stop 22's run of steps 1-3, the same seeds and
+# generator; 16 epochs, best validation at epoch 15 (RNN-1) and 16 (RNN-2). Training took 46.9 min
+# (RNN-1) and 64.2 min (RNN-2) side by side on the shared 2-core machine while builds and evaluations ran
+# beside them (stop 22, with dropout and an idler machine: 39.2 and 52.7 min; the whole script 63 min).
+# The variance heads: 3 epochs each, about 4 min.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build/release}
