@@ -123,6 +123,7 @@ AppConfig read(ConfigReader& r, std::vector<std::string>& errors) {
 
   constexpr std::string_view e = "estimator";
   std::vector<std::string_view> policies;
+  policies.reserve(kOutputPolicies.size());
   for (const OutputPolicy p : kOutputPolicies) {
     policies.emplace_back(policy_name(p));
   }
