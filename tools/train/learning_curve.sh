@@ -10,8 +10,8 @@
 #   -> out-dir/<run>/model.vnn, out-dir/<run>.train.log, out-dir/learning_curve.md
 #
 # The default runs: the paper's 22 min (the standard training split), + seed 2 (55 min), + seeds 2-3 (1.45 h),
-# and at 55 min leaky-ReLU instead of tanh and no output dropout instead of 7.5 %. The full 4.7 h is
-# tools/reproduce.sh's own model (nn/models/rnn1.vnn). On the 2-core development machine: about 35 min.
+# and at 55 min leaky-ReLU instead of tanh and the paper's 7.5 % output dropout instead of none. The full
+# 4.7 h is tools/reproduce.sh's own model (nn/models/rnn1.vnn). On the 2-core development machine: about 35 min.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 build=${1:-build/release}
@@ -21,7 +21,7 @@ epochs=${4:-16}
 shift $(($# < 4 ? $# : 4))
 runs=("$@")
 if [ ${#runs[@]} = 0 ]; then
-  runs=("22min:-" "55min:2" "1.45h:2,3" "55min_leaky_relu:2:--activation leaky_relu" "55min_dropout0:2:--dropout 0")
+  runs=("22min:-" "55min:2" "1.45h:2,3" "55min_leaky_relu:2:--activation leaky_relu" "55min_dropout7.5:2:--dropout 0.075")
 fi
 py=/usr/bin/python3
 export OPENBLAS_NUM_THREADS=1
