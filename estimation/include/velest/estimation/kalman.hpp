@@ -40,7 +40,6 @@ struct UpdateResult {
   [[nodiscard]] bool applied() const noexcept { return outcome == UpdateOutcome::kApplied; }
 };
 
-/// Makes P exactly symmetric.
 /// Makes P exactly symmetric: 0.5 (P + P') element by element. The diagonal is left as it is (0.5 (p + p)
 /// is p for every finite p) and each pair of off-diagonal elements gets one mean (+ commutes in IEEE).
 template <int N>
