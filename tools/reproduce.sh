@@ -38,7 +38,7 @@
 # generator; 16 epochs, best validation at epoch 15 (RNN-1) and 16 (RNN-2). Training took 46.9 min
 # (RNN-1) and 64.2 min (RNN-2) side by side on the shared 2-core machine while builds and evaluations ran
 # beside them (stop 22, with dropout and an idler machine: 39.2 and 52.7 min; the whole script 63 min).
-# The variance heads: 3 epochs each, about 4 min.
+# The variance heads: 3 epochs each, about 2 min side by side.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build/release}
