@@ -5,24 +5,8 @@
 namespace velest::drivers {
 namespace {
 
-constexpr std::uint64_t mask_of(std::uint8_t length) noexcept {
-  return length >= 64 ? ~std::uint64_t{0} : ((std::uint64_t{1} << length) - 1U);
-}
-
-constexpr std::uint64_t load_le(const std::array<std::uint8_t, 8>& d) noexcept {
-  std::uint64_t v = 0;
-  for (std::size_t i = 0; i < 8; ++i) {
-    v |= std::uint64_t{d[i]} << (8U * i);
-  }
-  return v;
-}
-constexpr std::uint64_t load_be(const std::array<std::uint8_t, 8>& d) noexcept {
-  std::uint64_t v = 0;
-  for (std::size_t i = 0; i < 8; ++i) {
-    v = (v << 8U) | d[i];
-  }
-  return v;
-}
+std::uint64_t load_le(const std::array<std::uint8_t, 8>& d) noexcept { return PayloadWords::of(d).le; }
+std::uint64_t load_be(const std::array<std::uint8_t, 8>& d) noexcept { return PayloadWords::of(d).be; }
 constexpr void store_le(std::array<std::uint8_t, 8>& d, std::uint64_t v) noexcept {
   for (std::size_t i = 0; i < 8; ++i) {
     d[i] = static_cast<std::uint8_t>(v >> (8U * i));
@@ -32,19 +16,6 @@ constexpr void store_be(std::array<std::uint8_t, 8>& d, std::uint64_t v) noexcep
   for (std::size_t i = 0; i < 8; ++i) {
     d[7 - i] = static_cast<std::uint8_t>(v >> (8U * i));
   }
-}
-
-// Shift of the signal's least significant bit in the loaded 64-bit word.
-// Intel: the word is little endian and the start bit is the LSB. Motorola: the
-// word is big endian; DBC numbers the start (most significant) bit as
-// byte * 8 + bit-in-byte, so its position counted from the word's top is
-// byte * 8 + 7 - bit-in-byte.
-constexpr unsigned lsb_shift(const SignalLayout& s) noexcept {
-  if (s.order == ByteOrder::kIntel) {
-    return s.start_bit;
-  }
-  const unsigned msb_from_top = (s.start_bit / 8U) * 8U + (7U - s.start_bit % 8U);
-  return 64U - msb_from_top - s.length;
 }
 
 constexpr std::array<std::uint8_t, 256> make_crc_table() noexcept {
@@ -89,21 +60,11 @@ int CanLayout::index_of(MessageKind kind, std::uint8_t instance) const noexcept 
   return -1;
 }
 
-std::int64_t extract_raw(const std::array<std::uint8_t, 8>& data, const SignalLayout& sig) noexcept {
-  const std::uint64_t word = sig.order == ByteOrder::kIntel ? load_le(data) : load_be(data);
-  const std::uint64_t mask = mask_of(sig.length);
-  std::uint64_t u = (word >> lsb_shift(sig)) & mask;
-  if (sig.is_signed && sig.length < 64 && ((u >> (sig.length - 1U)) & 1U) != 0) {
-    u |= ~mask;
-  }
-  return static_cast<std::int64_t>(u);
-}
-
 void insert_raw(std::array<std::uint8_t, 8>& data, const SignalLayout& sig, std::int64_t raw) noexcept {
   const bool intel = sig.order == ByteOrder::kIntel;
   std::uint64_t word = intel ? load_le(data) : load_be(data);
-  const unsigned shift = lsb_shift(sig);
-  const std::uint64_t mask = mask_of(sig.length);
+  const unsigned shift = sig.lsb_shift();
+  const std::uint64_t mask = sig.mask();
   word &= ~(mask << shift);
   word |= (static_cast<std::uint64_t>(raw) & mask) << shift;
   if (intel) {

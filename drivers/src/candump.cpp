@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <new>
 
 namespace velest::drivers {
 namespace {
@@ -365,13 +366,12 @@ bool CandumpReader::open(const char* path) noexcept {
   f_ = nullptr;
   if (std::strcmp(path, "-") == 0) {
     f_ = stdin;
+    restart();
     return true;
   }
   f_ = std::fopen(path, "re");
   owned_ = f_ != nullptr;
-  if (f_ != nullptr) {
-    (void)std::setvbuf(f_, nullptr, _IOFBF, std::size_t{1} << 20U);  // a read per MiB of lines, not per 4 KiB
-  }
+  restart();
   return f_ != nullptr;
 }
 
@@ -381,6 +381,7 @@ void CandumpReader::attach(std::FILE* f) noexcept {
   }
   f_ = f;
   owned_ = false;
+  restart();
 }
 
 bool CandumpReader::rewind() noexcept {
@@ -388,7 +389,38 @@ bool CandumpReader::rewind() noexcept {
     return false;
   }
   line_ = 0;
+  restart();
   return std::fseek(f_, 0, SEEK_SET) == 0;
+}
+
+void CandumpReader::restart() noexcept {
+  pos_ = 0;
+  end_ = 0;
+  at_eof_ = false;
+}
+
+bool CandumpReader::refill() noexcept {
+  if (at_eof_ || f_ == nullptr) {
+    return false;
+  }
+  if (!chunk_) {
+    chunk_.reset(new (std::nothrow) char[kChunk]);
+    if (!chunk_) {
+      at_eof_ = true;
+      return false;
+    }
+  }
+  if (pos_ > 0) {
+    std::memmove(chunk_.get(), chunk_.get() + pos_, end_ - pos_);
+    end_ -= pos_;
+    pos_ = 0;
+  }
+  const std::size_t got = fread_unlocked(chunk_.get() + end_, 1, kChunk - end_, f_);  // the reader is the only user
+  end_ += got;
+  if (got == 0) {
+    at_eof_ = true;
+  }
+  return got > 0;
 }
 
 void CandumpReader::note(CandumpError e, std::string_view text) noexcept {
@@ -434,19 +466,39 @@ bool CandumpReader::next(CandumpRecord& out) noexcept {
   if (f_ == nullptr) {
     return false;
   }
-  // The reader is its stream's only user: glibc's unlocked fgets skips the stream lock on each line.
-  while (fgets_unlocked(buf_.data(), static_cast<int>(buf_.size()), f_) != nullptr) {
-    ++line_;
-    const std::size_t n = std::strlen(buf_.data());
-    const std::string_view text{buf_.data(), n};
-    if (n > 0 && buf_[n - 1] != '\n' && n + 1 == buf_.size()) {
-      // the line does not fit: skip the rest of it
-      int c = 0;
-      while ((c = std::fgetc(f_)) != EOF && c != '\n') {
+  // Lines as fgets with a kCandumpMaxLine + 2 byte buffer would give them: up to and with their '\n', the
+  // last one without it; one longer than kCandumpMaxLine characters is reported by its start and skipped.
+  constexpr std::size_t kMaxRead = kCandumpMaxLine + 1;
+  for (;;) {
+    const char* nl = nullptr;
+    while (true) {  // the chunk holds a whole line, or the stream's end, or more than kMaxRead bytes
+      const std::size_t have = end_ - pos_;
+      nl = have > 0 ? static_cast<const char*>(std::memchr(chunk_.get() + pos_, '\n', have)) : nullptr;
+      if (nl != nullptr || have > kMaxRead || !refill()) {
+        break;
       }
-      note(CandumpError::kTooLong, text);
+    }
+    const std::size_t have = end_ - pos_;
+    if (have == 0) {
+      return false;
+    }
+    const char* start = chunk_.get() + pos_;
+    const std::size_t len = nl != nullptr ? static_cast<std::size_t>(nl - start) + 1 : have;
+    ++line_;
+    if (len > kMaxRead || (len == kMaxRead && nl == nullptr)) {
+      // the line does not fit: report its start, skip the rest of it
+      note(CandumpError::kTooLong, std::string_view{start, kMaxRead});
+      bool found = nl != nullptr;
+      pos_ = found ? pos_ + len : end_;
+      while (!found && refill()) {
+        const auto* p = static_cast<const char*>(std::memchr(chunk_.get() + pos_, '\n', end_ - pos_));
+        found = p != nullptr;
+        pos_ = found ? static_cast<std::size_t>(p - chunk_.get()) + 1 : end_;
+      }
       continue;
     }
+    pos_ += len;
+    const std::string_view text{start, len};
     const CandumpError e = parse_candump_line(text, out);
     if (e == CandumpError::kNone) {
       ++records_;
@@ -456,7 +508,6 @@ bool CandumpReader::next(CandumpRecord& out) noexcept {
       note(e, text);
     }
   }
-  return false;
 }
 
 CandumpWriter::~CandumpWriter() { close(); }

@@ -40,8 +40,9 @@ DecodeResult Decoder::decode(const CanFrame& frame) noexcept {
     r.status = DecodeStatus::kWrongDlc;
     return r;
   }
+  const PayloadWords words = PayloadWords::of(frame.data);
   if (m.crc.present) {
-    const auto got = static_cast<std::uint8_t>(extract_raw(frame.data, m.crc));
+    const auto got = static_cast<std::uint8_t>(extract_raw(words, m.crc));
     if (got != frame_crc(arbitration_of(m.id), frame.data, m.dlc, crc_byte_of(m))) {
       ++st.bad_checksum;
       r.status = DecodeStatus::kBadChecksum;
@@ -49,7 +50,7 @@ DecodeResult Decoder::decode(const CanFrame& frame) noexcept {
     }
   }
   if (m.counter.present) {
-    const auto c = static_cast<std::int16_t>(extract_raw(frame.data, m.counter));
+    const auto c = static_cast<std::int16_t>(extract_raw(words, m.counter));
     r.counter = static_cast<std::uint8_t>(c);
     const std::int16_t last = last_counter_[i];
     last_counter_[i] = c;
@@ -71,7 +72,7 @@ DecodeResult Decoder::decode(const CanFrame& frame) noexcept {
     if (!sig.present) {
       continue;
     }
-    const std::int64_t raw = extract_raw(frame.data, sig);
+    const std::int64_t raw = extract_raw(words, sig);
     if (raw < sig.raw_min || raw > sig.raw_max) {
       ++st.out_of_range;
       r.status = DecodeStatus::kOutOfRange;

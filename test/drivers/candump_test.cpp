@@ -326,6 +326,67 @@ TEST(CandumpFiles, MalformedLinesArePrintedUpToACapThenSummarised) {
   std::fclose(in);
 }
 
+// The reader splits lines in chunks of its own: lines across a chunk's end, a line of exactly the longest
+// length and one a character longer, a long line across chunks, and a last line without its newline are
+// read as fgets with a kCandumpMaxLine + 2 byte buffer would read them.
+TEST(CandumpFiles, LinesAcrossChunksAndAtTheLengthLimitAreSplitAsFgetsWould) {
+  std::string text;
+  std::size_t lines = 0;
+  // well past two of the reader's 256 KiB chunks, with lines of varying length so that chunk ends fall
+  // inside lines, at their newline and just after it
+  for (int i = 0; static_cast<std::size_t>(text.size()) < 600'000; ++i) {
+    const int bytes = i % 9;
+    std::string data;
+    for (int b = 0; b < bytes; ++b) {
+      data += "A5";
+    }
+    char stamp[32];
+    std::snprintf(stamp, sizeof stamp, "(%d.%06d)", 1000 + i / 200, (i % 200) * 5000);
+    text += std::string(stamp) + " can0 1" + std::to_string(i % 10) + "0#" + data + "\n";
+    ++lines;
+  }
+  const std::string ok_line = "(5000.000000) can0 100#00";
+  // exactly kCandumpMaxLine characters: read whole (a malformed line, not a too-long one)
+  const std::string longest = ok_line + std::string(kCandumpMaxLine - ok_line.size(), ' ');
+  ASSERT_EQ(longest.size(), kCandumpMaxLine);
+  text += longest + "\n";
+  // one more: too long
+  text += longest + "x\n";
+  // too long by far, across a chunk's end
+  text += std::string(300'000, 'z') + "\n";
+  text += "(5001.000000) can0 100#01";  // no newline at the end
+  std::FILE* in = file_of(text);
+  CandumpReader r;
+  r.attach(in);
+  CandumpRecord rec;
+  std::size_t n = 0;
+  std::int64_t last_ns = 0;
+  while (r.next(rec)) {
+    ++n;
+    last_ns = rec.timestamp_ns;
+    if (n <= lines) {
+      const auto i = static_cast<int>(n - 1);
+      ASSERT_EQ(rec.frame.len, i % 9) << "line " << n;
+      ASSERT_EQ(rec.frame.id, static_cast<std::uint32_t>(0x100 + 0x10 * (i % 10))) << "line " << n;
+      ASSERT_EQ(rec.timestamp_ns, (1000LL + i / 200) * 1'000'000'000LL + (i % 200) * 5'000'000LL) << "line " << n;
+    }
+  }
+  EXPECT_EQ(n, lines + 2);  // the padded longest line and the last one parse (trailing blanks are allowed)
+  EXPECT_EQ(last_ns, 5001'000'000'000LL);
+  EXPECT_EQ(r.line_number(), lines + 4);
+  EXPECT_EQ(r.malformed(), 2U);
+  EXPECT_EQ(r.malformed(CandumpError::kTooLong), 2U);
+  ASSERT_EQ(r.issue_count(), 2U);
+  EXPECT_EQ(r.issues()[0].line, lines + 2);
+  EXPECT_EQ(r.issues()[1].line, lines + 3);
+  // from the start again
+  ASSERT_TRUE(r.rewind());
+  ASSERT_TRUE(r.next(rec));
+  EXPECT_EQ(rec.timestamp_ns, 1000LL * 1'000'000'000LL);
+  EXPECT_EQ(r.line_number(), 1U);
+  std::fclose(in);
+}
+
 // Stamps going backwards: counted with the first line and step; a record
 // whose cycle has already been fed is dropped, not fed late.
 TEST(CandumpCursor, BackwardsStampsAreCountedAndLateOnesDropped) {

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/QR>
+
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -261,4 +263,115 @@ TEST(Symmetrize, EachPairGetsItsMeanAndTheDiagonalStays) {
   Mat<3, 3> want;
   want << 1.0, 3.0, 5.0, 3.0, 5.0, 7.0, 5.0, 7.0, 9.0;
   EXPECT_EQ(P, want);
+}
+
+namespace {
+
+// A random symmetric positive definite N x N matrix with eigenvalues spread over `decades` decades.
+template <int N>
+Mat<N, N> random_spd_n(std::mt19937& rng, double decades) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::uniform_real_distribution<double> u(-decades, 0.0);
+  Mat<N, N> G;
+  for (int i = 0; i < N * N; ++i) {
+    G(i) = n(rng);
+  }
+  const Eigen::HouseholderQR<Mat<N, N>> qr(G);
+  const Mat<N, N> Q = qr.householderQ();
+  Vec<N> d;
+  for (int i = 0; i < N; ++i) {
+    d(i) = std::pow(10.0, u(rng));
+  }
+  return Q * d.asDiagonal() * Q.transpose();
+}
+
+template <int N>
+void expect_cholesky_is_eigen_llt(std::mt19937& rng, double decades) {
+  const Mat<N, N> A = random_spd_n<N>(rng, decades);
+  const Eigen::LLT<Mat<N, N>> llt(A);
+  Mat<N, N> L = A;
+  ASSERT_EQ(ve::cholesky_in_place<N>(L), llt.info() == Eigen::Success);
+  const Mat<N, N> got = L.template triangularView<Eigen::Lower>();
+  const Mat<N, N> want = llt.matrixL();
+  for (int i = 0; i < N * N; ++i) {
+    ASSERT_EQ(std::signbit(got(i)), std::signbit(want(i))) << "N = " << N << ", element " << i;
+    ASSERT_EQ(got(i), want(i)) << "N = " << N << ", element " << i;
+  }
+  for (int j = 1; j < N; ++j) {  // the strict upper triangle is left as it was
+    for (int i = 0; i < j; ++i) {
+      ASSERT_EQ(L(i, j), A(i, j));
+    }
+  }
+}
+
+}  // namespace
+
+// The UKF's factorisations are Eigen::LLT's, bit for bit, on well and badly conditioned matrices of every
+// size the filters use; a matrix that is not positive definite fails as Eigen's does.
+TEST(Cholesky, IsEigensLltBitForBit) {
+  std::mt19937 rng(20261223);
+  for (int t = 0; t < 2000; ++t) {
+    const double decades = t % 4 == 0 ? 12.0 : 3.0;
+    expect_cholesky_is_eigen_llt<1>(rng, decades);
+    expect_cholesky_is_eigen_llt<2>(rng, decades);
+    expect_cholesky_is_eigen_llt<3>(rng, decades);
+    expect_cholesky_is_eigen_llt<4>(rng, decades);
+    expect_cholesky_is_eigen_llt<5>(rng, decades);
+  }
+  Mat<3, 3> indefinite;
+  indefinite << 1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0;
+  const Eigen::LLT<Mat<3, 3>> eigen_llt(indefinite);
+  EXPECT_EQ(eigen_llt.info(), Eigen::NumericalIssue);
+  EXPECT_FALSE(ve::cholesky_in_place<3>(indefinite));
+  Mat<2, 2> zero = Mat<2, 2>::Zero();
+  EXPECT_FALSE(ve::cholesky_in_place<2>(zero));
+}
+
+namespace {
+
+template <int Nz, int C>
+void expect_factor_is_eigen_llt(std::mt19937& rng, double decades) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  const Mat<Nz, Nz> S = random_spd_n<Nz>(rng, decades);
+  Vec<Nz> b;
+  Mat<Nz, C> B;
+  for (int i = 0; i < Nz; ++i) {
+    b(i) = n(rng);
+  }
+  for (int i = 0; i < Nz * C; ++i) {
+    B(i) = n(rng);
+  }
+  const Eigen::LLT<Mat<Nz, Nz>> llt(S);
+  const ve::InnovationFactor<Nz> chol(S);
+  ASSERT_EQ(chol.ok(), llt.info() == Eigen::Success);
+  const Vec<Nz> x = chol.solve(b);
+  const Vec<Nz> want_x = llt.solve(b);
+  const Mat<Nz, C> X = chol.solve(B);
+  const Mat<Nz, C> want_X = llt.solve(B);
+  for (int i = 0; i < Nz; ++i) {
+    ASSERT_EQ(x(i), want_x(i)) << "Nz = " << Nz << ", vector element " << i;
+  }
+  for (int i = 0; i < Nz * C; ++i) {
+    ASSERT_EQ(X(i), want_X(i)) << "Nz = " << Nz << ", matrix element " << i;
+  }
+  ASSERT_EQ(b.dot(x), b.dot(want_x));
+}
+
+}  // namespace
+
+// The KF and UKF updates' innovation solves (the NIS's S^-1 nu, the gain's S^-1 H P) are Eigen::LLT's bit
+// for bit, for every size of S, well or badly conditioned; a singular S fails as Eigen's does.
+TEST(InnovationFactor, SolvesAreEigensLltBitForBit) {
+  std::mt19937 rng(1223);
+  for (int t = 0; t < 3000; ++t) {
+    const double decades = t % 3 == 0 ? 10.0 : 2.0;
+    expect_factor_is_eigen_llt<1, 5>(rng, decades);
+    expect_factor_is_eigen_llt<2, 5>(rng, decades);
+    expect_factor_is_eigen_llt<2, 1>(rng, decades);
+    expect_factor_is_eigen_llt<3, 5>(rng, decades);
+  }
+  EXPECT_FALSE(ve::InnovationFactor<1>(Mat<1, 1>::Zero()).ok());
+  EXPECT_FALSE(ve::InnovationFactor<2>(Mat<2, 2>::Zero()).ok());
+  EXPECT_FALSE(ve::InnovationFactor<3>(Mat<3, 3>::Zero()).ok());
+  EXPECT_TRUE(ve::InnovationFactor<2>(Mat<2, 2>::Identity()).ok());
 }

@@ -7,8 +7,10 @@
 /// and a car's database loaded at start-up (dbc_loader.hpp).
 
 #include <array>
+#include <bit>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <string_view>
 
 #include "velest/drivers/can_frame.hpp"
@@ -36,6 +38,21 @@ struct SignalLayout {
 
   [[nodiscard]] constexpr double physical(std::int64_t raw) const noexcept {
     return static_cast<double>(raw) * factor + offset;
+  }
+  /// The low `length` bits set.
+  [[nodiscard]] constexpr std::uint64_t mask() const noexcept {
+    return length >= 64 ? ~std::uint64_t{0} : ((std::uint64_t{1} << length) - 1U);
+  }
+  /// Shift of the signal's least significant bit in its payload word (PayloadWords: `le` for Intel,
+  /// `be` for Motorola). Intel: the start bit is the LSB. Motorola: DBC numbers the start (most
+  /// significant) bit as byte * 8 + bit-in-byte, so its position counted from the word's top is
+  /// byte * 8 + 7 - bit-in-byte.
+  [[nodiscard]] constexpr unsigned lsb_shift() const noexcept {
+    if (order == ByteOrder::kIntel) {
+      return start_bit;
+    }
+    const unsigned msb_from_top = (start_bit / 8U) * 8U + (7U - start_bit % 8U);
+    return 64U - msb_from_top - length;
   }
 };
 
@@ -87,9 +104,37 @@ struct CanLayout {
 /// velest's own database, generated from drivers/velest.dbc (velest_db_layout.cpp).
 [[nodiscard]] const CanLayout& default_layout() noexcept;
 
+/// A payload's 8 bytes as one word: `le` little endian (byte 0 lowest), `be` big endian (byte 0 highest).
+/// Loaded once per frame, then every signal is a shift and a mask of one of them.
+struct PayloadWords {
+  std::uint64_t le{};
+  std::uint64_t be{};
+
+  VELEST_RT [[nodiscard]] static PayloadWords of(const std::array<std::uint8_t, 8>& data) noexcept {
+    std::uint64_t w = 0;
+    std::memcpy(&w, data.data(), sizeof w);
+    if constexpr (std::endian::native == std::endian::big) {
+      return {__builtin_bswap64(w), w};
+    } else {
+      return {w, __builtin_bswap64(w)};
+    }
+  }
+};
+
+/// Raw bits of `sig` in a payload (sign-extended when signed).
+VELEST_RT [[nodiscard]] inline std::int64_t extract_raw(const PayloadWords& words, const SignalLayout& sig) noexcept {
+  const std::uint64_t mask = sig.mask();
+  std::uint64_t u = ((sig.order == ByteOrder::kIntel ? words.le : words.be) >> sig.lsb_shift()) & mask;
+  if (sig.is_signed && sig.length < 64 && ((u >> (sig.length - 1U)) & 1U) != 0) {
+    u |= ~mask;
+  }
+  return static_cast<std::int64_t>(u);
+}
 /// Raw bits of `sig` in `data` (sign-extended when signed).
-VELEST_RT [[nodiscard]] std::int64_t extract_raw(const std::array<std::uint8_t, 8>& data,
-                                                 const SignalLayout& sig) noexcept;
+VELEST_RT [[nodiscard]] inline std::int64_t extract_raw(const std::array<std::uint8_t, 8>& data,
+                                                        const SignalLayout& sig) noexcept {
+  return extract_raw(PayloadWords::of(data), sig);
+}
 /// Writes the low `sig.length` bits of `raw` into `data`; other bits untouched.
 VELEST_RT void insert_raw(std::array<std::uint8_t, 8>& data, const SignalLayout& sig, std::int64_t raw) noexcept;
 /// Raw value for a physical value: rounded, clamped to [raw_min, raw_max]; NaN gives the raw value nearest 0.

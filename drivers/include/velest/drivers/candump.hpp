@@ -17,6 +17,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
+#include <memory>
 #include <string_view>
 
 #include "velest/drivers/can_frame.hpp"
@@ -112,6 +113,13 @@ class CandumpReader {
 
  private:
   void note(CandumpError e, std::string_view text) noexcept;
+  /// Drops the chunk's contents (a new stream, or the same one from its start).
+  void restart() noexcept;
+  /// The chunk refilled from the stream after what is left unread; false at its end (or on an error).
+  [[nodiscard]] bool refill() noexcept;
+  /// Bytes read from the stream at a time. The reader splits lines in its own chunk (memchr, no copy
+  /// per line), as fgets would with a kCandumpMaxLine + 2 byte buffer.
+  static constexpr std::size_t kChunk = std::size_t{1} << 18U;
   std::FILE* f_{};
   bool owned_{};
   std::FILE* sink_{};
@@ -121,7 +129,10 @@ class CandumpReader {
   std::size_t malformed_{};
   std::array<Issue, kKeptIssues> issues_{};
   std::array<std::size_t, kCandumpErrorCount> by_error_{};
-  std::array<char, kCandumpMaxLine + 2> buf_{};
+  std::unique_ptr<char[]> chunk_;  // kChunk bytes, allocated when a stream is opened or attached
+  std::size_t pos_{};              // the chunk's first unread byte
+  std::size_t end_{};              // one past its last valid byte
+  bool at_eof_{};                  // the stream has nothing more
 };
 
 /// A log consumed in time order by a loop whose clock advances in steps (a

@@ -53,41 +53,118 @@ VELEST_RT inline void symmetrize(Mat<N, N>& P) noexcept {
   }
 }
 
-/// S^-1 B for the Cholesky factor of a 1x1 or 2x2 S and a right-hand side of C columns: the operations
-/// Eigen 3.4's triangular_solve_matrix does in llt.solve(B) for these sizes (a reciprocal of each diagonal
-/// element, multiplied; forward, then backward substitution), so the result is the same bit for bit, without
-/// its run-time blocking and packing (a third of a KF update's instructions). Larger S: llt.solve(B).
-template <int Nz, int C>
-VELEST_RT inline Mat<Nz, C> solve_columns(const Eigen::LLT<Mat<Nz, Nz>>& llt, const Mat<Nz, C>& B) noexcept {
-  const Mat<Nz, Nz>& L = llt.matrixLLT();
-  if constexpr (Nz == 1) {
-    const double a = 1.0 / L(0, 0);
-    Mat<1, C> X;
-    for (int c = 0; c < C; ++c) {
-      X(0, c) = (B(0, c) * a) * a;
+/// The lower Cholesky factor L (A = L L') of a small symmetric positive definite A, in place: A's lower
+/// triangle becomes L, its strict upper triangle is left as it was (and never read). The arithmetic is
+/// Eigen 3.4's unblocked LLT (LLT.h, the one it runs below 32 x 32): for each column k, the diagonal less the
+/// squared norm of row k's first k elements summed left to right, its square root, then each element below
+/// less its row's zero-started dot product with row k, divided by that root. So L is Eigen::LLT's bit for
+/// bit (test Cholesky.IsEigensLltBitForBit), without the LLT object, its L1 norm and its run-time blocks
+/// (the UKF's 5 x 5 factor in 150 instructions instead of 650). False where Eigen reports a numerical
+/// issue (a pivot <= 0); A is then partly overwritten.
+template <int N>
+VELEST_RT inline bool cholesky_in_place(Mat<N, N>& A) noexcept {
+  for (int k = 0; k < N; ++k) {
+    double x = A(k, k);
+    if (k > 0) {
+      double s = A(k, 0) * A(k, 0);
+      for (int j = 1; j < k; ++j) {
+        s += A(k, j) * A(k, j);
+      }
+      x -= s;
     }
-    return X;
-  } else if constexpr (Nz == 2) {
-    const double a0 = 1.0 / L(0, 0);
-    const double a1 = 1.0 / L(1, 1);
-    const double l10 = L(1, 0);
-    Mat<2, C> X;
-    for (int c = 0; c < C; ++c) {
-      const double y0 = B(0, c) * a0;  // L y = b
-      double y1 = B(1, c);
-      y1 -= y0 * l10;
-      y1 *= a1;
-      const double x1 = (y1 - 0.0) * a1;  // L' x = y, with Eigen's zero-started dot products
-      double b = 0.0;
-      b += l10 * x1;
-      X(1, c) = x1;
-      X(0, c) = (y0 - b) * a0;
+    if (x <= 0.0) {
+      return false;
     }
-    return X;
-  } else {
-    return llt.solve(B);
+    x = std::sqrt(x);
+    A(k, k) = x;
+    for (int i = k + 1; i < N; ++i) {
+      if (k > 0) {
+        double d = 0.0;
+        for (int j = 0; j < k; ++j) {
+          d += A(i, j) * A(k, j);
+        }
+        A(i, k) -= d;
+      }
+      A(i, k) /= x;
+    }
   }
+  return true;
 }
+
+/// The Cholesky factor of an innovation covariance S and the solves with it, S^-1 b and S^-1 B: for a 1 x 1 or
+/// 2 x 2 S the operations Eigen 3.4's LLT does (cholesky_in_place; for a vector the forward and backward
+/// substitution of its unrolled triangular solver, dividing by each diagonal element; for a matrix those of
+/// triangular_solve_matrix, multiplying by each one's reciprocal), so the results are Eigen::LLT's bit for bit
+/// (test InnovationFactor.SolvesAreEigensLltBitForBit), without the LLT object, its L1 norm, and the blocking
+/// and packing of the matrix solve (a third of a KF update's instructions). A larger S: Eigen::LLT itself.
+template <int Nz>
+class InnovationFactor {
+ public:
+  explicit InnovationFactor(const Mat<Nz, Nz>& S) noexcept {
+    if constexpr (kSmall) {
+      L_ = S;
+      ok_ = cholesky_in_place<Nz>(L_);
+    } else {
+      llt_.compute(S);
+      ok_ = llt_.info() == Eigen::Success;
+    }
+  }
+  /// False where S is not positive definite (Eigen's NumericalIssue).
+  [[nodiscard]] bool ok() const noexcept { return ok_; }
+
+  /// S^-1 b.
+  [[nodiscard]] Vec<Nz> solve(const Vec<Nz>& b) const noexcept {
+    if constexpr (Nz == 1) {
+      return Vec<1>{(b(0) / L_(0, 0)) / L_(0, 0)};
+    } else if constexpr (Nz == 2) {
+      const double y0 = b(0) / L_(0, 0);  // L y = b
+      const double y1 = (b(1) - L_(1, 0) * y0) / L_(1, 1);
+      const double x1 = y1 / L_(1, 1);  // L' x = y
+      return Vec<2>{(y0 - L_(1, 0) * x1) / L_(0, 0), x1};
+    } else {
+      return llt_.solve(b);
+    }
+  }
+
+  /// S^-1 B for C columns.
+  template <int C>
+  [[nodiscard]] Mat<Nz, C> solve(const Mat<Nz, C>& B) const noexcept {
+    if constexpr (Nz == 1) {
+      const double a = 1.0 / L_(0, 0);
+      Mat<1, C> X;
+      for (int c = 0; c < C; ++c) {
+        X(0, c) = (B(0, c) * a) * a;
+      }
+      return X;
+    } else if constexpr (Nz == 2) {
+      const double a0 = 1.0 / L_(0, 0);
+      const double a1 = 1.0 / L_(1, 1);
+      const double l10 = L_(1, 0);
+      Mat<2, C> X;
+      for (int c = 0; c < C; ++c) {
+        const double y0 = B(0, c) * a0;  // L y = b
+        double y1 = B(1, c);
+        y1 -= y0 * l10;
+        y1 *= a1;
+        const double x1 = (y1 - 0.0) * a1;  // L' x = y, with Eigen's zero-started dot products
+        double d = 0.0;
+        d += l10 * x1;
+        X(1, c) = x1;
+        X(0, c) = (y0 - d) * a0;
+      }
+      return X;
+    } else {
+      return llt_.solve(B);
+    }
+  }
+
+ private:
+  static constexpr bool kSmall = Nz <= 2;
+  struct None {};
+  [[no_unique_address]] std::conditional_t<kSmall, Mat<Nz, Nz>, None> L_{};
+  [[no_unique_address]] std::conditional_t<kSmall, None, Eigen::LLT<Mat<Nz, Nz>>> llt_{};
+  bool ok_{};
+};
 
 namespace detail {
 /// The KF update once its innovation nu, innovation covariance S = H P H' + R and H P are known;
@@ -98,11 +175,11 @@ VELEST_RT UpdateResult kf_finish(Vec<Nx>& x, Mat<Nx, Nx>& P, const Vec<Nz>& nu, 
                                  const Mat<Nz, Nz>& R, double gate, const TimesHt& times_ht) noexcept {
   UpdateResult res;
   symmetrize<Nz>(S);
-  const Eigen::LLT<Mat<Nz, Nz>> llt(S);
-  if (llt.info() != Eigen::Success || !nu.allFinite()) {
+  const InnovationFactor<Nz> chol(S);
+  if (!chol.ok() || !nu.allFinite()) {
     return res;
   }
-  res.nis = nu.dot(llt.solve(nu));
+  res.nis = nu.dot(chol.solve(nu));
   if (!std::isfinite(res.nis)) {
     return res;
   }
@@ -111,7 +188,7 @@ VELEST_RT UpdateResult kf_finish(Vec<Nx>& x, Mat<Nx, Nx>& P, const Vec<Nz>& nu, 
     return res;
   }
   // K = P H' S^-1, computed as (S^-1 H P)' since S and P are symmetric.
-  const Mat<Nx, Nz> K = solve_columns<Nz, Nx>(llt, HP).transpose();
+  const Mat<Nx, Nz> K = chol.solve(HP).transpose();
   x += K * nu;
   // Joseph form (I - K H) P (I - K H)' + K R K', with the product taken through the rank-Nz structure of
   // K H instead of forming I - K H: A P = P - K (H P), then (A P) A' = A P - ((A P) H') K'. The same
@@ -210,18 +287,18 @@ VELEST_RT UpdateResult ukf_update(Vec<Nx>& x, Mat<Nx, Nx>& P, const Mat<Nn, Nn>&
   // The augmented covariance c [P 0; 0 Qn] has the Cholesky factor [chol(c P) 0; 0 chol(c Qn)]: two
   // factorisations of Nx and Nn instead of one of Na (a third of the operations for 5 + 3), the same
   // factor (the zero blocks are exact zeros in either).
-  const Eigen::LLT<Mat<Nx, Nx>> chol_x(c * P);
-  if (chol_x.info() != Eigen::Success) {
+  Mat<Nx, Nx> chol_x = c * P;
+  if (!cholesky_in_place<Nx>(chol_x)) {
     return res;
   }
   Mat<Na, Na> L = Mat<Na, Na>::Zero();
-  L.template topLeftCorner<Nx, Nx>() = chol_x.matrixL();
+  L.template topLeftCorner<Nx, Nx>() = chol_x.template triangularView<Eigen::Lower>();
   if constexpr (Nn > 0) {
-    const Eigen::LLT<Mat<Nn, Nn>> chol_n(c * Qn);
-    if (chol_n.info() != Eigen::Success) {
+    Mat<Nn, Nn> chol_n = c * Qn;
+    if (!cholesky_in_place<Nn>(chol_n)) {
       return res;
     }
-    L.template bottomRightCorner<Nn, Nn>() = chol_n.matrixL();
+    L.template bottomRightCorner<Nn, Nn>() = chol_n.template triangularView<Eigen::Lower>();
   }
   const double wm0 = lambda / c;
   const double wc0 = wm0 + (1.0 - up.alpha * up.alpha + up.beta);
@@ -265,12 +342,12 @@ VELEST_RT UpdateResult ukf_update(Vec<Nx>& x, Mat<Nx, Nx>& P, const Mat<Nn, Nn>&
     Pxz += w * dx * dz.transpose();
   }
   symmetrize<Nz>(S);
-  const Eigen::LLT<Mat<Nz, Nz>> llt(S);
+  const InnovationFactor<Nz> chol(S);
   const Vec<Nz> nu = z - zhat;
-  if (llt.info() != Eigen::Success || !nu.allFinite()) {
+  if (!chol.ok() || !nu.allFinite()) {
     return res;
   }
-  res.nis = nu.dot(llt.solve(nu));
+  res.nis = nu.dot(chol.solve(nu));
   if (!std::isfinite(res.nis)) {
     return res;
   }
@@ -279,7 +356,7 @@ VELEST_RT UpdateResult ukf_update(Vec<Nx>& x, Mat<Nx, Nx>& P, const Mat<Nn, Nn>&
     return res;
   }
   const Mat<Nz, Nx> PzxT = Pxz.transpose();
-  const Mat<Nx, Nz> K = solve_columns<Nz, Nx>(llt, PzxT).transpose();
+  const Mat<Nx, Nz> K = chol.solve(PzxT).transpose();
   x += K * nu;
   P -= K * S * K.transpose();
   symmetrize<Nx>(P);
