@@ -83,34 +83,59 @@ char* put_integer(std::uint64_t n, char* out) noexcept {
   return put_digits(n, 1, out);
 }
 
+// Six decimals of f < 10^6 as three pairs of digits from one product: f 429497 / 2^32 is f / 10^4 plus less
+// than 6.3e-5 (429497 is 2^32 / 10^4 rounded up, by 0.2704), and each later pair comes from the fraction
+// left times 100, that excess with it: 100 times it after the second pair's product, 10^4 times it (0.63)
+// after the third's, never enough to reach the next integer. Test FixedFormat.EverySixDigitFraction.
+char* put_six_digits(std::uint64_t f, char* out) noexcept {
+  constexpr std::uint64_t kLow = 0xFFFF'FFFFU;
+  std::uint64_t y = f * 429'497U;
+  std::memcpy(out, &kPairs[static_cast<std::size_t>(2 * (y >> 32U))], 2);
+  y = (y & kLow) * 100U;
+  std::memcpy(out + 2, &kPairs[static_cast<std::size_t>(2 * (y >> 32U))], 2);
+  y = (y & kLow) * 100U;
+  std::memcpy(out + 4, &kPairs[static_cast<std::size_t>(2 * (y >> 32U))], 2);
+  return out + 6;
+}
+
+// The standard library's exact conversion (std::to_chars rounds as printf does), out of the fast path's way.
 template <std::size_t D>
-std::size_t format_fixed_d(double v, char* out) noexcept {
+[[gnu::noinline]] std::size_t format_fixed_exact(double v, char* out) noexcept {
+  const std::to_chars_result res =
+      std::to_chars(out, out + kMaxFixedChars, v, std::chars_format::fixed, static_cast<int>(D));
+  return res.ec == std::errc{} ? static_cast<std::size_t>(res.ptr - out) : 0;
+}
+
+template <std::size_t D>
+inline std::size_t format_fixed_d(double v, char* out) noexcept {
   // Fast path: s = |v| 10^D in double is within s 2^-53 of the exact product, so when s is
   // further than twice that from a half-integer, rounding s gives the exactly rounded digits.
   // Near a half-integer (a tie, or too close to tell), and for large or non-finite v, the
-  // standard library's exact conversion writes them (std::to_chars rounds as printf does).
+  // exact conversion writes them.
   const double a = std::fabs(v);
   const double s = a * kPow10[D];
   if (s < 0x1p52) {                          // also false for NaN
     const double r = (s + 0x1p52) - 0x1p52;  // s rounded to an integer, ties to even (as nearbyint, without the call)
     const double margin = 0.5 - std::fabs(s - r);
     if (margin > s * 0x1p-52 + 0x1p-60) {
-      const auto n = static_cast<std::uint64_t>(r);
+      const auto n = static_cast<std::uint64_t>(static_cast<std::int64_t>(r));  // r < 2^52
       char* p = out;
       if (std::signbit(v)) {
         *p++ = '-';
       }
-      p = put_integer(n / kPow10u[D], p);
-      if constexpr (D > 0) {
+      const std::uint64_t whole = n / kPow10u[D];
+      p = put_integer(whole, p);
+      if constexpr (D == 6) {
         *p++ = '.';
-        p = put_digits_fixed<D>(n % kPow10u[D], p);
+        p = put_six_digits(n - whole * kPow10u[D], p);
+      } else if constexpr (D > 0) {
+        *p++ = '.';
+        p = put_digits_fixed<D>(n - whole * kPow10u[D], p);
       }
       return static_cast<std::size_t>(p - out);
     }
   }
-  const std::to_chars_result res =
-      std::to_chars(out, out + kMaxFixedChars, v, std::chars_format::fixed, static_cast<int>(D));
-  return res.ec == std::errc{} ? static_cast<std::size_t>(res.ptr - out) : 0;
+  return format_fixed_exact<D>(v, out);
 }
 
 }  // namespace

@@ -39,7 +39,10 @@ class CsvSink {
     if (f_ == nullptr) {
       return false;
     }
-    (void)std::setvbuf(f_, nullptr, _IOFBF, std::size_t{1} << 20U);  // a write per MiB of rows, not per 4 KiB
+    // A write per MiB of rows, not per 4 KiB. The buffer is ours: glibc's setvbuf ignores the size when
+    // it is to allocate the buffer itself.
+    buffer_ = std::make_unique<char[]>(kBuffer);
+    (void)std::setvbuf(f_, buffer_.get(), _IOFBF, kBuffer);
     std::fprintf(f_, "# velest replay estimates v1\n# t0_unix_s: %.6f\n", static_cast<double>(t0) * 1e-9);
     std::fprintf(f_,
                  "t_s,source,vx_m_s,vy_m_s,yaw_rate_rad_s,ax_m_s2,ay_m_s2,valid,vx_std,vy_std,yaw_rate_std,ax_std,"
@@ -83,6 +86,8 @@ class CsvSink {
   ~CsvSink() { close(); }
 
  private:
+  static constexpr std::size_t kBuffer = std::size_t{1} << 20U;
+  std::unique_ptr<char[]> buffer_;  // the stream's; outlives it (closed in close())
   std::FILE* f_{nullptr};
   TimeNs t0_{0};
 };
@@ -109,9 +114,6 @@ class RereadStart {
     }
     replay_ = true;
     replaying_ = open();
-    if (replaying_ != nullptr) {
-      (void)std::setvbuf(replaying_, nullptr, _IOFBF, std::size_t{1} << 20U);
-    }
     return replaying_;
   }
 

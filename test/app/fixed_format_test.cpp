@@ -87,6 +87,16 @@ TEST(FixedFormat, NearHalfIntegersAndRandomValues) {
   }
 }
 
+// Every six-digit fraction, through the fast path's three pairs from one product, after integer parts of
+// one, two and more digits and both signs.
+TEST(FixedFormat, EverySixDigitFraction) {
+  for (int k = 0; k < 1'000'000; ++k) {
+    const double f = static_cast<double>(k) / 1e6;
+    const double v = (k % 3 == 0 ? 7.0 : (k % 3 == 1 ? -42.0 : 123456.0)) + (k % 3 == 1 ? -f : f);
+    ASSERT_EQ(ours(v, 6), printf_fixed(v, 6)) << "v = " << std::hexfloat << v;
+  }
+}
+
 TEST(FixedFormat, CsvRowWritesWhatPrintfWrites) {
   std::FILE* f = std::tmpfile();
   ASSERT_NE(f, nullptr);

@@ -111,10 +111,15 @@ TEST(CandumpParse, TheFixedWidthPathAgreesWithTheGeneralParser) {
       "(1780308000.004107) can0 123#01.02\n",
       "(1780308000.004107) can0 123#010203040506070809\n",
       "(1780308000.004107) can0 123#abcdef\r\n",
+      "(1780308000.004107) can0 123#0123456789abcdef\n",
+      "(1780308000.004107) can0 123#FEDCBA9876543210\n",
+      "(1780308000.004107) can0 123#aAbBcCdDeEfF0919",
       "(1780308000.0041070) can0 123#01\n",
       "(178030800.004107) can0 123#01\n",
   };
-  const std::string alphabet = "0 9aAfFgG#(.)\t\r\nR-";
+  // with each edge of the digit and hex ranges the word-at-a-time paths test ('/' ':' '@' 'G' '`' 'g'), and
+  // bytes with the high bit set
+  const std::string alphabet = "0 9aAfFgG#(.)\t\r\nR-/:@`\x7f\x80\xb0\xc1\xe6";
   std::size_t lines = 0;
   std::size_t fast_shaped_ok = 0;
   const auto check = [&](const std::string& line) {

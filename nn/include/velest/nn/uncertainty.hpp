@@ -19,6 +19,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 
 #include "velest/nn/weights.hpp"
@@ -41,7 +42,7 @@ class VarianceHead {
     n_out_ = std::min(spec.outputs.size(), MaxOut);
     for (std::size_t o = 0; o < n_out_; ++o) {
       for (std::size_t c = 0; c < hs && c < H; ++c) {
-        w_[o][c] = spec.var_w[o * hs + c];
+        w_[c][o / 4][o % 4] = spec.var_w[o * hs + c];
       }
       b_[o] = spec.var_b[o];
       k_[o] = spec.output_std[o] * spec.output_std[o] * spec.var_scale[o];
@@ -54,17 +55,25 @@ class VarianceHead {
   /// Each output's variance (its units squared), in the file's output order,
   /// from the last layer's hidden state `h` (H floats). Without a head: NaN.
   VELEST_RT void evaluate(const float* h, std::array<float, MaxOut>& var) const noexcept {
+    // Every output's sum in a lane of its own, the hidden state taken in order: for each output the same
+    // float operations in the same order as one output after another (so the same bits), in a loop the
+    // compiler vectorises across the outputs.
+    std::array<F4, kVectors> s{};
+    std::memcpy(s.data(), b_.data(), sizeof b_);
+    for (std::size_t c = 0; c < H; ++c) {
+      const F4 hc = F4{} + h[c];
+      for (std::size_t v = 0; v < kVectors; ++v) {
+        s[v] += w_[c][v] * hc;
+      }
+    }
+    std::array<float, kLanes> sum{};
+    std::memcpy(sum.data(), s.data(), sizeof sum);
     for (std::size_t o = 0; o < MaxOut; ++o) {
       if (!present_ || o >= n_out_) {
         var[o] = std::numeric_limits<float>::quiet_NaN();
         continue;
       }
-      float s = b_[o];
-      for (std::size_t c = 0; c < H; ++c) {
-        s += w_[o][c] * h[c];
-      }
-      s = std::clamp(s, -kMaxLogVariance, kMaxLogVariance);
-      var[o] = std::exp(s) * k_[o];
+      var[o] = std::exp(std::clamp(sum[o], -kMaxLogVariance, kMaxLogVariance)) * k_[o];
     }
   }
 
@@ -79,9 +88,12 @@ class VarianceHead {
   }
 
  private:
-  std::array<std::array<float, H>, MaxOut> w_{};
-  std::array<float, MaxOut> b_{};
-  std::array<float, MaxOut> k_{};  ///< output_std^2 * scale
+  using F4 = float __attribute__((vector_size(16)));  // 4 floats: SSE2 and NEON registers, lane by lane elsewhere
+  static constexpr std::size_t kVectors = (MaxOut + 3) / 4;
+  static constexpr std::size_t kLanes = 4 * kVectors;
+  std::array<std::array<F4, kVectors>, H> w_{};  // transposed: output o's weight of h[c] in w_[c][o / 4][o % 4]
+  std::array<float, kLanes> b_{};                // zeros past the outputs, as the weights
+  std::array<float, MaxOut> k_{};                ///< output_std^2 * scale
   std::size_t n_out_ = 0;
   bool present_ = false;
 };
