@@ -18,13 +18,20 @@ const FrameStats kNoStats{};
 Decoder::Decoder(const CanLayout& layout, std::uint8_t max_counter_jump) noexcept
     : layout_{&layout}, max_jump_{max_counter_jump == 0 ? std::uint8_t{1} : max_counter_jump} {
   last_counter_.fill(-1);
+  standard_row_.fill(-1);
+  for (std::uint32_t id = 0; id <= CanFrame::kSffMask; ++id) {
+    standard_row_[id] = static_cast<std::int8_t>(layout.find(id));
+  }
 }
 
 void Decoder::reset_counters() noexcept { last_counter_.fill(-1); }
 
 DecodeResult Decoder::decode(const CanFrame& frame) noexcept {
   DecodeResult r;
-  const int idx = (frame.error() || frame.remote()) ? -1 : layout_->find(frame.id & kIdKeyMask);
+  const std::uint32_t key = frame.id & kIdKeyMask;
+  const int idx = (frame.error() || frame.remote()) ? -1
+                  : key <= CanFrame::kSffMask       ? standard_row_[key]
+                                                    : layout_->find(key);
   if (idx < 0) {
     ++unknown_id_;
     r.status = DecodeStatus::kUnknownId;
@@ -56,7 +63,13 @@ DecodeResult Decoder::decode(const CanFrame& frame) noexcept {
     last_counter_[i] = c;
     if (last >= 0) {
       const auto modulus = static_cast<std::int32_t>(m.counter.raw_max - m.counter.raw_min + 1);
-      const std::int32_t step = ((c - last) % modulus + modulus) % modulus;
+      std::int32_t step = c - last;  // mod modulus: one wrap for counters in their range, no division
+      if (step < 0) {
+        step += modulus;
+      }
+      if (step < 0 || step >= modulus) {  // a counter outside its range
+        step = ((c - last) % modulus + modulus) % modulus;
+      }
       if (step == 0 || step > max_jump_) {
         ++st.bad_counter;
         r.status = DecodeStatus::kBadCounter;

@@ -340,6 +340,39 @@ TEST(DecodeErrors, AliveCounter) {
   EXPECT_TRUE(dec.decode(encode(Imu1{}, 0)).ok());
 }
 
+// A counter with a range narrower than its bits (0..9 in 4 bits, as some cars count): every pair of
+// consecutive values, in and out of the range, is judged by the step modulo the range's size.
+TEST(DecodeErrors, AliveCounterStepsAreModuloItsRange) {
+  CanLayout layout = L();
+  const int idx = layout.index_of(MessageKind::kSteering, 0);
+  ASSERT_GE(idx, 0);
+  MessageLayout& m = layout.messages[static_cast<std::size_t>(idx)];
+  m.counter.raw_min = 0;
+  m.counter.raw_max = 9;
+  const auto frame = [&](int counter) {
+    CanFrame f = encode_values(layout, MessageKind::kSteering, 0, SignalValues{}, 0);
+    insert_raw(f.data, m.counter, counter);
+    insert_raw(f.data, m.crc,
+               frame_crc(f.arbitration_id(), f.data, m.dlc, static_cast<std::uint8_t>(m.crc.start_bit / 8U)));
+    return f;
+  };
+  Decoder dec{layout};
+  std::uint64_t lost = 0;
+  for (int last = 0; last < 16; ++last) {
+    for (int c = 0; c < 16; ++c) {
+      dec.reset_counters();
+      ASSERT_TRUE(dec.decode(frame(last)).ok());
+      const int step = ((c - last) % 10 + 10) % 10;
+      const bool accepted = step >= 1 && step <= Decoder::kDefaultMaxCounterJump;
+      EXPECT_EQ(dec.decode(frame(c)).status, accepted ? DecodeStatus::kOk : DecodeStatus::kBadCounter)
+          << last << " -> " << c;
+      lost += accepted ? static_cast<std::uint64_t>(step - 1) : 0U;
+    }
+  }
+  EXPECT_EQ(dec.stats(MessageKind::kSteering).lost, lost);
+  EXPECT_GT(lost, 0U);
+}
+
 TEST(DecodeErrors, OutOfRangeNamesTheSignal) {
   Decoder dec;
   // raw 0x7FFF of IMU1 ay is 65.534 m/s^2 > 60

@@ -86,6 +86,7 @@ class Decoder {
   /// as lost); a repeat, or a bigger jump, is kBadCounter and resynchronises.
   static constexpr std::uint8_t kDefaultMaxCounterJump = 3;
 
+  /// Decodes by `layout`, which must outlive the decoder and stay as it is (its identifiers are indexed here).
   explicit Decoder(const CanLayout& layout = default_layout(),
                    std::uint8_t max_counter_jump = kDefaultMaxCounterJump) noexcept;
 
@@ -110,6 +111,9 @@ class Decoder {
   std::uint64_t unknown_id_{};
   std::array<FrameStats, kMaxMessages> stats_{};
   std::array<std::int16_t, kMaxMessages> last_counter_{};  // -1: none yet
+  // The layout row of each 11-bit identifier (-1: none), filled from the layout once: a lookup per frame
+  // instead of its binary search (29-bit identifiers still search).
+  std::array<std::int8_t, CanFrame::kSffMask + 1> standard_row_{};
 };
 
 /// Which of the message kind's frames `msg` is (0 for a kind with one frame).
