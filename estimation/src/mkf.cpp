@@ -408,27 +408,35 @@ void MixedKalmanFilter::update_wheels(const ZohFrame& f) noexcept {
   const std::array<double, kNumWheels> fz =
       wheel_loads(slip(), geo_.lf_m(), geo_.lr_m(), geo_.track_m(), x_(kVx), x_(kAx), x_(kAy));
 
+  // The fresh wheel with the least slip ratio SR(T): SR is odd and increasing in the force ratio
+  // f = T / (R D Fz) (slip_ratio_from_torque), so the wheel of the least |f| within the map's limit,
+  // and only its SR is computed (a tangent and an arcsine, not one per wheel).
   int best = -1;
   bool any_healthy = false;
-  double best_abs = std::numeric_limits<double>::infinity();
+  double best_ratio = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     if (!healthy(wheel_sensor(i)) || (is_front(i) && !steering_ok)) {
       continue;
     }
     any_healthy = true;
-    const double sr = slip_ratio_from_torque(slip(), f.wheel[i].value.torque_nm, geo_.wheel_radius_m[i], fz[i]);
-    info_.slip_ratio[i] = sr;
-    if (!f.wheel[i].fresh() || std::isnan(sr)) {
+    const double ratio = std::fabs((f.wheel[i].value.torque_nm / geo_.wheel_radius_m[i]) / (slip().mf_d * fz[i]));
+    if (!f.wheel[i].fresh() || !(ratio <= slip().max_force_ratio)) {
       continue;
     }
-    if (std::fabs(sr) < best_abs) {
-      best_abs = std::fabs(sr);
+    if (ratio < best_ratio) {
+      best_ratio = ratio;
       best = static_cast<int>(i);
     }
   }
   if (!any_healthy) {
     ++stats_.update[update_index(MkfUpdate::kWheel)].skipped_unhealthy;
     return;
+  }
+  double best_abs = std::numeric_limits<double>::infinity();
+  if (best >= 0) {
+    const auto b = static_cast<std::size_t>(best);
+    info_.slip_ratio[b] = slip_ratio_from_torque(slip(), f.wheel[b].value.torque_nm, geo_.wheel_radius_m[b], fz[b]);
+    best_abs = std::fabs(info_.slip_ratio[b]);
   }
   if (best < 0 || best_abs > slip().max_abs_slip) {
     ++stats_.wheel_none_usable;

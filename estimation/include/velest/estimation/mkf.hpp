@@ -121,7 +121,7 @@ struct MkfStepInfo {
   std::array<bool, kNumMkfUpdates> attempted{};
   std::array<double, kNumMkfUpdates> nis{};
   int wheel_used{-1};                           ///< index of the wheel used by the UKF update, -1: none
-  std::array<double, kNumWheels> slip_ratio{};  ///< SR(T) of each wheel (NaN: unknown)
+  std::array<double, kNumWheels> slip_ratio{};  ///< SR(T) of the wheel used (NaN for the others, and unknown)
   Vec<2> wheel_velocity_cog{Vec<2>::Zero()};    ///< the combined wheel velocity moved to the CoG (m/s)
 };
 
