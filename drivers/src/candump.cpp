@@ -405,7 +405,10 @@ bool CandumpReader::refill() noexcept {
   }
   if (!chunk_) {
     chunk_.reset(new (std::nothrow) char[kChunk]);
-    if (!chunk_) {
+    if (!chunk_) {  // not the log's end: said so, not taken for an empty log
+      if (sink_ != nullptr) {
+        std::fprintf(sink_, "%s: cannot allocate the %zu KiB read buffer\n", name_, kChunk / 1024);
+      }
       at_eof_ = true;
       return false;
     }

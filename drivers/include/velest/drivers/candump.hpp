@@ -129,7 +129,7 @@ class CandumpReader {
   std::size_t malformed_{};
   std::array<Issue, kKeptIssues> issues_{};
   std::array<std::size_t, kCandumpErrorCount> by_error_{};
-  std::unique_ptr<char[]> chunk_;  // kChunk bytes, allocated when a stream is opened or attached
+  std::unique_ptr<char[]> chunk_;  // kChunk bytes, allocated by the first read
   std::size_t pos_{};              // the chunk's first unread byte
   std::size_t end_{};              // one past its last valid byte
   bool at_eof_{};                  // the stream has nothing more
