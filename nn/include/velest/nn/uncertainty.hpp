@@ -55,9 +55,8 @@ class VarianceHead {
   /// Each output's variance (its units squared), in the file's output order,
   /// from the last layer's hidden state `h` (H floats). Without a head: NaN.
   VELEST_RT void evaluate(const float* h, std::array<float, MaxOut>& var) const noexcept {
-    // Every output's sum in a lane of its own, the hidden state taken in order: for each output the same
-    // float operations in the same order as one output after another (so the same bits), in a loop the
-    // compiler vectorises across the outputs.
+    // Every output's sum in a lane of its own (4-float vectors), the hidden state taken in order: for each
+    // output the same float operations in the same order as one output after another, so the same bits.
     std::array<F4, kVectors> s{};
     std::memcpy(s.data(), b_.data(), sizeof b_);
     for (std::size_t c = 0; c < H; ++c) {
