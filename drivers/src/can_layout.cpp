@@ -5,8 +5,6 @@
 namespace velest::drivers {
 namespace {
 
-std::uint64_t load_le(const std::array<std::uint8_t, 8>& d) noexcept { return PayloadWords::of(d).le; }
-std::uint64_t load_be(const std::array<std::uint8_t, 8>& d) noexcept { return PayloadWords::of(d).be; }
 constexpr void store_le(std::array<std::uint8_t, 8>& d, std::uint64_t v) noexcept {
   for (std::size_t i = 0; i < 8; ++i) {
     d[i] = static_cast<std::uint8_t>(v >> (8U * i));
@@ -62,7 +60,8 @@ int CanLayout::index_of(MessageKind kind, std::uint8_t instance) const noexcept 
 
 void insert_raw(std::array<std::uint8_t, 8>& data, const SignalLayout& sig, std::int64_t raw) noexcept {
   const bool intel = sig.order == ByteOrder::kIntel;
-  std::uint64_t word = intel ? load_le(data) : load_be(data);
+  const PayloadWords words = PayloadWords::of(data);
+  std::uint64_t word = intel ? words.le : words.be;
   const unsigned shift = sig.lsb_shift();
   const std::uint64_t mask = sig.mask();
   word &= ~(mask << shift);

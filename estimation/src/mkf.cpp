@@ -419,7 +419,7 @@ void MixedKalmanFilter::update_wheels(const ZohFrame& f) noexcept {
       continue;
     }
     any_healthy = true;
-    const double ratio = std::fabs((f.wheel[i].value.torque_nm / geo_.wheel_radius_m[i]) / (slip().mf_d * fz[i]));
+    const double ratio = std::fabs(force_ratio(slip(), f.wheel[i].value.torque_nm, geo_.wheel_radius_m[i], fz[i]));
     if (!f.wheel[i].fresh() || !(ratio <= slip().max_force_ratio)) {
       continue;
     }

@@ -79,12 +79,18 @@ VELEST_RT inline std::array<double, kNumWheels> wheel_loads(const SlipMapConfig&
   return fz;
 }
 
+/// f = F / (D Fz) with F = T / R: the force ratio of a wheel carrying torque T (N m) with radius R (m)
+/// and normal load Fz (N), the one SR(T) inverts (odd and increasing in SR).
+VELEST_RT inline double force_ratio(const SlipMapConfig& c, double torque_nm, double radius_m, double fz_n) noexcept {
+  return (torque_nm / radius_m) / (c.mf_d * fz_n);
+}
+
 /// SR(T): slip ratio of a wheel carrying torque T (N m) with radius R (m) and
 /// normal load Fz (N), from the inverse of F = D Fz sin(C atan(B SR)).
 /// Returns NaN when |F| exceeds max_force_ratio of the peak force (grip limit).
 VELEST_RT inline double slip_ratio_from_torque(const SlipMapConfig& c, double torque_nm, double radius_m,
                                                double fz_n) noexcept {
-  const double f = (torque_nm / radius_m) / (c.mf_d * fz_n);
+  const double f = force_ratio(c, torque_nm, radius_m, fz_n);
   if (!(std::fabs(f) <= c.max_force_ratio)) {
     return std::nan("");
   }
