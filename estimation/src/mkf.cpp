@@ -112,6 +112,9 @@ void MixedKalmanFilter::reset() noexcept {
   health_ = {};
   last_imu_ = {};
   imu_repeats_ = {};
+  imu_noise_var_ = {};
+  imu_last_sample_ = {};
+  imu_update_ns_ = {};
   wheel_gated_run_ = 0;
   velocity_gated_run_ = {};
   cal_state_ = cfg_.bias.enabled ? CalibrationState::kWaiting : CalibrationState::kSkipped;
@@ -376,11 +379,37 @@ void MixedKalmanFilter::update_imu(const ZohFrame& f, std::size_t i) noexcept {
   }
   const ImuBias& b = bias_[i];
   const MkfImuNoise& n = cfg_.imu[i];
+  // Adaptive noise: each channel's noise variance is estimated from the differences of consecutive
+  // samples, half their exponentially weighted mean square (white noise of variance v gives differences
+  // of variance 2 v, while the car's own accelerations change little in one sample period). Not from the
+  // innovations, which also grow when the state lags a change the model does not foresee (a launch):
+  // a noise widened by those would make the state lag further. A difference counts at most 9 times the
+  // present estimate (one spike does not widen the noise by itself); the first sample after a gap
+  // longer than the time constant only restarts the differences.
+  const bool adapt = cfg_.model == MkfModel::kSingleTrack && cfg_.imu_noise_adapt_s > 0.0;
+  std::array<double, 3>& noise = imu_noise_var_[i];
+  if (adapt) {
+    const std::array<double, 3> sample{h.value.yaw_rate_rad_s, h.value.ax_m_s2, h.value.ay_m_s2};
+    const double gap_s = static_cast<double>(f.t_ns - imu_update_ns_[i]) * 1e-9;
+    if (imu_update_ns_[i] != 0 && gap_s > 0.0 && gap_s <= cfg_.imu_noise_adapt_s) {
+      const double w = gap_s / cfg_.imu_noise_adapt_s;
+      const std::array<double, 3> floor{n.gyro_rad_s * n.gyro_rad_s, n.accel_m_s2 * n.accel_m_s2,
+                                        n.accel_m_s2 * n.accel_m_s2};
+      for (std::size_t c = 0; c < 3; ++c) {
+        const double d = sample[c] - imu_last_sample_[i][c];
+        const double now = std::max(floor[c], noise[c]);
+        noise[c] += w * (std::min(0.5 * d * d, 9.0 * now) - noise[c]);
+      }
+    }
+    imu_last_sample_[i] = sample;
+    imu_update_ns_[i] = f.t_ns;
+  }
+  const auto variance = [&](std::size_t c, double floor) { return adapt ? std::max(floor, noise[c]) : floor; };
   {
     Vec<1> z;
     z << h.value.yaw_rate_rad_s - b.yaw_rate_rad_s;
     Mat<1, 1> R;
-    R << n.gyro_rad_s * n.gyro_rad_s;
+    R << variance(0, n.gyro_rad_s * n.gyro_rad_s);
     record(yaw, kf_update_states<kStateDim, 1>(x_, P_, {kR}, z, R, cfg_.gate_1dof));
   }
   {
@@ -390,7 +419,10 @@ void MixedKalmanFilter::update_imu(const ZohFrame& f, std::size_t i) noexcept {
     const Vec<2> rot = accel_at_point(0.0, 0.0, x_(kR), rdot_, p);
     Vec<2> z;
     z << h.value.ax_m_s2 - b.ax_m_s2 - rot(0), h.value.ay_m_s2 - b.ay_m_s2 - rot(1);
-    const Mat<2, 2> R = Mat<2, 2>::Identity() * (n.accel_m_s2 * n.accel_m_s2);
+    const double floor = n.accel_m_s2 * n.accel_m_s2;
+    Mat<2, 2> R = Mat<2, 2>::Zero();
+    R(0, 0) = variance(1, floor);
+    R(1, 1) = variance(2, floor);
     record(acc, kf_update_states<kStateDim, 2>(x_, P_, {kAx, kAy}, z, R, cfg_.gate_2dof));
   }
 }

@@ -3,8 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <limits>
+#include <utility>
+#include <vector>
 
 #include "synthetic_drive.hpp"
 #include "velest/platform/alloc_counter.hpp"
@@ -313,4 +317,55 @@ TEST(Mkf, SingleTrackStepDoesNotAllocate) {
   EXPECT_EQ(c.count(), 0U);
   EXPECT_GT(mkf.stats().update[static_cast<std::size_t>(ve::MkfUpdate::kTyre)].applied, 500U);
   EXPECT_EQ(mkf.stats().resets, 0U);
+}
+
+// Adaptive IMU noise (single-track model, MkfConfig::imu_noise_adapt_s): IMUs three times noisier than
+// the configured floors (vibration on a rough surface) widen the accelerations' std until it covers the
+// errors, where the fixed noises leave them overconfident; IMUs quieter than the floors keep them.
+TEST(Mkf, ImuNoiseFollowsTheInnovationsAboveItsFloor) {
+  const auto coverage = [](double imu_noise, double adapt_s, double* median_std) {
+    vt::SyntheticConfig sc;
+    sc.imu_accel_noise = imu_noise;
+    sc.yaw_amp_rad_s = 0.0;  // straight on: these drives have no tyre forces for the lateral balance
+    const vt::SyntheticDrive d = vt::make_drive(sc);
+    ve::MkfConfig mc = config(ve::MkfMode::kBaseline, ve::MkfModel::kSingleTrack);
+    mc.imu_noise_adapt_s = adapt_s;
+    ve::MixedKalmanFilter mkf(mc, ve::VehicleGeometry{});
+    const std::vector<ve::MkfEstimate> e = vt::run_filter(d, mkf);
+    std::size_t n = 0;
+    std::size_t inside = 0;
+    std::vector<double> sd;
+    for (std::size_t k = 0; k < e.size(); ++k) {
+      if (d.truth[k].t_ns < 3'000'000'000) {
+        continue;
+      }
+      for (const auto& [err, s] :
+           {std::pair{e[k].ax_m_s2 - d.truth[k].ax, e[k].std_dev[static_cast<std::size_t>(ve::kAx)]},
+            std::pair{e[k].ay_m_s2 - d.truth[k].ay, e[k].std_dev[static_cast<std::size_t>(ve::kAy)]}}) {
+        ++n;
+        if (std::abs(err) <= 2.0 * s) {
+          ++inside;
+        }
+        sd.push_back(s);
+      }
+    }
+    std::nth_element(sd.begin(), sd.begin() + static_cast<std::ptrdiff_t>(sd.size() / 2), sd.end());
+    *median_std = sd[sd.size() / 2];
+    return static_cast<double>(inside) / static_cast<double>(n);
+  };
+  const ve::MkfConfig defaults;
+  ASSERT_GT(defaults.imu_noise_adapt_s, 0.0);  // on by default
+  double sd_fixed = 0.0;
+  double sd_adapt = 0.0;
+  // noisy IMUs: within 2 std about 95% with the adaptation, far fewer without
+  const double fixed = coverage(0.75, 0.0, &sd_fixed);
+  const double adapted = coverage(0.75, defaults.imu_noise_adapt_s, &sd_adapt);
+  EXPECT_LT(fixed, 0.85);
+  EXPECT_GT(adapted, 0.92);
+  EXPECT_GT(sd_adapt, 1.5 * sd_fixed);
+  // quiet IMUs (the synthetic drive's default 0.08, below the floors): the floors hold
+  const double quiet_fixed = coverage(0.08, 0.0, &sd_fixed);
+  const double quiet_adapted = coverage(0.08, defaults.imu_noise_adapt_s, &sd_adapt);
+  EXPECT_NEAR(sd_adapt, sd_fixed, 0.1 * sd_fixed);
+  EXPECT_NEAR(quiet_adapted, quiet_fixed, 0.02);
 }

@@ -238,6 +238,11 @@ class MixedKalmanFilter {
   std::array<SensorHealth, kNumMkfSensors> health_{};
   std::array<ImuReading, kNumImus> last_imu_{};
   std::array<std::uint32_t, kNumImus> imu_repeats_{};
+  // Adaptive IMU noise (kSingleTrack, imu_noise_adapt_s > 0): per IMU the estimated noise variance of
+  // yaw rate, ax, ay, the last fresh sample of each, and when it was taken.
+  std::array<std::array<double, 3>, kNumImus> imu_noise_var_{};
+  std::array<std::array<double, 3>, kNumImus> imu_last_sample_{};
+  std::array<TimeNs, kNumImus> imu_update_ns_{};
   std::uint32_t wheel_gated_run_{0};
   std::array<std::uint32_t, kNumVelocitySources> velocity_gated_run_{};
 

@@ -167,6 +167,13 @@ struct MkfConfig {
   MkfProcessNoise process{};
   /// IMU1 (the finer one) and IMU2 (coarser, +-15 g class); includes vibration and unmodelled roll/pitch.
   std::array<MkfImuNoise, kNumImus> imu{{{0.15, 0.004}, {0.25, 0.008}}};
+  /// MkfModel::kSingleTrack: the IMU noises above are floors, not fixed values. Each IMU channel (yaw
+  /// rate, ax, ay) estimates its noise variance from the differences of consecutive samples (half their
+  /// exponentially weighted mean square, this time constant in s) and its update takes the larger of that
+  /// and the configured one: chassis vibration, which grows with the surface and the speed, then widens
+  /// the IMU noise and the reported accelerations' std instead of passing through as certain. 0: off (the
+  /// configured noises always, as the paper's filter, which never adapts).
+  double imu_noise_adapt_s{1.0};
   MkfWheelNoise wheel{};
   SlipMapConfig slip{};
   std::array<double, kNumVelocitySources> velocity_sensor_m_s{{0.05, 0.10}};  ///< optical, GNSS noise (m/s)
