@@ -322,7 +322,7 @@ TEST(Mkf, SingleTrackStepDoesNotAllocate) {
 // Adaptive IMU noise (single-track model, MkfConfig::imu_noise_adapt_s): IMUs three times noisier than
 // the configured floors (vibration on a rough surface) widen the accelerations' std until it covers the
 // errors, where the fixed noises leave them overconfident; IMUs quieter than the floors keep them.
-TEST(Mkf, ImuNoiseFollowsTheInnovationsAboveItsFloor) {
+TEST(Mkf, ImuNoiseFollowsItsSamplesAboveItsFloor) {
   const auto coverage = [](double imu_noise, double adapt_s, double* median_std) {
     vt::SyntheticConfig sc;
     sc.imu_accel_noise = imu_noise;
