@@ -7,7 +7,8 @@
 #      autocross drives on Formula Student rules layouts: hairpins, slaloms, slow technical sections)
 #      and the even seeds with --randomise (every drive its own car and sensors, aggression 1.0-1.3):
 #      how much the amount of data matters is tools/train/learning_curve.sh's table
-#      (tools/train/README.md, "How much data");
+#      (tools/train/README.md, "How much data"); and for RNN-1 the 60 drives of tools/train/hard_drives.sh
+#      (1 h 30 min: hot cars, aggression 1.2-1.3, wet at the limit, randomised cars, some faults);
 #   2. the reference targets (reference-mode MKF + non-causal Gaussian smoothing) of every drive;
 #   3. one feature file per drive through the app's decode + zero-order hold + frozen-IMU substitution
 #      (velest-features);
@@ -34,11 +35,14 @@
 #   tools/reproduce.sh [build-dir] [out-dir] [epochs] [extra seeds, e.g. "2 3 4 5 6 7 8" or ""]
 # nn/models/rnn1.vnn and rnn2.vnn came from
 #   tools/reproduce.sh build/release build/reproduce
-# (stop 23: steps 4 and 4b on the feature files of stop 22's run of steps 1-3, the same seeds and
-# generator; 16 epochs, best validation at epoch 15 (RNN-1) and 16 (RNN-2). Training took 46.9 min
-# (RNN-1) and 64.2 min (RNN-2) side by side on the shared 2-core machine while builds and evaluations ran
-# beside them (stop 22, with dropout and an idler machine: 39.2 and 52.7 min; the whole script 63 min).
-# The variance heads: 3 epochs each, about 2 min side by side.
+# RNN-1 (stop 25): steps 1-4 and 4b for rnn1 alone (train.py with the options above on the 4 h 41 min
+# of the plan plus the 1 h 30 min of tools/train/hard_drives.sh; 16 epochs, best validation at epoch 14,
+# 32.4 min on one core while a CI run used the other; its variance head 1.3 min). RNN-2 (stop 23, not
+# retrained since: it trains without the hard drives, as above): steps 4 and 4b on the feature files of
+# stop 22's run of steps 1-3, the same seeds and generator; 16 epochs, best validation at epoch 16, 64.2
+# min side by side with stop 23's RNN-1 (46.9 min) on the shared 2-core machine (stop 22, with dropout
+# and an idler machine: 39.2 and 52.7 min; the whole script 63 min). The variance heads: 3 epochs each,
+# about 2 min side by side.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build/release}
@@ -75,6 +79,18 @@ for seed in $extra_seeds; do
   rm -f "$x"/dataset/*.log "$x"/eval/*.csv  # only the feature files are needed from here on
   data+=(--data "$x/features/*.vfeat")
 done
+# RNN-1 also trains on 1 h 30 min of the conditions the plan has least of: hot cars, aggression 1.2-1.3, wet at
+# the limit, randomised cars, a quarter with a sensor fault (tools/train/hard_drives.sh, plain seeds 8201-8260)
+echo "reproduce: 1-3/6 the hard-conditions drives for RNN-1 (tools/train/hard_drives.sh)"
+tools/train/hard_drives.sh "$build" "$out/hard" | tail -n 1
+declare -A arch_data
+arch_data[rnn1]="$out/hard/features/*.vfeat"
+arch_data[rnn2]=""
+more() {  # the --data options of one architecture: the plan's drives, and its extra ones
+  local extra=${arch_data[$1]}
+  printf '%s\0' "${data[@]}"
+  if [ -n "$extra" ]; then printf '%s\0' --data "$extra"; fi
+}
 . tools/train/recipe.sh  # recipe=(...), the options of step 4
 if [ "${REPRODUCE_FROM_COMMITTED:-0}" = 1 ]; then
   echo "reproduce: 4/6 skipped: starting from the committed nn/models/rnn1.vnn and rnn2.vnn"
@@ -84,7 +100,8 @@ else
     "progress in $out/rnn1.train.log, $out/rnn2.train.log)"
   pids=()
   for arch in rnn1 rnn2; do
-    "$py" tools/train/train.py "${data[@]}" --val "$out/features/validation_*.vfeat" \
+    mapfile -d '' arch_opts < <(more "$arch")
+    "$py" tools/train/train.py "${arch_opts[@]}" --val "$out/features/validation_*.vfeat" \
       --arch "$arch" "${recipe[@]}" --epochs "$epochs" --out "$out/$arch.mean" --quiet >"$out/$arch.train.log" 2>&1 &
     pids+=($!)
   done
@@ -109,7 +126,8 @@ done
 variance=(--loss nll --freeze-mean --batch 32 --lr 3e-3 --lr-schedule cosine --lr-min 1e-5 --clip 1 --dropout 0
           --window 500 --stride 100 --warmup 200 --val-mode drives --epochs 3 --patience 3 --seed 1)
 for arch in rnn1 rnn2; do
-  "$py" tools/train/train.py "${data[@]}" --val "$out/features/validation_*.vfeat" --init "$out/$arch/mean.vnn" \
+  mapfile -d '' arch_opts < <(more "$arch")
+  "$py" tools/train/train.py "${arch_opts[@]}" --val "$out/features/validation_*.vfeat" --init "$out/$arch/mean.vnn" \
     "${variance[@]}" --out "$out/$arch.var" --quiet >"$out/$arch.variance.log" 2>&1 ||
     { echo "reproduce: variance head failed, see $out/$arch.variance.log" >&2; exit 1; }
   "$py" tools/train/calibrate.py "$out/$arch.var/model.vnn" "$out/features/validation_*.vfeat" "$tune/*.vfeat" \
