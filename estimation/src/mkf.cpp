@@ -387,14 +387,14 @@ void MixedKalmanFilter::update_imu(const ZohFrame& f, std::size_t i) noexcept {
   // present estimate (one spike does not widen the noise by itself); the first sample after a gap
   // longer than the time constant only restarts the differences.
   const bool adapt = cfg_.model == MkfModel::kSingleTrack && cfg_.imu_noise_adapt_s > 0.0;
+  const std::array<double, 3> floor{n.gyro_rad_s * n.gyro_rad_s, n.accel_m_s2 * n.accel_m_s2,
+                                    n.accel_m_s2 * n.accel_m_s2};
   std::array<double, 3>& noise = imu_noise_var_[i];
   if (adapt) {
     const std::array<double, 3> sample{h.value.yaw_rate_rad_s, h.value.ax_m_s2, h.value.ay_m_s2};
     const double gap_s = static_cast<double>(f.t_ns - imu_update_ns_[i]) * 1e-9;
     if (imu_update_ns_[i] != 0 && gap_s > 0.0 && gap_s <= cfg_.imu_noise_adapt_s) {
       const double w = gap_s / cfg_.imu_noise_adapt_s;
-      const std::array<double, 3> floor{n.gyro_rad_s * n.gyro_rad_s, n.accel_m_s2 * n.accel_m_s2,
-                                        n.accel_m_s2 * n.accel_m_s2};
       for (std::size_t c = 0; c < 3; ++c) {
         const double d = sample[c] - imu_last_sample_[i][c];
         const double now = std::max(floor[c], noise[c]);
@@ -404,12 +404,13 @@ void MixedKalmanFilter::update_imu(const ZohFrame& f, std::size_t i) noexcept {
     imu_last_sample_[i] = sample;
     imu_update_ns_[i] = f.t_ns;
   }
-  const auto variance = [&](std::size_t c, double floor) { return adapt ? std::max(floor, noise[c]) : floor; };
+  // each channel's variance in this update: yaw rate, ax, ay
+  const auto variance = [&](std::size_t c) { return adapt ? std::max(floor[c], noise[c]) : floor[c]; };
   {
     Vec<1> z;
     z << h.value.yaw_rate_rad_s - b.yaw_rate_rad_s;
     Mat<1, 1> R;
-    R << variance(0, n.gyro_rad_s * n.gyro_rad_s);
+    R << variance(0);
     record(yaw, kf_update_states<kStateDim, 1>(x_, P_, {kR}, z, R, cfg_.gate_1dof));
   }
   {
@@ -419,10 +420,9 @@ void MixedKalmanFilter::update_imu(const ZohFrame& f, std::size_t i) noexcept {
     const Vec<2> rot = accel_at_point(0.0, 0.0, x_(kR), rdot_, p);
     Vec<2> z;
     z << h.value.ax_m_s2 - b.ax_m_s2 - rot(0), h.value.ay_m_s2 - b.ay_m_s2 - rot(1);
-    const double floor = n.accel_m_s2 * n.accel_m_s2;
     Mat<2, 2> R = Mat<2, 2>::Zero();
-    R(0, 0) = variance(1, floor);
-    R(1, 1) = variance(2, floor);
+    R(0, 0) = variance(1);
+    R(1, 1) = variance(2);
     record(acc, kf_update_states<kStateDim, 2>(x_, P_, {kAx, kAy}, z, R, cfg_.gate_2dof));
   }
 }
