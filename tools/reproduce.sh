@@ -83,14 +83,8 @@ done
 # the limit, randomised cars, a quarter with a sensor fault (tools/train/hard_drives.sh, plain seeds 8201-8260)
 echo "reproduce: 1-3/6 the hard-conditions drives for RNN-1 (tools/train/hard_drives.sh)"
 tools/train/hard_drives.sh "$build" "$out/hard" | tail -n 1
-declare -A arch_data
-arch_data[rnn1]="$out/hard/features/*.vfeat"
-arch_data[rnn2]=""
-more() {  # the --data options of one architecture: the plan's drives, and its extra ones
-  local extra=${arch_data[$1]}
-  printf '%s\0' "${data[@]}"
-  if [ -n "$extra" ]; then printf '%s\0' --data "$extra"; fi
-}
+data_rnn1=("${data[@]}" --data "$out/hard/features/*.vfeat")  # each architecture's --data options
+data_rnn2=("${data[@]}")
 . tools/train/recipe.sh  # recipe=(...), the options of step 4
 if [ "${REPRODUCE_FROM_COMMITTED:-0}" = 1 ]; then
   echo "reproduce: 4/6 skipped: starting from the committed nn/models/rnn1.vnn and rnn2.vnn"
@@ -100,8 +94,8 @@ else
     "progress in $out/rnn1.train.log, $out/rnn2.train.log)"
   pids=()
   for arch in rnn1 rnn2; do
-    mapfile -d '' arch_opts < <(more "$arch")
-    "$py" tools/train/train.py "${arch_opts[@]}" --val "$out/features/validation_*.vfeat" \
+    declare -n arch_data="data_$arch"
+    "$py" tools/train/train.py "${arch_data[@]}" --val "$out/features/validation_*.vfeat" \
       --arch "$arch" "${recipe[@]}" --epochs "$epochs" --out "$out/$arch.mean" --quiet >"$out/$arch.train.log" 2>&1 &
     pids+=($!)
   done
@@ -126,8 +120,8 @@ done
 variance=(--loss nll --freeze-mean --batch 32 --lr 3e-3 --lr-schedule cosine --lr-min 1e-5 --clip 1 --dropout 0
           --window 500 --stride 100 --warmup 200 --val-mode drives --epochs 3 --patience 3 --seed 1)
 for arch in rnn1 rnn2; do
-  mapfile -d '' arch_opts < <(more "$arch")
-  "$py" tools/train/train.py "${arch_opts[@]}" --val "$out/features/validation_*.vfeat" --init "$out/$arch/mean.vnn" \
+  declare -n arch_data="data_$arch"
+  "$py" tools/train/train.py "${arch_data[@]}" --val "$out/features/validation_*.vfeat" --init "$out/$arch/mean.vnn" \
     "${variance[@]}" --out "$out/$arch.var" --quiet >"$out/$arch.variance.log" 2>&1 ||
     { echo "reproduce: variance head failed, see $out/$arch.variance.log" >&2; exit 1; }
   "$py" tools/train/calibrate.py "$out/$arch.var/model.vnn" "$out/features/validation_*.vfeat" "$tune/*.vfeat" \
