@@ -17,6 +17,10 @@ if(NOT CMAKE_CROSSCOMPILING AND TARGET velest-nn AND EXISTS /usr/bin/python3)
   # The training GRU's hand-written backward pass against autograd and nn.GRU (a few seconds).
   add_test(NAME test_nn_train_model COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/train/test_model.py)
   set_tests_properties(test_nn_train_model PROPERTIES LABELS "unit" TIMEOUT 120 ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+  # train.py --augment-mirror: the mirror image of a window (lateral signals negated, left and right
+  # swapped) in normalised units, an involution, and input ranges that cover it (~5 s).
+  add_test(NAME test_nn_train_mirror COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/train/test_mirror.py)
+  set_tests_properties(test_nn_train_mirror PROPERTIES LABELS "unit" TIMEOUT 120 ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
   # train.py --max-minutes: a wall-time limit stops between epochs and exports the best one (~15 s).
   add_test(NAME test_nn_train_max_minutes COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/train/test_max_minutes.py)
   set_tests_properties(test_nn_train_max_minutes PROPERTIES LABELS "integration" TIMEOUT 300

@@ -99,6 +99,9 @@ def parse_args(argv=None):
     ap.add_argument("--augment-freeze", type=float, default=0.0,
                     help="share of training windows in which one sensor (an IMU, an inverter, the steering) "
                          "freezes at its value of a random step until the window's end")
+    ap.add_argument("--augment-mirror", type=float, default=0.0,
+                    help="share of training windows replaced by their left-right mirror image (the same car "
+                         "driven through the mirrored track: lateral signals negated, left and right swapped)")
     ap.add_argument("--loss", choices=("rmse", "output_rmse", "nll", "beta_nll"), default="rmse",
                     help="rmse: one RMSE over all normalised outputs; output_rmse: the mean of the outputs' RMSEs "
                          "(each output weighs in by its own error, so vy does not drown the others); nll: Gaussian "
@@ -143,6 +146,8 @@ def parse_args(argv=None):
         a.activation, a.slope = init.activation, init.leaky_slope
     if a.warmup >= a.window:
         ap.error("--warmup must be shorter than --window")
+    if not 0.0 <= a.augment_mirror <= 1.0:
+        ap.error("--augment-mirror must be a share between 0 and 1")
     if not a.max_minutes >= 0:
         ap.error("--max-minutes must be 0 (no limit) or positive")
     return a
@@ -215,6 +220,11 @@ def build_dataset(a):
                     out_std=init.output_std)
     # the inputs' range in the training data: the app skips the network's update outside it
     ranges = {"in_min": np.nanmin(cat_x, axis=0), "in_max": np.nanmax(cat_x, axis=0)}
+    if a.augment_mirror > 0:  # the mirrored windows are training data too
+        perm, sign = mirror_map(a.features)
+        lo, hi = np.where(sign > 0, ranges["in_min"][perm], -ranges["in_max"][perm]), \
+            np.where(sign > 0, ranges["in_max"][perm], -ranges["in_min"][perm])
+        ranges = {"in_min": np.minimum(ranges["in_min"], lo), "in_max": np.maximum(ranges["in_max"], hi)}
     tw = [windows(x, y, a.window, a.stride) for x, y in train_parts]
     vw = [windows(x, y, a.window, a.stride) for x, y in val_parts]
     tx, ty = np.concatenate([w[0] for w in tw]), np.concatenate([w[1] for w in tw])
@@ -266,6 +276,50 @@ def augment_freeze(xb, share, groups, gen) -> None:
     for i in torch.nonzero(hit).flatten().tolist():
         cols, s = groups[which[i]], int(start[i])
         xb[i, s:, cols] = xb[i, s, cols]
+
+
+# The left-right mirror image of a drive is a drive too: the car (symmetric but for its IMUs' mounting and
+# its sensors' biases, whose mirror images are as plausible) driven through the mirrored track. Lateral
+# signals change sign, left and right swap; everything else stays. --augment-mirror trains on it, which
+# doubles the corners of each hand and evens out the tracks' left/right balance.
+MIRROR_NEGATED = {"imu1_ay", "imu1_yaw_rate", "imu2_ay", "imu2_yaw_rate", "steering_angle", "optical_vy", "gnss_vy",
+                  "vy", "yaw_rate", "ay"}
+MIRROR_SWAPPED = [("torque_fl", "torque_fr"), ("torque_rl", "torque_rr"), ("wheel_speed_fl", "wheel_speed_fr"),
+                  ("wheel_speed_rl", "wheel_speed_rr")]
+
+
+def mirror_map(names):
+    """(perm, sign): column j of the mirror image is sign[j] * column perm[j]. A name whose partner is not
+    among `names` cannot be mirrored (e.g. torque_fl without torque_fr): an error."""
+    partner = {}
+    for l, r in MIRROR_SWAPPED:
+        partner[l], partner[r] = r, l
+    perm, sign = [], []
+    for n in names:
+        m = partner.get(n, n)
+        if m not in names:
+            raise SystemExit(f"train: --augment-mirror: {n} has no mirror partner {m} among {list(names)}")
+        perm.append(list(names).index(m))
+        sign.append(-1.0 if n in MIRROR_NEGATED else 1.0)
+    return np.asarray(perm), np.asarray(sign, dtype=np.float32)
+
+
+def mirror_affine(names, mean, std):
+    """(perm, scale, shift) of the mirror image in normalised units: x'[j] = scale[j] * x[perm[j]] + shift[j]."""
+    perm, sign = mirror_map(names)
+    mean, std = np.asarray(mean, np.float32), np.asarray(std, np.float32)
+    scale = sign * std[perm] / std
+    shift = (sign * mean[perm] - mean) / std
+    return torch.from_numpy(perm), torch.from_numpy(scale.astype(np.float32)), torch.from_numpy(shift.astype(np.float32))
+
+
+def augment_mirror(xb, yb, share, mx, my, gen) -> None:
+    """In place: about `share` of the windows become their mirror image (inputs and targets alike)."""
+    hit = torch.nonzero(torch.rand(len(xb), generator=gen) < share).flatten()
+    if len(hit) == 0:
+        return
+    for b, (perm, scale, shift) in ((xb, mx), (yb, my)):
+        b[hit] = b[hit][:, :, perm] * scale + shift
 
 
 def rmse_after_warmup(pred, target, warmup, per_output=False):
@@ -484,6 +538,9 @@ def _train(a, dd) -> dict:
     steps_per_epoch = math.ceil(len(tx) / a.batch)
     total_steps = steps_per_epoch * a.epochs
     groups = freeze_groups(a.features)
+    if a.augment_mirror > 0:
+        mx = mirror_affine(a.features, norm["in_mean"], norm["in_std"])
+        my = mirror_affine(a.outputs, norm["out_mean"], norm["out_std"])
 
     def lr_at(step: int) -> float:  # step counts from 0 over the whole run
         if a.lr_schedule == "constant":
@@ -526,6 +583,8 @@ def _train(a, dd) -> dict:
         for i in range(nb):
             idx = perm[i * a.batch : (i + 1) * a.batch]
             xb, yb = tx[idx], ty[idx]  # copies (index tensor), so augmenting leaves tx alone
+            if a.augment_mirror > 0:
+                augment_mirror(xb, yb, a.augment_mirror, mx, my, gen)
             if a.augment_freeze > 0:
                 augment_freeze(xb, a.augment_freeze, groups, gen)
             for g in opt.param_groups:
