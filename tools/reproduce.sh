@@ -7,8 +7,8 @@
 #      autocross drives on Formula Student rules layouts: hairpins, slaloms, slow technical sections)
 #      and the even seeds with --randomise (every drive its own car and sensors, aggression 1.0-1.3):
 #      how much the amount of data matters is tools/train/learning_curve.sh's table
-#      (tools/train/README.md, "How much data"); and for RNN-1 the 60 drives of tools/train/hard_drives.sh
-#      (1 h 30 min: hot cars, aggression 1.2-1.3, wet at the limit, randomised cars, some faults);
+#      (tools/train/README.md, "How much data"); and for RNN-1 the 180 drives of tools/train/hard_drives.sh
+#      (4 h 30 min: hot cars, aggression 1.2-1.3, wet at the limit, randomised cars, some faults);
 #   2. the reference targets (reference-mode MKF + non-causal Gaussian smoothing) of every drive;
 #   3. one feature file per drive through the app's decode + zero-order hold + frozen-IMU substitution
 #      (velest-features);
@@ -35,10 +35,10 @@
 #   tools/reproduce.sh [build-dir] [out-dir] [epochs] [extra seeds, e.g. "2 3 4 5 6 7 8" or ""]
 # nn/models/rnn1.vnn and rnn2.vnn came from
 #   tools/reproduce.sh build/release build/reproduce
-# RNN-1 (stop 25): steps 1-4 and 4b for rnn1 alone (train.py with the options above on the 4 h 41 min
-# of the plan plus the 1 h 30 min of tools/train/hard_drives.sh; 16 epochs, best validation at epoch 14,
-# 32.4 min on one core while a CI run used the other; its variance head 1.3 min). RNN-2 (stop 23, not
-# retrained since: it trains without the hard drives, as above): steps 4 and 4b on the feature files of
+# RNN-1 (stop 26): steps 1-4 and 4b for rnn1 alone (train.py with the options above and --augment-mirror 0.5
+# on the 4 h 41 min of the plan plus the 4 h 30 min of tools/train/hard_drives.sh; 16 epochs, best validation at
+# epoch 16, 52.4 min on one core beside another training; its variance head 2.5 min). RNN-2 (stop 23, not
+# retrained since: it trains without the hard drives and the mirror images, as above): steps 4 and 4b on the feature files of
 # stop 22's run of steps 1-3, the same seeds and generator; 16 epochs, best validation at epoch 16, 64.2
 # min side by side with stop 23's RNN-1 (46.9 min) on the shared 2-core machine (stop 22, with dropout
 # and an idler machine: 39.2 and 52.7 min; the whole script 63 min). The variance heads: 3 epochs each,
@@ -79,12 +79,16 @@ for seed in $extra_seeds; do
   rm -f "$x"/dataset/*.log "$x"/eval/*.csv  # only the feature files are needed from here on
   data+=(--data "$x/features/*.vfeat")
 done
-# RNN-1 also trains on 1 h 30 min of the conditions the plan has least of: hot cars, aggression 1.2-1.3, wet at
-# the limit, randomised cars, a quarter with a sensor fault (tools/train/hard_drives.sh, plain seeds 8201-8260)
+# RNN-1 also trains on 4 h 30 min of the conditions the plan has least of: hot cars, aggression 1.2-1.3, wet at
+# the limit, randomised cars, a quarter with a sensor fault (tools/train/hard_drives.sh, plain seeds 8201-8380)
 echo "reproduce: 1-3/6 the hard-conditions drives for RNN-1 (tools/train/hard_drives.sh)"
-tools/train/hard_drives.sh "$build" "$out/hard" | tail -n 1
+tools/train/hard_drives.sh "$build" "$out/hard" 180 | tail -n 1
 data_rnn1=("${data[@]}" --data "$out/hard/features/*.vfeat")  # each architecture's --data options
 data_rnn2=("${data[@]}")
+# and its options on top of the recipe: RNN-1 (stop 26) also trains on the windows' left-right mirror images
+# (train.py --augment-mirror, its variance head too); the committed RNN-2 (stop 23) had none
+opts_rnn1=(--augment-mirror 0.5)
+opts_rnn2=()
 . tools/train/recipe.sh  # recipe=(...), the options of step 4
 if [ "${REPRODUCE_FROM_COMMITTED:-0}" = 1 ]; then
   echo "reproduce: 4/6 skipped: starting from the committed nn/models/rnn1.vnn and rnn2.vnn"
@@ -94,9 +98,10 @@ else
     "progress in $out/rnn1.train.log, $out/rnn2.train.log)"
   pids=()
   for arch in rnn1 rnn2; do
-    declare -n arch_data="data_$arch"
+    declare -n arch_data="data_$arch" arch_opts="opts_$arch"
     "$py" tools/train/train.py "${arch_data[@]}" --val "$out/features/validation_*.vfeat" \
-      --arch "$arch" "${recipe[@]}" --epochs "$epochs" --out "$out/$arch.mean" --quiet >"$out/$arch.train.log" 2>&1 &
+      --arch "$arch" "${recipe[@]}" ${arch_opts[@]+"${arch_opts[@]}"} --epochs "$epochs" --out "$out/$arch.mean" --quiet \
+      >"$out/$arch.train.log" 2>&1 &
     pids+=($!)
   done
   for i in 0 1; do
@@ -120,9 +125,9 @@ done
 variance=(--loss nll --freeze-mean --batch 32 --lr 3e-3 --lr-schedule cosine --lr-min 1e-5 --clip 1 --dropout 0
           --window 500 --stride 100 --warmup 200 --val-mode drives --epochs 3 --patience 3 --seed 1)
 for arch in rnn1 rnn2; do
-  declare -n arch_data="data_$arch"
+  declare -n arch_data="data_$arch" arch_opts="opts_$arch"
   "$py" tools/train/train.py "${arch_data[@]}" --val "$out/features/validation_*.vfeat" --init "$out/$arch/mean.vnn" \
-    "${variance[@]}" --out "$out/$arch.var" --quiet >"$out/$arch.variance.log" 2>&1 ||
+    "${variance[@]}" ${arch_opts[@]+"${arch_opts[@]}"} --out "$out/$arch.var" --quiet >"$out/$arch.variance.log" 2>&1 ||
     { echo "reproduce: variance head failed, see $out/$arch.variance.log" >&2; exit 1; }
   "$py" tools/train/calibrate.py "$out/$arch.var/model.vnn" "$out/features/validation_*.vfeat" "$tune/*.vfeat" \
     --out "$out/$arch/model.vnn"
