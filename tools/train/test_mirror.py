@@ -9,6 +9,7 @@
 - A share of 0 leaves a batch alone, a share of 1 mirrors all of it, inputs and targets alike.
 - The recorded input ranges (the app's out-of-distribution check) cover the mirrored windows.
 - A feature list with a wheel but not its partner is refused with the names.
+- The mirror tables name only signals and outputs of features.hpp, and cover every signal.
 
   test_mirror.py      (exit 0: ok)
 """
@@ -96,6 +97,17 @@ def main() -> int:
     j = col(feats, "imu1_ay")
     if not (mirr["in_min"][j] == -mirr["in_max"][j] and plain["in_min"][j] != -plain["in_max"][j]):
         failures.append("imu1_ay's range is not made symmetric by the mirror")
+
+    # the mirror tables name signals and outputs of nn/include/velest/nn/features.hpp (a renamed one would
+    # silently stop being mirrored), and every signal is either mirrored or one that a mirror leaves alone
+    known = set(vf.SIGNALS) | set(vf.OUTPUTS)
+    named = set(train.MIRROR_NEGATED) | {n for pair in train.MIRROR_SWAPPED for n in pair}
+    if named - known:
+        failures.append(f"the mirror tables name unknown signals {sorted(named - known)}")
+    unchanged = {"imu1_ax", "imu2_ax", "optical_vx", "gnss_vx", "vx", "ax"}
+    if set(vf.SIGNALS) - named - unchanged:
+        failures.append(f"signals the mirror does not know: {sorted(set(vf.SIGNALS) - named - unchanged)}")
+    train.mirror_map(list(vf.SIGNALS))  # every signal has its partner
 
     try:
         train.mirror_map(["wheel_speed_fl", "imu1_ay"])
