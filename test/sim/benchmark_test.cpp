@@ -8,6 +8,7 @@
 #include <map>
 #include <set>
 
+#include "test_paths.hpp"
 #include "velest/sim/reserved_seeds.hpp"
 
 namespace velest::sim {
@@ -68,7 +69,7 @@ TEST(Benchmark, HeldOutAndBenchmarkSeedsAreReserved) {
 }
 
 TEST(Benchmark, TheDatasetGeneratorRefusesReservedSeeds) {
-  const auto dir = (std::filesystem::temp_directory_path() / "velest_reserved_test").string();
+  const auto dir = velest::test::temp_path("reserved_test");
   try {
     (void)generate_dataset(dir, 9150, write_drive_files, false);
     FAIL() << "a reserved dataset seed was accepted";

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "test_paths.hpp"
 #include "velest/drivers/candump.hpp"
 #include "velest/drivers/codec.hpp"
 #include "velest/sim/drive.hpp"
@@ -16,7 +17,7 @@ namespace {
 
 namespace d = velest::drivers;
 
-std::string tmp(const char* name) { return (std::filesystem::temp_directory_path() / name).string(); }
+std::string tmp(const char* name) { return velest::test::temp_path(name); }
 
 DriveResult drive(std::vector<Fault> faults) {
   DriveSpec s;

@@ -10,6 +10,8 @@
 #include <map>
 #include <sstream>
 
+#include "test_paths.hpp"
+
 namespace velest::sim {
 namespace {
 
@@ -23,8 +25,8 @@ std::string slurp(const fs::path& p) {
 class Dataset : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_a_ = fs::temp_directory_path() / "velest_dataset_test_a";
-    dir_b_ = fs::temp_directory_path() / "velest_dataset_test_b";
+    dir_a_ = fs::path{velest::test::temp_path("dataset_test_a")};
+    dir_b_ = fs::path{velest::test::temp_path("dataset_test_b")};
     fs::remove_all(dir_a_);
     fs::remove_all(dir_b_);
     rows_ = generate_dataset(dir_a_.string(), 7, write_drive_files, false);

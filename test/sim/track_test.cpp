@@ -8,10 +8,12 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "test_paths.hpp"
+
 namespace velest::sim {
 namespace {
 
-std::string tmp(const char* name) { return (std::filesystem::temp_directory_path() / name).string(); }
+std::string tmp(const char* name) { return velest::test::temp_path(name); }
 
 TEST(Track, SkidpadRadiusAndLength) {
   const Track t = make_skidpad();

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "test_paths.hpp"
 #include "velest/sim/drive.hpp"
 
 namespace velest::sim {
@@ -22,7 +23,7 @@ TEST(Truth, FileFormatIsStable) {
   d.seed = 3;
   d.faults.push_back({FaultKind::kFreeze, static_cast<int>(Stream::kImu2), 8.0, 1e9, 1.0});
   const DriveResult r = run_drive(d);
-  const std::string path = (std::filesystem::temp_directory_path() / "velest_truth_test.truth.csv").string();
+  const std::string path = velest::test::temp_path("truth_test.truth.csv");
   write_truth_csv(r, path);
   std::ifstream f(path);
   std::string line;

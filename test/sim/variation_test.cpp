@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "test_paths.hpp"
 #include "velest/sim/drive.hpp"
 
 namespace velest::sim {
@@ -164,7 +165,7 @@ TEST(Variation, TheTruthIsAtTheReferenceCarsCog) {
 }
 
 TEST(Variation, MetaRoundTripsExactly) {
-  const fs::path dir = fs::temp_directory_path() / "velest_variation_test";
+  const fs::path dir = fs::path{velest::test::temp_path("variation_test")};
   fs::create_directories(dir);
   DriveSpec d = with_variation(short_drive(), sample_variation(77));
   d.duration_s = 3.0;

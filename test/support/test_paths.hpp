@@ -13,5 +13,9 @@ namespace velest::test {
 [[nodiscard]] std::string source_path(const std::string& rel);
 /// `rel` under the build tree.
 [[nodiscard]] std::string binary_path(const std::string& rel);
+/// A path named `name` under the system's temporary directory, unique to
+/// this process ("velest_<pid>_<name>"), so that two test runs at once (two
+/// build trees, or a second ctest beside CI) do not write each other's files.
+[[nodiscard]] std::string temp_path(const std::string& name);
 
 }  // namespace velest::test
