@@ -1,7 +1,6 @@
 #pragma once
 // Helpers of the importer tests: a scratch folder, files written from strings.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -22,8 +21,7 @@ inline std::string bin(const std::string& rel) { return velest::test::binary_pat
 /// A fresh folder under the temp dir, removed at the end of the test.
 class Scratch {
  public:
-  explicit Scratch(const std::string& name)
-      : dir_{std::filesystem::temp_directory_path() / ("velest_import_" + name + "_" + std::to_string(::getpid()))} {
+  explicit Scratch(const std::string& name) : dir_{velest::test::temp_path("import_" + name)} {
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
   }

@@ -14,7 +14,6 @@
 //    substitute from its axle partner in both, bit for bit; also for one dead
 //    from power-on (never heard).
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <array>
 #include <cmath>
@@ -49,7 +48,7 @@ std::string bin(const std::string& rel) { return velest::test::binary_path(rel);
 class FeaturesMatchApp : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() / ("velest_features_" + std::to_string(::getpid()));
+    dir_ = velest::test::temp_path("features");
     std::filesystem::create_directories(dir_);
   }
   void TearDown() override { std::filesystem::remove_all(dir_); }
