@@ -30,6 +30,9 @@ void read_mkf(ConfigReader& r, estimation::MkfConfig& m) {
   m.imu[1].accel_m_s2 = r.number_or(t, "imu2_accel_m_s2", 1e-4, 100, m.imu[1].accel_m_s2);
   m.imu[1].gyro_rad_s = r.number_or(t, "imu2_gyro_rad_s", 1e-6, 10, m.imu[1].gyro_rad_s);
   m.imu_noise_adapt_s = r.number_or(t, "imu_noise_adapt_s", 0.0, 60.0, m.imu_noise_adapt_s);
+  m.imu_latency_s[0] = 1e-3 * r.number_or(t, "imu1_latency_ms", 0.0, 20.0, 1e3 * m.imu_latency_s[0]);
+  m.imu_latency_s[1] = 1e-3 * r.number_or(t, "imu2_latency_ms", 0.0, 20.0, 1e3 * m.imu_latency_s[1]);
+  m.imu_delay_compensation = r.boolean_or(t, "imu_delay_compensation", m.imu_delay_compensation);
   m.wheel.omega_rad_s = r.number_or(t, "wheel_omega_rad_s", 1e-4, 100, m.wheel.omega_rad_s);
   m.wheel.long_m_s = r.number_or(t, "wheel_long_m_s", 1e-4, 100, m.wheel.long_m_s);
   m.wheel.lat_m_s = r.number_or(t, "wheel_lat_m_s", 1e-4, 100, m.wheel.lat_m_s);

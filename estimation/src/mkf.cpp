@@ -1,5 +1,6 @@
 #include "velest/estimation/mkf.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -11,6 +12,10 @@ namespace velest::estimation {
 namespace {
 
 constexpr double kNsToS = 1e-9;
+// The yaw rate goes out moved forward by its delay up to this (s): fresh samples are a few ms old, and
+// extrapolating with the yaw-acceleration estimate much further (no IMU for a while) would add more
+// error than it removes.
+constexpr double kMaxImuDelayS = 0.02;
 
 constexpr std::size_t sensor_index(MkfSensor s) noexcept { return static_cast<std::size_t>(s); }
 constexpr std::size_t update_index(MkfUpdate u) noexcept { return static_cast<std::size_t>(u); }
@@ -103,6 +108,7 @@ void MixedKalmanFilter::reset() noexcept {
   have_time_ = false;
   prev_r_ = 0.0;
   rdot_ = 0.0;
+  r_delay_s_ = 0.0;
   rdot_restart_ = true;
   vx_wheel_ = 0.0;
   t_wheel_ns_ = 0;
@@ -331,6 +337,7 @@ void MixedKalmanFilter::calibrate(const ZohFrame& f) noexcept {
 }
 
 void MixedKalmanFilter::predict(double dt) noexcept {
+  r_delay_s_ += dt;  // the yaw rate is a random walk: its prediction holds the value, whose time recedes
   const Covariance F = propagation_jacobian(x_, dt);
   x_ = propagate(x_, dt);
   P_ = F * P_ * F.transpose() + process_noise(cfg_.process, dt);
@@ -411,7 +418,16 @@ void MixedKalmanFilter::update_imu(const ZohFrame& f, std::size_t i) noexcept {
     z << h.value.yaw_rate_rad_s - b.yaw_rate_rad_s;
     Mat<1, 1> R;
     R << variance(0);
-    record(yaw, kf_update_states<kStateDim, 1>(x_, P_, {kR}, z, R, cfg_.gate_1dof));
+    // The yaw-rate state's delay (MkfConfig::imu_delay_compensation): this sample measured the car its
+    // held age plus the IMU's latency before the grid instant, and the update moves the state's delay
+    // towards that by its gain, as it moves the state towards the sample.
+    const double gain = P_(kR, kR) / (P_(kR, kR) + R(0, 0));
+    const UpdateResult u = kf_update_states<kStateDim, 1>(x_, P_, {kR}, z, R, cfg_.gate_1dof);
+    if (u.applied() && std::isfinite(gain)) {
+      const double delay_s = static_cast<double>(h.age_ns) * kNsToS + cfg_.imu_latency_s[i];
+      r_delay_s_ += gain * (delay_s - r_delay_s_);
+    }
+    record(yaw, u);
   }
   {
     // Lever arm: the accelerometer at p reads a + rdot x p + r x (r x p); remove the rotational
@@ -848,7 +864,12 @@ void MixedKalmanFilter::publish(TimeNs t) noexcept {
   est_.t_ns = t;
   est_.vx_m_s = x_(kVx);
   est_.vy_m_s = x_(kVy);
-  est_.yaw_rate_rad_s = x_(kR);
+  // The yaw-rate state is the IMUs' samples of a few ms ago (their age at the grid instant plus their
+  // latency): it goes out moved forward to the grid instant by that delay with the yaw-acceleration
+  // estimate. Only the output: the state stays in step with the accelerations (unmoved: a jerk estimate
+  // from their differences is noisier than their lag), with which it propagates vy.
+  const bool move = cfg_.model == MkfModel::kSingleTrack && cfg_.imu_delay_compensation;
+  est_.yaw_rate_rad_s = x_(kR) + (move ? rdot_ * std::clamp(r_delay_s_, 0.0, kMaxImuDelayS) : 0.0);
   est_.ax_m_s2 = x_(kAx);
   est_.ay_m_s2 = x_(kAy);
   for (int i = 0; i < kStateDim; ++i) {

@@ -319,6 +319,85 @@ TEST(Mkf, SingleTrackStepDoesNotAllocate) {
   EXPECT_EQ(mkf.stats().resets, 0U);
 }
 
+// IMU delay (single-track model, MkfConfig::imu_delay_compensation): IMUs that sample 4 and 6 ms before
+// their stamps, and IMU2's 8 ms period unsynchronised with the 5 ms grid, make the yaw-rate state lag the
+// car. The yaw rate goes out moved forward by the state's delay: the lag fitted to its error (error
+// against the true yaw acceleration) falls from 5.5-6 ms to about 1, its RMSE by a third without sensor
+// noise (other errors remain) and by two thirds with it, and nothing else
+// changes (the state is not moved: vx, vy, ax, ay and every std are bit for bit the same). The paper's
+// model never moves it.
+TEST(Mkf, YawRateGoesOutMovedForwardByTheImusDelay) {
+  vt::SyntheticConfig sc;
+  sc.imu_latency_s = {0.004, 0.006};
+  sc.yaw_period_s = 2.0;  // yaw acceleration up to 2.5 rad/s^2
+  const auto run_with = [&](bool noise, ve::MkfModel model, bool compensate, bool latency_known) {
+    vt::SyntheticConfig c = sc;
+    c.noise = noise;
+    ve::MkfConfig mc = config(ve::MkfMode::kBaseline, model);
+    mc.imu_delay_compensation = compensate;
+    if (latency_known) {
+      mc.imu_latency_s = {0.004, 0.006};
+    }
+    ve::MixedKalmanFilter mkf(mc, ve::VehicleGeometry{});
+    return vt::run_filter(vt::make_drive(c), mkf);
+  };
+  const vt::SyntheticDrive truth = vt::make_drive(sc);
+  struct Fit {
+    double lag_s, rmse;
+  };
+  // the lag that best explains the yaw-rate error (error = -lag x yaw acceleration), and the RMSE
+  const auto fit = [&](const std::vector<ve::MkfEstimate>& e) {
+    double er = 0.0;
+    double rr = 0.0;
+    double ee = 0.0;
+    std::size_t n = 0;
+    for (std::size_t k = 1; k + 1 < e.size(); ++k) {
+      if (truth.truth[k].t_ns < 6'000'000'000) {
+        continue;
+      }
+      const double rdot = (truth.truth[k + 1].r - truth.truth[k - 1].r) / 0.010;
+      const double err = e[k].yaw_rate_rad_s - truth.truth[k].r;
+      er += err * rdot;
+      rr += rdot * rdot;
+      ee += err * err;
+      ++n;
+    }
+    return Fit{-er / rr, std::sqrt(ee / static_cast<double>(n))};
+  };
+  const ve::MkfConfig defaults;
+  ASSERT_TRUE(defaults.imu_delay_compensation);  // on by default
+  for (const bool noise : {false, true}) {
+    SCOPED_TRACE(noise ? "with sensor noise" : "without sensor noise");
+    const auto off = run_with(noise, ve::MkfModel::kSingleTrack, false, true);
+    const auto on = run_with(noise, ve::MkfModel::kSingleTrack, true, true);
+    const auto age_only = run_with(noise, ve::MkfModel::kSingleTrack, true, false);
+    const Fit f_off = fit(off);
+    const Fit f_on = fit(on);
+    const Fit f_age = fit(age_only);
+    EXPECT_GT(f_off.lag_s, 0.004);
+    EXPECT_LT(f_off.lag_s, 0.008);
+    EXPECT_LT(std::abs(f_on.lag_s), 0.0015);
+    // the held age alone (IMU2's; IMU1 samples on the grid): the configured latencies still missing
+    EXPECT_GT(f_age.lag_s, f_on.lag_s + 0.003);
+    EXPECT_LT(f_age.lag_s, f_off.lag_s);
+    EXPECT_LT(f_on.rmse, 0.8 * f_off.rmse) << f_on.rmse << " against " << f_off.rmse;
+    ASSERT_EQ(on.size(), off.size());
+    for (std::size_t k = 0; k < on.size(); ++k) {
+      ASSERT_EQ(on[k].vx_m_s, off[k].vx_m_s) << k;
+      ASSERT_EQ(on[k].vy_m_s, off[k].vy_m_s) << k;
+      ASSERT_EQ(on[k].ax_m_s2, off[k].ax_m_s2) << k;
+      ASSERT_EQ(on[k].ay_m_s2, off[k].ay_m_s2) << k;
+      ASSERT_EQ(on[k].std_dev, off[k].std_dev) << k;
+      ASSERT_EQ(on[k].valid, off[k].valid) << k;
+    }
+    const auto paper_on = run_with(noise, ve::MkfModel::kPaper, true, true);
+    const auto paper_off = run_with(noise, ve::MkfModel::kPaper, false, true);
+    for (std::size_t k = 0; k < paper_on.size(); ++k) {
+      ASSERT_EQ(paper_on[k].yaw_rate_rad_s, paper_off[k].yaw_rate_rad_s) << k;
+    }
+  }
+}
+
 // Adaptive IMU noise (single-track model, MkfConfig::imu_noise_adapt_s): IMUs three times noisier than
 // the configured floors (vibration on a rough surface) widen the accelerations' std until it covers the
 // errors, where the fixed noises leave them overconfident; IMUs quieter than the floors keep them.

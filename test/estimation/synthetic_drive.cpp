@@ -90,10 +90,11 @@ SyntheticDrive make_drive(const SyntheticConfig& c, const VehicleGeometry& g) {
       if (t % period != 0) {
         continue;
       }
-      const Vec<2> a = accel_at_point(k.ax, k.ay, k.r, k.rdot, g.imu_m[i]);
+      const Kin m = c.imu_latency_s[i] > 0.0 ? kinematics(c, g, ts - c.imu_latency_s[i]) : k;  // what it measured
+      const Vec<2> a = accel_at_point(m.ax, m.ay, m.r, m.rdot, g.imu_m[i]);
       ImuSample s{t, static_cast<ImuId>(i), a(0) + c.bias[i].ax_m_s2 + nz(c.imu_accel_noise),
                   a(1) + c.bias[i].ay_m_s2 + nz(c.imu_accel_noise),
-                  k.r + c.bias[i].yaw_rate_rad_s + nz(c.imu_gyro_noise)};
+                  m.r + c.bias[i].yaw_rate_rad_s + nz(c.imu_gyro_noise)};
       if (i == 1 && c.imu2_freeze_at_s >= 0.0 && ts >= c.imu2_freeze_at_s) {
         if (!have_frozen) {
           frozen = s;

@@ -35,6 +35,8 @@ struct SyntheticConfig {
   std::array<ImuBias, kNumImus> bias{{{0.15, -0.10, 0.010, true}, {-0.20, 0.12, -0.008, true}}};
   double imu_accel_noise{0.08}, imu_gyro_noise{0.003}, wheel_omega_noise{0.15}, torque_noise{2.0};
   double steer_noise{0.002}, velocity_noise{0.03};
+  /// Each IMU's latency: the sample stamped t measured the car at t minus this (s).
+  std::array<double, kNumImus> imu_latency_s{{0.0, 0.0}};
   double imu2_freeze_at_s{-1.0};      ///< >= 0: IMU2 freezes here
   bool imu2_freeze_stops{false};      ///< true: IMU2 stops sending; false: keeps sending its last values
   double imu2_frozen_offset_ay{0.0};  ///< offset added to the frozen ay (a stuck, wrong value)

@@ -7,6 +7,7 @@
 
 #include "test_paths.hpp"
 #include "velest/sim/car.hpp"
+#include "velest/sim/sensors.hpp"
 
 namespace velest::sim {
 namespace {
@@ -41,6 +42,13 @@ TEST(CarConfig, GeometryEqualsTheEcuConfiguration) {
   expect_point(t, "imu2_m", kDefaultCar.imu2_pos);
   expect_point(t, "optical_m", kDefaultCar.optical_pos);
   expect_point(t, "gnss_m", kDefaultCar.gnss_pos);
+}
+
+// The IMUs' latencies the MKF is configured with ([mkf] imuN_latency_ms) are the simulated IMUs'.
+TEST(CarConfig, ImuLatenciesEqualTheEcuConfiguration) {
+  const toml::table t = load();
+  EXPECT_DOUBLE_EQ(t["mkf"]["imu1_latency_ms"].value<double>().value_or(-1.0), 1e3 * kDefaultSensors.imu1.latency_s);
+  EXPECT_DOUBLE_EQ(t["mkf"]["imu2_latency_ms"].value<double>().value_or(-1.0), 1e3 * kDefaultSensors.imu2.latency_s);
 }
 
 TEST(CarConfig, DerivedGeometry) {

@@ -226,6 +226,7 @@ class MixedKalmanFilter {
   bool rdot_restart_{true};  // the next cycle with an IMU starts the yaw-acceleration differencing over
   double prev_r_{0.0};
   double rdot_{0.0};
+  double r_delay_s_{0.0};  // how long ago the car had the yaw-rate state's value (its IMU samples' delay)
   // Outage bound (kSingleTrack): vx after the last applied wheel update, and when.
   double vx_wheel_{0.0};
   TimeNs t_wheel_ns_{0};

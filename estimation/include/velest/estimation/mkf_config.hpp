@@ -190,8 +190,20 @@ struct MkfConfig {
   std::uint32_t velocity_reacquire_after{20};
   /// An IMU whose fresh samples repeat the identical (ax, ay, r) this many times in a row is frozen.
   std::uint32_t imu_freeze_repeats{4};
-  /// Time constant of the yaw-acceleration estimate used for the IMU lever-arm correction (s).
+  /// Time constant of the yaw-acceleration estimate (the yaw-rate state differenced and low-passed),
+  /// used for the IMU lever-arm correction and the delay compensation below (s).
   double yaw_acc_filter_s{0.02};
+  /// Each IMU's latency from sampling to its frame's receive stamp (s): its datasheet's output delay (the
+  /// frame's own time on a 1 Mbit/s bus, about 0.1 ms, may be added).
+  std::array<double, kNumImus> imu_latency_s{{0.0, 0.0}};
+  /// MkfModel::kSingleTrack: an IMU sample measured the car its held age plus its latency before the
+  /// grid instant it enters (at 200 Hz and unsynchronised, 3-5 ms), so the yaw-rate state lags the car by
+  /// that much. The filter keeps the state's delay (each yaw update moves it towards its sample's delay
+  /// by its gain; each prediction adds its dt) and sends the yaw rate moved forward by it with the
+  /// yaw-acceleration estimate (false: the state as it is, as the paper's filter). The state itself and
+  /// the accelerations are not moved: the state propagates vy with the accelerations, which lag as much,
+  /// and a jerk estimate from their differences is noisier than their lag (tools/eval/README.md).
+  bool imu_delay_compensation{true};
 
   /// Initial state standard deviations.
   double init_vel_m_s{0.5};
