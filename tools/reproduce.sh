@@ -24,11 +24,11 @@
 #      the mean head stay as trained in step 4, bit for bit (--freeze-mean), and a log-variance dense layer
 #      over the same hidden state trains with the Gaussian negative log-likelihood (3 epochs), then its
 #      variance is calibrated against ground truth (tools/train/calibrate.py, one factor per output) on
-#      the 4 validation drives and 8 tuning drives (velest-sim drive, seeds 8001-8008, autocross at
+#      the 4 validation drives and 24 tuning drives (velest-sim drive, seeds 8001-8024, autocross at
 #      aggression 1.0-1.3 on every surface: the validation drives alone, at 1.0-1.1, left the network's
-#      vy overconfident on harder drives); with REPRODUCE_FROM_COMMITTED=1 step 4 starts from the
-#      committed nn/models/rnn1.vnn and rnn2.vnn instead of training them (how the committed heads
-#      were made);
+#      vy overconfident on harder drives, and with 8 tuning drives it still was: 85 % within 2 std on
+#      the test and held-out drives); with REPRODUCE_FROM_COMMITTED=1 step 4 starts from the committed
+#      nn/models/rnn1.vnn and rnn2.vnn instead of training them (how the committed heads were made);
 #   5. the standard dataset's test drives replayed through `velest replay` with each model, float and
 #      fixed point;
 #   6. Table III against ground truth and the reference target, and the paper's figures.
@@ -113,12 +113,15 @@ fi
 echo "reproduce: 4b/6 variance heads (GRU and mean head fixed; Gaussian NLL; calibrated on validation + tuning drives)"
 tune="$out/tuning"
 mkdir -p "$tune"
+# 24 drives in three blocks of 8: the aggressions repeat, the surfaces move on by one each block
 surfaces=(flat gravel bumpy wet flat gravel bumpy flat)
 aggressions=(1.0 1.05 1.1 1.15 1.2 1.25 1.3 1.1)
-for i in 0 1 2 3 4 5 6 7; do
+for i in $(seq 0 23); do
   s=$((8001 + i))
-  "$build/tools/sim/velest-sim" drive --out "$tune/t$s" --track autocross --track-seed "$s" --surface "${surfaces[$i]}" \
-    --duration 80 --aggression "${aggressions[$i]}" --seed "$s" --fault frame_loss:all@0-end:0.0005 >/dev/null
+  j=$((i % 8))
+  "$build/tools/sim/velest-sim" drive --out "$tune/t$s" --track autocross --track-seed "$s" \
+    --surface "${surfaces[$(((j + i / 8) % 8))]}" --duration 80 --aggression "${aggressions[$j]}" --seed "$s" \
+    --fault frame_loss:all@0-end:0.0005 >/dev/null
   "$build/tools/features/velest-features" --log "$tune/t$s.log" --truth "$tune/t$s.truth.csv" --out "$tune/t$s.vfeat" \
     2>/dev/null
 done

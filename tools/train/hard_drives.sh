@@ -3,7 +3,7 @@
 # aggression 1.2-1.3 and wet at the limit, each car randomised (`--vary`), half of the autocross drives on
 # Formula Student rules layouts, a quarter of the drives with a sensor fault. COUNT drives of 90 s (default
 # 60, 1 h 30 min), plain drive and track seeds 8201, 8202, ...: outside the reserved held-out and benchmark
-# seeds (velest-sim refuses those) and apart from the variance heads' calibration drives (8001-8008). Each
+# seeds (velest-sim refuses those) and apart from the variance heads' calibration drives (8001-8024). Each
 # block of 60 drives has the same mix of conditions; from the second block on, its temperatures and
 # aggressions are the first block's shifted along the same grid (the first 60 drives do not depend on COUNT).
 # Each drive gets its reference target (the reference-mode MKF, smoothed) and a feature file, as the
