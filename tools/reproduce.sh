@@ -42,7 +42,8 @@
 # stop 22's run of steps 1-3, the same seeds and generator; 16 epochs, best validation at epoch 16, 64.2
 # min side by side with stop 23's RNN-1 (46.9 min) on the shared 2-core machine (stop 22, with dropout
 # and an idler machine: 39.2 and 52.7 min; the whole script 63 min). The variance heads: 3 epochs each,
-# about 2 min side by side.
+# about 2 min side by side. Stop 27 ran the whole script at fae55fd: 64.5 min wall on the 2-core machine (RNN-1
+# 52.7 min beside RNN-2's 43.2), 9.0 GB peak memory, both models bit for bit as committed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build/release}
