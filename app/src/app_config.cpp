@@ -38,6 +38,8 @@ void read_mkf(ConfigReader& r, estimation::MkfConfig& m) {
   m.wheel.lat_m_s = r.number_or(t, "wheel_lat_m_s", 1e-4, 100, m.wheel.lat_m_s);
   m.wheel.heading_m_s = r.number_or(t, "wheel_heading_m_s", 1e-4, 100, m.wheel.heading_m_s);
   m.wheel.heading_slip_rel = r.number_or(t, "wheel_heading_slip_rel", 0.0, 100, m.wheel.heading_slip_rel);
+  m.wheel.heading_slip_per_rad2 =
+      r.number_or(t, "wheel_heading_slip_per_rad2", 0.0, 100, m.wheel.heading_slip_per_rad2);
   m.slip.mf_b = r.number_or(t, "slip_mf_b", 0.1, 100, m.slip.mf_b);
   m.slip.mf_c = r.number_or(t, "slip_mf_c", 0.1, 10, m.slip.mf_c);
   m.slip.mf_d = r.number_or(t, "slip_mf_d", 0.1, 5, m.slip.mf_d);

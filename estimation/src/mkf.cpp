@@ -559,13 +559,19 @@ void MixedKalmanFilter::update_wheel_heading(const ZohFrame& f, std::size_t w, d
   Qn(0, 0) = wn.omega_rad_s * wn.omega_rad_s;
   Qn(1, 1) = is_front(w) ? wn.delta_rad * wn.delta_rad : 1e-12;
   Qn(2, 2) = wn.torque_nm * wn.torque_nm;
-  const double e_long = wn.heading_slip_rel * best_abs * std::fabs(omega0 * radius);
-  Mat<1, 1> R;
-  R << wn.heading_m_s * wn.heading_m_s + e_long * e_long;
-  const double sr0 = slip_ratio_clamped(sc, torque0, radius, load);
-  const double speed0 = omega0 * radius / (sr0 + 1.0);
   const double c0 = std::cos(delta);
   const double s0 = std::sin(delta);
+  const double wheel_speed = std::fabs(omega0 * radius);
+  const double e_long = wn.heading_slip_rel * best_abs * wheel_speed;
+  // The wheel's slip angle at the state: atan(|lateral| / |along its heading|), at most pi/2.
+  const double u0 = x_(kVx) - x_(kR) * p.y;
+  const double v0 = x_(kVy) + x_(kR) * p.x;
+  const double alpha = std::atan2(std::fabs(-u0 * s0 + v0 * c0), std::fabs(u0 * c0 + v0 * s0));
+  const double e_alpha = wn.heading_slip_per_rad2 * alpha * alpha * wheel_speed;
+  Mat<1, 1> R;
+  R << wn.heading_m_s * wn.heading_m_s + e_long * e_long + e_alpha * e_alpha;
+  const double sr0 = slip_ratio_clamped(sc, torque0, radius, load);
+  const double speed0 = omega0 * radius / (sr0 + 1.0);
   auto h = [&](const State& xs, const Vec<3>& n) noexcept -> Vec<1> {
     const double u = xs(kVx) - xs(kR) * p.y;
     const double v = xs(kVy) + xs(kR) * p.x;

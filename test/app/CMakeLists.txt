@@ -50,6 +50,15 @@ if(NOT CMAKE_CROSSCOMPILING AND TARGET velest-sim AND EXISTS /usr/bin/python3)
   set_tests_properties(app_mkf_faults PROPERTIES LABELS "integration" TIMEOUT 300)
 endif()
 
+# The default MKF on gravel at the limit (velest-sim drive, velest replay --output mkf): the shipped
+# configuration's vx and vy beat the same file without the wheels' slip-angle noise term.
+if(NOT CMAKE_CROSSCOMPILING AND TARGET velest-sim AND EXISTS /usr/bin/python3)
+  add_test(NAME app_mkf_slip_angle COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mkf_slip_angle_test.py
+    $<TARGET_FILE:velest-sim> $<TARGET_FILE:velest> ${PROJECT_SOURCE_DIR}/app/config/fs-car.toml
+    ${CMAKE_CURRENT_BINARY_DIR}/mkf_slip_angle)
+  set_tests_properties(app_mkf_slip_angle PROPERTIES LABELS "integration" TIMEOUT 300)
+endif()
+
 # A car without wheel speeds: the sample drive without its inverter frames. The MKF sends the yaw rate,
 # ax and ay valid from the IMUs, and never vx or vy valid with an error above 3 std.
 if(NOT CMAKE_CROSSCOMPILING AND EXISTS /usr/bin/python3)

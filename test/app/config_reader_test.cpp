@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "velest/app/app_config.hpp"
+#include "velest/app/car.hpp"
 #include "velest/nn/kernel.hpp"
 
 using testing::ElementsAre;
@@ -131,4 +132,30 @@ TEST(AppConfig, Avx512IsAcceptedWhereTheCpuRunsItAndOneClearErrorElsewhere) {
   for (const std::string& e : fine) {
     EXPECT_EQ(e.find("[gru].kernel"), std::string::npos) << e;
   }
+}
+
+// The tuned values have one home each in the libraries' defaults (what tests and other programs get), and the
+// shipped car file says the same: a value tuned in one place and not the other would be tested with one and run
+// with the other.
+TEST(AppConfig, ShippedCarFileCarriesTheLibrariesTunedDefaults) {
+  std::vector<std::string> errors;
+  const velest::app::AppConfig c = velest::app::load_app_config(velest::app::default_car_file(), errors);
+  ASSERT_TRUE(errors.empty()) << testing::PrintToString(errors);
+  const velest::estimation::MkfConfig m{};
+  EXPECT_EQ(c.mkf.wheel.omega_rad_s, m.wheel.omega_rad_s);
+  EXPECT_EQ(c.mkf.wheel.heading_m_s, m.wheel.heading_m_s);
+  EXPECT_EQ(c.mkf.wheel.heading_slip_rel, m.wheel.heading_slip_rel);
+  EXPECT_EQ(c.mkf.wheel.heading_slip_per_rad2, m.wheel.heading_slip_per_rad2);
+  EXPECT_EQ(c.mkf.tyre.force_n, m.tyre.force_n);
+  EXPECT_EQ(c.mkf.tyre.force_rel, m.tyre.force_rel);
+  EXPECT_EQ(c.mkf.tyre.moment_nm, m.tyre.moment_nm);
+  EXPECT_EQ(c.mkf.tyre.util_max, m.tyre.util_max);
+  EXPECT_EQ(c.mkf.tyre.vy_prior_m_s, m.tyre.vy_prior_m_s);
+  EXPECT_EQ(c.mkf.tyre.grip_min, m.tyre.grip_min);
+  EXPECT_EQ(c.mkf.tyre.grip_max, m.tyre.grip_max);
+  EXPECT_EQ(c.mkf.tyre.grip_walk, m.tyre.grip_walk);
+  EXPECT_EQ(c.mkf.tyre.grip_slip_rel, m.tyre.grip_slip_rel);
+  EXPECT_EQ(c.mkf.imu_delay_compensation, m.imu_delay_compensation);
+  const velest::app::EstimatorConfig e{};
+  EXPECT_EQ(c.estimator.fused_variance_inflation, e.fused_variance_inflation);
 }

@@ -62,6 +62,11 @@ struct MkfWheelNoise {
   double heading_m_s{0.4};
   /// MkfModel::kSingleTrack: slip_rel_uncertainty of the heading update (the grip is estimated, not known).
   double heading_slip_rel{2.0};
+  /// MkfModel::kSingleTrack: the SR map knows only the torque, but a wheel at a large slip angle has little
+  /// longitudinal stiffness left (combined slip) and spins up or down with almost no torque: an extra error
+  /// of heading_slip_per_rad2 * slip angle^2 * wheel speed (1 sigma), the wheel's slip angle from the state
+  /// (0.2 rad: 8 % of its speed). Chosen on the tuning drives: tools/eval/README.md.
+  double heading_slip_per_rad2{2.0};
 };
 
 /// The torque-to-slip-ratio map SR(T): the inverse of a pure longitudinal Magic
