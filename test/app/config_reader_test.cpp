@@ -4,12 +4,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <iterator>
 #include <string>
 #include <vector>
 
 #include "velest/app/app_config.hpp"
 #include "velest/app/car.hpp"
+#include "velest/nn/features.hpp"
 #include "velest/nn/kernel.hpp"
 
 using testing::ElementsAre;
@@ -142,20 +144,39 @@ TEST(AppConfig, ShippedCarFileCarriesTheLibrariesTunedDefaults) {
   const velest::app::AppConfig c = velest::app::load_app_config(velest::app::default_car_file(), errors);
   ASSERT_TRUE(errors.empty()) << testing::PrintToString(errors);
   const velest::estimation::MkfConfig m{};
-  EXPECT_EQ(c.mkf.wheel.omega_rad_s, m.wheel.omega_rad_s);
-  EXPECT_EQ(c.mkf.wheel.heading_m_s, m.wheel.heading_m_s);
-  EXPECT_EQ(c.mkf.wheel.heading_slip_rel, m.wheel.heading_slip_rel);
-  EXPECT_EQ(c.mkf.wheel.heading_slip_per_rad2, m.wheel.heading_slip_per_rad2);
-  EXPECT_EQ(c.mkf.tyre.force_n, m.tyre.force_n);
-  EXPECT_EQ(c.mkf.tyre.force_rel, m.tyre.force_rel);
-  EXPECT_EQ(c.mkf.tyre.moment_nm, m.tyre.moment_nm);
-  EXPECT_EQ(c.mkf.tyre.util_max, m.tyre.util_max);
-  EXPECT_EQ(c.mkf.tyre.vy_prior_m_s, m.tyre.vy_prior_m_s);
-  EXPECT_EQ(c.mkf.tyre.grip_min, m.tyre.grip_min);
-  EXPECT_EQ(c.mkf.tyre.grip_max, m.tyre.grip_max);
-  EXPECT_EQ(c.mkf.tyre.grip_walk, m.tyre.grip_walk);
-  EXPECT_EQ(c.mkf.tyre.grip_slip_rel, m.tyre.grip_slip_rel);
-  EXPECT_EQ(c.mkf.imu_delay_compensation, m.imu_delay_compensation);
   const velest::app::EstimatorConfig e{};
-  EXPECT_EQ(c.estimator.fused_variance_inflation, e.fused_variance_inflation);
+  struct Tuned {
+    const char* key;
+    double shipped;
+    double library;
+  };
+  const std::array<Tuned, 13> tuned{{
+      {"[mkf] wheel_omega_rad_s", c.mkf.wheel.omega_rad_s, m.wheel.omega_rad_s},
+      {"[mkf] wheel_heading_m_s", c.mkf.wheel.heading_m_s, m.wheel.heading_m_s},
+      {"[mkf] wheel_heading_slip_rel", c.mkf.wheel.heading_slip_rel, m.wheel.heading_slip_rel},
+      {"[mkf] wheel_heading_slip_per_rad2", c.mkf.wheel.heading_slip_per_rad2, m.wheel.heading_slip_per_rad2},
+      {"[mkf] tyre_force_n", c.mkf.tyre.force_n, m.tyre.force_n},
+      {"[mkf] tyre_force_rel", c.mkf.tyre.force_rel, m.tyre.force_rel},
+      {"[mkf] tyre_moment_nm", c.mkf.tyre.moment_nm, m.tyre.moment_nm},
+      {"[mkf] tyre_util_max", c.mkf.tyre.util_max, m.tyre.util_max},
+      {"[mkf] vy_prior_m_s", c.mkf.tyre.vy_prior_m_s, m.tyre.vy_prior_m_s},
+      {"[mkf] grip_min", c.mkf.tyre.grip_min, m.tyre.grip_min},
+      {"[mkf] grip_max", c.mkf.tyre.grip_max, m.tyre.grip_max},
+      {"[mkf] grip_walk", c.mkf.tyre.grip_walk, m.tyre.grip_walk},
+      {"[mkf] grip_slip_rel", c.mkf.tyre.grip_slip_rel, m.tyre.grip_slip_rel},
+  }};
+  for (const Tuned& t : tuned) {
+    EXPECT_EQ(t.shipped, t.library) << t.key;
+  }
+  for (const velest::nn::Output o : {velest::nn::Output::vx, velest::nn::Output::vy, velest::nn::Output::yaw_rate,
+                                     velest::nn::Output::ax, velest::nn::Output::ay}) {
+    const std::size_t i = velest::nn::index(o);
+    const std::string out{velest::nn::name(o)};
+    EXPECT_EQ(c.estimator.fused_variance_inflation[i], e.fused_variance_inflation[i])
+        << "fused_variance_inflation_" << out;
+    EXPECT_EQ(c.estimator.gru_max_std[i], e.gru_max_std[i]) << "gru_max_std_" << out;
+    EXPECT_EQ(c.estimator.fused_filter_max_std[i], e.fused_filter_max_std[i]) << "fused_filter_max_std_" << out;
+    EXPECT_EQ(c.estimator.fused_gate_max_std[i], e.fused_gate_max_std[i]) << "fused_gate_max_std_" << out;
+  }
+  EXPECT_EQ(c.mkf.imu_delay_compensation, m.imu_delay_compensation);
 }

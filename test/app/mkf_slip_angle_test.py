@@ -17,33 +17,18 @@ import re
 import subprocess
 import sys
 
-import numpy as np
-
-
-def read_csv(path, cols):
-    with open(path) as f:
-        lines = [line for line in f if not line.startswith("#")]
-    header = lines[0].strip().split(",")
-    idx = [header.index(c) for c in cols]
-    rows = [line.strip().split(",") for line in lines[1:]]
-    return {c: np.array([float(r[i]) for r in rows]) for c, i in zip(cols, idx)}
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools", "eval"))
+import velest_eval as ve  # noqa: E402  (the project's evaluation: its CSV reader and error definitions)
 
 
 def t0_of(truth):
-    with open(truth) as f:
-        for line in f:
-            if line.startswith("# t0_unix_s:"):
-                return line.split(":", 1)[1].strip()
-    raise SystemExit("%s: no t0" % truth)
+    return next(c.split(":", 1)[1].strip() for c in ve.comments_of(truth) if c.startswith("t0_unix_s:"))
 
 
 def rmse(truth, est):
-    cols = ["t_s", "vx_m_s", "vy_m_s"]
-    t = read_csv(truth, cols)
-    e = read_csv(est, cols)
-    idx = np.clip(np.rint(e["t_s"] / 0.005).astype(int), 0, len(t["t_s"]) - 1)
-    ok = (np.abs(t["t_s"][idx] - e["t_s"]) < 1e-6) & (t["vx_m_s"][idx] > 1.0)
-    return [float(np.sqrt(np.mean((e[c][ok] - t[c][idx[ok]]) ** 2))) for c in ("vx_m_s", "vy_m_s")]
+    t, _ = ve.read_table(truth)
+    e, _ = ve.read_table(est)
+    return [ve.rms(ve.drive_errors(t, e, c, 1.0)) for c in ("vx_m_s", "vy_m_s")]
 
 
 def main():
