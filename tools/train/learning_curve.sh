@@ -9,9 +9,10 @@
 #     "-" for none) on top of the standard training split, e.g. "22min:-" "1h:2" "1h_leaky:2:--activation leaky_relu"
 #   -> out-dir/<run>/model.vnn, out-dir/<run>.train.log, out-dir/learning_curve.md
 #
-# The default runs: the paper's 22 min (the standard training split), + seed 2 (55 min), + seeds 2-3 (1.45 h),
-# and at 55 min leaky-ReLU instead of tanh and the paper's 7.5 % output dropout instead of none. The full
-# 4.7 h is tools/reproduce.sh's own model (nn/models/rnn1.vnn). On the 2-core development machine: about 35 min.
+# The default runs: the paper's 22 min (the standard training split), the same with mirror images and 64 epochs
+# (a run's options come after [epochs] and win), + seed 2 (55 min), + seeds 2-3 (1.45 h), and at 55 min
+# leaky-ReLU instead of tanh and the paper's 7.5 % output dropout instead of none. The full data is
+# tools/reproduce.sh's own model (nn/models/rnn1.vnn). On the 2-core development machine: about 45 min.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 build=${1:-build/release}
@@ -21,7 +22,8 @@ epochs=${4:-16}
 shift $(($# < 4 ? $# : 4))
 runs=("$@")
 if [ ${#runs[@]} = 0 ]; then
-  runs=("22min:-" "55min:2" "1.45h:2,3" "55min_leaky_relu:2:--activation leaky_relu" "55min_dropout7.5:2:--dropout 0.075")
+  runs=("22min:-" "22min_mirror_64epochs:-:--augment-mirror 0.5 --epochs 64 --patience 64" "55min:2" "1.45h:2,3"
+        "55min_leaky_relu:2:--activation leaky_relu" "55min_dropout7.5:2:--dropout 0.075")
 fi
 py=/usr/bin/python3
 export OPENBLAS_NUM_THREADS=1
@@ -49,8 +51,8 @@ for run in "${runs[@]}"; do
   echo "learning_curve: $name: $hours h of drives, training (log: $out/$name.train.log)"
   t0=$(date +%s)
   # shellcheck disable=SC2086  # the run's options are words
-  "$py" tools/train/train.py "${data[@]}" --val "$repro/features/validation_*.vfeat" "${recipe[@]}" $options \
-    --epochs "$epochs" --out "$out/$name" --quiet >"$out/$name.train.log" 2>&1
+  "$py" tools/train/train.py "${data[@]}" --val "$repro/features/validation_*.vfeat" "${recipe[@]}" \
+    --epochs "$epochs" $options --out "$out/$name" --quiet >"$out/$name.train.log" 2>&1
   minutes=$(awk -v s="$(( $(date +%s) - t0 ))" 'BEGIN { printf "%.1f", s / 60 }')
   ev="$out/$name.eval"
   mkdir -p "$ev"
