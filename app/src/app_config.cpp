@@ -66,8 +66,11 @@ void read_mkf(ConfigReader& r, estimation::MkfConfig& m) {
   y.grip_min = r.number_or(t, "grip_min", 0.05, 3.0, y.grip_min);
   y.grip_max = r.number_or(t, "grip_max", 0.05, 3.0, y.grip_max);
   y.grip_walk = r.number_or(t, "grip_walk", 0.0, 10.0, y.grip_walk);
-  y.grip_slip_rel = r.number_or(t, "grip_slip_rel", 0.0, 10.0, y.grip_slip_rel);
-  y.grip_min_force_ratio = r.number_or(t, "grip_min_force_ratio", 0.0, 2.0, y.grip_min_force_ratio);
+  for (const char* key : {"grip_slip_rel", "grip_min_force_ratio"}) {
+    r.retired(t, key,
+              "the grip is a state of the filter, measured by the wheel update; the slip-slope "
+              "measurement this key configured is gone (remove it)");
+  }
   if (y.grip_min > y.grip_max || y.grip_init < y.grip_min || y.grip_init > y.grip_max) {
     r.fail(t, "grip_init", "grip_min <= grip_init <= grip_max does not hold");
   }

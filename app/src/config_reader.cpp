@@ -231,6 +231,13 @@ void ConfigReader::fail(std::string_view table, std::string_view key, const std:
   errors_.push_back(origin_ + ": " + key_name(table, key) + ": " + what);
 }
 
+void ConfigReader::retired(std::string_view table, std::string_view key, const std::string& why) {
+  if (has(table, key)) {
+    mark(table, key);
+    fail(table, key, "no longer used: " + why);
+  }
+}
+
 bool ConfigReader::has(std::string_view table, std::string_view key) const {
   return find(root_.get(), table, key) != nullptr;
 }

@@ -16,6 +16,9 @@ constexpr double kNsToS = 1e-9;
 // extrapolating with the yaw-acceleration estimate much further (no IMU for a while) would add more
 // error than it removes.
 constexpr double kMaxImuDelayS = 0.02;
+// The grip state's initial standard deviation (around MkfTyreConfig::grip_init) and its largest variance.
+constexpr double kGripInitStd = 0.3;
+constexpr double kGripMaxVariance = 1.0;
 
 constexpr std::size_t sensor_index(MkfSensor s) noexcept { return static_cast<std::size_t>(s); }
 constexpr std::size_t update_index(MkfUpdate u) noexcept { return static_cast<std::size_t>(u); }
@@ -34,11 +37,11 @@ double slip_ratio_clamped(const SlipMapConfig& c, double torque_nm, double radiu
 }
 
 /// Chi-square quantiles at probability 0.999 for 1 to 5 degrees of freedom.
-constexpr std::array<double, kStateDim> kChi2_999{{kChi2_999_1dof, kChi2_999_2dof, 16.266, 18.467, 20.515}};
+constexpr std::array<double, kOutputDim> kChi2_999{{kChi2_999_1dof, kChi2_999_2dof, 16.266, 18.467, 20.515}};
 
 /// The update of K of the states (indices idx[0..K)) by an observation of them, measurement noise diagonal.
 template <int K>
-UpdateResult observe_states(State& x, Covariance& P, const std::array<int, kStateDim>& idx,
+UpdateResult observe_states(State& x, Covariance& P, const std::array<int, kOutputDim>& idx,
                             const StateObservation& o) noexcept {
   std::array<int, static_cast<std::size_t>(K)> states{};
   Vec<K> z;
@@ -113,8 +116,6 @@ void MixedKalmanFilter::reset() noexcept {
   vx_wheel_ = 0.0;
   t_wheel_ns_ = 0;
   have_wheel_ = false;
-  set_grip(cfg_.tyre.grip_init);
-  grip_var_ = 0.3 * 0.3;
   health_ = {};
   last_imu_ = {};
   imu_repeats_ = {};
@@ -145,6 +146,12 @@ void MixedKalmanFilter::init_state() noexcept {
   P_(kR, kR) = cfg_.init_yaw_rate_rad_s * cfg_.init_yaw_rate_rad_s;
   P_(kAx, kAx) = cfg_.init_accel_m_s2 * cfg_.init_accel_m_s2;
   P_(kAy, kAy) = P_(kAx, kAx);
+  // The grip: the car file's value, known to +-0.3 (kSingleTrack); the paper's filter has none (1, exactly).
+  const bool single_track = cfg_.model == MkfModel::kSingleTrack;
+  x_(kGrip) = single_track ? cfg_.tyre.grip_init : 1.0;
+  P_(kGrip, kGrip) = single_track ? kGripInitStd * kGripInitStd : 0.0;
+  grip_ = std::numeric_limits<double>::quiet_NaN();  // the maps follow the state's grip at the next use
+  follow_grip();
 }
 
 void MixedKalmanFilter::step(const ZohFrame& f) noexcept {
@@ -202,7 +209,6 @@ void MixedKalmanFilter::step(const ZohFrame& f) noexcept {
   update_wheels(f);
   if (single_track) {
     if (cal_state_ != CalibrationState::kWaiting) {
-      estimate_grip(f, dt);
       update_tyres(f);
     }
     update_vy_prior(dt);  // also at standstill, where nothing else tells vy
@@ -341,6 +347,9 @@ void MixedKalmanFilter::predict(double dt) noexcept {
   const Covariance F = propagation_jacobian(x_, dt);
   x_ = propagate(x_, dt);
   P_ = F * P_ * F.transpose() + process_noise(cfg_.process, dt);
+  if (cfg_.model == MkfModel::kSingleTrack) {
+    P_(kGrip, kGrip) += cfg_.tyre.grip_walk * cfg_.tyre.grip_walk * dt;
+  }
   symmetrize<kStateDim>(P_);
 }
 
@@ -451,6 +460,7 @@ void MixedKalmanFilter::update_wheels(const ZohFrame& f) noexcept {
   if (!any_fresh) {
     return;
   }
+  follow_grip();  // the IMU updates move the grip too, through its covariance with the accelerations
   const bool steering_ok = healthy(MkfSensor::kSteering);
   const double delta = steering_ok ? f.steering.value.delta_rad : 0.0;
   const std::array<double, kNumWheels> fz =
@@ -526,7 +536,7 @@ void MixedKalmanFilter::update_wheels(const ZohFrame& f) noexcept {
   // sigma points carry zero sensor noise: they reuse the nominal wheel velocity (no trigonometry).
   const double sr0 = slip_ratio_clamped(sc, torque0, radius, load);
   const Vec<2> u0 = wheel_velocity(d0, omega0, radius, sr0);
-  auto h = [&](const State& xs, const Vec<3>& n) noexcept -> Vec<2> {
+  auto h = [&](const Vec<kOutputDim>& xs, const Vec<3>& n) noexcept -> Vec<2> {
     if (n(0) == 0.0 && n(1) == 0.0 && n(2) == 0.0) {  // NOLINT: exact zeros from the sigma-point construction
       return xs.head<2>() - move_to_cog(u0, xs(kR), p);
     }
@@ -539,7 +549,13 @@ void MixedKalmanFilter::update_wheels(const ZohFrame& f) noexcept {
     gate = 0.0;
     ++stats_.wheel_reacquired;
   }
-  const UpdateResult r = ukf_update<kStateDim, 3, 2>(x_, P_, Qn, Vec<2>::Zero(), R, h, UnscentedParams{}, gate);
+  // The paper's filter has no grip: its update runs on the other five states (the grip's row and column
+  // of P are zero), as it was written, sigma points and weights included.
+  Vec<kOutputDim> x5 = x_.head<kOutputDim>();
+  Mat<kOutputDim, kOutputDim> P5 = P_.topLeftCorner<kOutputDim, kOutputDim>();
+  const UpdateResult r = ukf_update<kOutputDim, 3, 2>(x5, P5, Qn, Vec<2>::Zero(), R, h, UnscentedParams{}, gate);
+  x_.head<kOutputDim>() = x5;
+  P_.topLeftCorner<kOutputDim, kOutputDim>() = P5;
   wheel_gated_run_ = r.outcome == UpdateOutcome::kGated ? wheel_gated_run_ + 1 : 0;
   record(MkfUpdate::kWheel, r);
 }
@@ -572,17 +588,23 @@ void MixedKalmanFilter::update_wheel_heading(const ZohFrame& f, std::size_t w, d
   R << wn.heading_m_s * wn.heading_m_s + e_long * e_long + e_alpha * e_alpha;
   const double sr0 = slip_ratio_clamped(sc, torque0, radius, load);
   const double speed0 = omega0 * radius / (sr0 + 1.0);
+  // The SR map is the grip state's: a sigma point with another grip has its own map.
+  const double g0 = x_(kGrip);
+  const SlipMapConfig base = single_track_slip_map(cfg_);
   auto h = [&](const State& xs, const Vec<3>& n) noexcept -> Vec<1> {
     const double u = xs(kVx) - xs(kR) * p.y;
     const double v = xs(kVy) + xs(kR) * p.x;
     Vec<1> out;
-    if (n(0) == 0.0 && n(1) == 0.0 && n(2) == 0.0) {  // NOLINT: exact zeros from the sigma-point construction
+    const bool g_same = same_bits(xs(kGrip), g0);
+    if (g_same && n(0) == 0.0 && n(1) == 0.0 && n(2) == 0.0) {  // NOLINT: exact zeros from the sigma points
       out << u * c0 + v * s0 - speed0;
       return out;
     }
     // Each noise sigma point moves one sensor: the others' terms are the nominal ones, bit for bit.
     const double torque = torque0 + n(2);
-    const double sr = same_bits(torque, torque0) ? sr0 : slip_ratio_clamped(sc, torque, radius, load);
+    const double grip = std::fmin(std::fmax(xs(kGrip), cfg_.tyre.grip_min), cfg_.tyre.grip_max);
+    const double sr = g_same ? (same_bits(torque, torque0) ? sr0 : slip_ratio_clamped(sc, torque, radius, load))
+                             : slip_ratio_clamped(slip_map_on_surface(base, grip), torque, radius, load);
     const double d = delta + n(1);
     const bool d0 = same_bits(d, delta);
     out << u * (d0 ? c0 : std::cos(d)) + v * (d0 ? s0 : std::sin(d)) - (omega0 + n(0)) * radius / (sr + 1.0);
@@ -604,6 +626,7 @@ void MixedKalmanFilter::update_wheel_heading(const ZohFrame& f, std::size_t w, d
 }
 
 void MixedKalmanFilter::update_tyres(const ZohFrame& f) noexcept {
+  follow_grip();
   const MkfTyreConfig& tc = tyre_now_;
   // The balance compares the forces with the accelerations an IMU measured in this step: with only held
   // IMU samples, the yaw-moment balance (through rdot) would feed back on the yaw rate.
@@ -665,85 +688,30 @@ void MixedKalmanFilter::update_tyres(const ZohFrame& f) noexcept {
       Z(1, i) = iz * rdot - b[static_cast<std::size_t>(i)].mz_nm;
     }
   }};
+  // The forces are the grip state's, but the update does not estimate it (a Schmidt, or consider, update):
+  // the balance's model error near the limit is large and slow, and a grip that followed it took vy with it
+  // (tools/eval/README.md, "The grip as a state"). Such an update is the Kalman update with the grip's gain
+  // set to zero: the grip and its variance stay, and its covariance with the other states is the full
+  // update's (P_xg - K_x S K_g' = P_xg - K_x P_zg either way).
+  const double grip = x_(kGrip);
+  const double grip_var = P_(kGrip, kGrip);
   const UpdateResult r =
       ukf_update<kStateDim, 0, 2>(x_, P_, Mat<0, 0>{}, Vec<2>::Zero(), R, h, UnscentedParams{}, cfg_.gate_2dof);
+  x_(kGrip) = grip;
+  P_(kGrip, kGrip) = grip_var;
   record(MkfUpdate::kTyre, r);
 }
 
-void MixedKalmanFilter::set_grip(double g) noexcept {
-  grip_ = std::fmin(std::fmax(g, cfg_.tyre.grip_min), cfg_.tyre.grip_max);
-  slip_now_ = slip_map_on_surface(single_track_slip_map(cfg_), grip_);
-  tyre_now_ = tyre_on_surface(cfg_.tyre, grip_);
-}
-
-void MixedKalmanFilter::estimate_grip(const ZohFrame& f, double dt) noexcept {
-  const MkfTyreConfig& tc = cfg_.tyre;
-  if (dt > 0.0) {
-    grip_var_ += tc.grip_walk * tc.grip_walk * dt;
+void MixedKalmanFilter::follow_grip() noexcept {
+  if (cfg_.model == MkfModel::kSingleTrack) {
+    x_(kGrip) = std::fmin(std::fmax(x_(kGrip), cfg_.tyre.grip_min), cfg_.tyre.grip_max);
   }
-  if (!(x_(kVx) > tc.min_speed_m_s) || !healthy(MkfSensor::kSteering)) {
+  if (same_bits(x_(kGrip), grip_)) {
     return;
   }
-  const double delta = f.steering.value.delta_rad;
-  const std::array<double, kNumWheels> fz =
-      wheel_loads(slip_now_, geo_.lf_m(), geo_.lr_m(), geo_.track_m(), x_(kVx), x_(kAx), x_(kAy));
-  // Slip-slope: measured slip ratio of each wheel against its longitudinal velocity from the state.
-  std::array<double, kNumWheels> sr{};
-  std::size_t ref = kNumWheels;
-  double ref_force = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < kNumWheels; ++i) {
-    if (!healthy(wheel_sensor(i))) {
-      return;
-    }
-    const Vec2& p = geo_.wheel_m[i];
-    const double d = is_front(i) ? delta : 0.0;
-    const double v = (x_(kVx) - x_(kR) * p.y) * std::cos(d) + (x_(kVy) + x_(kR) * p.x) * std::sin(d);
-    if (!(v > tc.min_speed_m_s)) {
-      return;
-    }
-    sr[i] = f.wheel[i].value.omega_rad_s * geo_.wheel_radius_m[i] / v - 1.0;
-    const double ratio = std::fabs(f.wheel[i].value.torque_nm / geo_.wheel_radius_m[i]) / fz[i];
-    if (ratio < ref_force) {
-      ref_force = ratio;
-      ref = i;
-    }
-  }
-  const auto sr_at = [&](std::size_t i, double g) noexcept {
-    return slip_ratio_from_torque(slip_map_on_surface(single_track_slip_map(cfg_), g), f.wheel[i].value.torque_nm,
-                                  geo_.wheel_radius_m[i], fz[i]);
-  };
-  const double omega_var = cfg_.wheel.omega_rad_s * cfg_.wheel.omega_rad_s;
-  for (std::size_t i = 0; i < kNumWheels; ++i) {
-    if (i == ref || !f.wheel[i].fresh()) {  // each sample once; the reference may be held
-      continue;
-    }
-    const double ratio = std::fabs(f.wheel[i].value.torque_nm / geo_.wheel_radius_m[i]) / fz[i];
-    if (ratio - ref_force < tc.grip_min_force_ratio) {
-      continue;
-    }
-    constexpr double kStep = 1e-3;
-    const double h0 = sr_at(i, grip_) - sr_at(ref, grip_);
-    const double h1 = sr_at(i, grip_ + kStep) - sr_at(ref, grip_ + kStep);
-    if (!std::isfinite(h0) || !std::isfinite(h1)) {
-      continue;
-    }
-    const double H = (h1 - h0) / kStep;
-    const double v = x_(kVx);
-    const double r_meas =
-        omega_var *
-            (geo_.wheel_radius_m[i] * geo_.wheel_radius_m[i] + geo_.wheel_radius_m[ref] * geo_.wheel_radius_m[ref]) /
-            (v * v) +
-        tc.grip_slip_rel * tc.grip_slip_rel * h0 * h0 + 1e-6;
-    const double nu = (sr[i] - sr[ref]) - h0;
-    const double S = H * H * grip_var_ + r_meas;
-    if (!(S > 0.0) || nu * nu / S > cfg_.gate_1dof) {
-      continue;
-    }
-    const double K = grip_var_ * H / S;
-    grip_var_ -= K * H * grip_var_;
-    set_grip(grip_ + K * nu);
-    ++stats_.grip_updates;
-  }
+  grip_ = x_(kGrip);
+  slip_now_ = slip_map_on_surface(single_track_slip_map(cfg_), grip_);
+  tyre_now_ = tyre_on_surface(cfg_.tyre, grip_);
 }
 
 void MixedKalmanFilter::update_vy_prior(double dt) noexcept {
@@ -777,9 +745,9 @@ void MixedKalmanFilter::bound_outage(TimeNs t) noexcept {
 }
 
 UpdateResult MixedKalmanFilter::update_observation(const StateObservation& o) noexcept {
-  std::array<int, kStateDim> idx{};
+  std::array<int, kOutputDim> idx{};
   int k = 0;
-  for (int i = 0; i < kStateDim; ++i) {
+  for (int i = 0; i < kOutputDim; ++i) {
     const auto u = static_cast<std::size_t>(i);
     if (std::isfinite(o.value[u]) && std::isfinite(o.variance[u]) && o.variance[u] > 0.0) {
       idx[static_cast<std::size_t>(k++)] = i;
@@ -849,10 +817,11 @@ void MixedKalmanFilter::bound_covariance() noexcept {
     init_state();
     return;
   }
+  follow_grip();
   symmetrize<kStateDim>(P_);
   for (int i = 0; i < kStateDim; ++i) {
     const double v = P_(i, i);
-    const double vmax = cfg_.max_variance[static_cast<std::size_t>(i)];
+    const double vmax = i < kOutputDim ? cfg_.max_variance[static_cast<std::size_t>(i)] : kGripMaxVariance;
     if (v > vmax) {
       // Scale row and column i: D P D with D diagonal keeps P positive semi-definite.
       const double s = std::sqrt(vmax / v);
@@ -878,20 +847,22 @@ void MixedKalmanFilter::publish(TimeNs t) noexcept {
   est_.yaw_rate_rad_s = x_(kR) + (move ? rdot_ * std::clamp(r_delay_s_, 0.0, kMaxImuDelayS) : 0.0);
   est_.ax_m_s2 = x_(kAx);
   est_.ay_m_s2 = x_(kAy);
-  for (int i = 0; i < kStateDim; ++i) {
+  for (int i = 0; i < kOutputDim; ++i) {
     est_.std_dev[static_cast<std::size_t>(i)] = std::sqrt(std::fmax(P_(i, i), 0.0));
   }
   est_.initialised = have_time_;
   est_.calibration = cal_state_;
-  est_.grip = cfg_.model == MkfModel::kSingleTrack ? grip_ : 1.0;
+  const bool grip_state = cfg_.model == MkfModel::kSingleTrack;
+  est_.grip = grip_state ? x_(kGrip) : 1.0;
+  est_.grip_std = grip_state ? std::sqrt(std::fmax(P_(kGrip, kGrip), 0.0)) : 0.0;
   const bool any_wheel = any_healthy_wheel();
   const bool any_imu = healthy(MkfSensor::kImu1) || healthy(MkfSensor::kImu2);
   const bool velocity_sensor =
       cfg_.mode == MkfMode::kReference && (healthy(MkfSensor::kOptical) || healthy(MkfSensor::kGnss));
   const bool vx_sensors = any_imu && (any_wheel || velocity_sensor);
-  const std::array<bool, kStateDim> alive{
+  const std::array<bool, kOutputDim> alive{
       {vx_sensors, vx_sensors && (healthy(MkfSensor::kSteering) || velocity_sensor), any_imu, any_imu, any_imu}};
-  for (std::size_t i = 0; i < static_cast<std::size_t>(kStateDim); ++i) {
+  for (std::size_t i = 0; i < static_cast<std::size_t>(kOutputDim); ++i) {
     est_.valid[i] = have_time_ && alive[i] && est_.std_dev[i] < cfg_.validity.max_std[i];
   }
 }

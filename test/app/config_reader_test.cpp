@@ -136,6 +136,23 @@ TEST(AppConfig, Avx512IsAcceptedWhereTheCpuRunsItAndOneClearErrorElsewhere) {
   }
 }
 
+// A car file written before the grip became a state of the filter has the slip-slope keys: each gets an error
+// that says what became of it, not "unknown key" (ConfigReader::retired).
+TEST(AppConfig, RetiredKeysSayWhatBecameOfThem) {
+  std::vector<std::string> errors;
+  (void)velest::app::parse_app_config("[mkf]\ngrip_slip_rel = 0.3\ngrip_min_force_ratio = 0.05\n", "car.toml", errors);
+  std::vector<std::string> grip_errors;
+  std::copy_if(errors.begin(), errors.end(), std::back_inserter(grip_errors),
+               [](const std::string& e) { return e.find("[mkf].grip_") != std::string::npos; });
+  EXPECT_THAT(grip_errors, ElementsAre(HasSubstr("car.toml: [mkf].grip_slip_rel: no longer used: the grip is a state"),
+                                       HasSubstr("car.toml: [mkf].grip_min_force_ratio: no longer used")));
+  ConfigReader r = ConfigReader::from_string("[mkf]\nx = 1\n", "car.toml");
+  r.retired("mkf", "y", "gone");  // absent: nothing to say
+  r.retired("mkf", "x", "gone");
+  r.reject_unread();
+  EXPECT_THAT(r.errors(), ElementsAre("car.toml: [mkf].x: no longer used: gone"));
+}
+
 // The tuned values have one home each in the libraries' defaults (what tests and other programs get), and the
 // shipped car file says the same: a value tuned in one place and not the other would be tested with one and run
 // with the other.
@@ -150,7 +167,7 @@ TEST(AppConfig, ShippedCarFileCarriesTheLibrariesTunedDefaults) {
     double shipped;
     double library;
   };
-  const std::array<Tuned, 13> tuned{{
+  const std::array<Tuned, 12> tuned{{
       {"[mkf] wheel_omega_rad_s", c.mkf.wheel.omega_rad_s, m.wheel.omega_rad_s},
       {"[mkf] wheel_heading_m_s", c.mkf.wheel.heading_m_s, m.wheel.heading_m_s},
       {"[mkf] wheel_heading_slip_rel", c.mkf.wheel.heading_slip_rel, m.wheel.heading_slip_rel},
@@ -163,7 +180,6 @@ TEST(AppConfig, ShippedCarFileCarriesTheLibrariesTunedDefaults) {
       {"[mkf] grip_min", c.mkf.tyre.grip_min, m.tyre.grip_min},
       {"[mkf] grip_max", c.mkf.tyre.grip_max, m.tyre.grip_max},
       {"[mkf] grip_walk", c.mkf.tyre.grip_walk, m.tyre.grip_walk},
-      {"[mkf] grip_slip_rel", c.mkf.tyre.grip_slip_rel, m.tyre.grip_slip_rel},
   }};
   for (const Tuned& t : tuned) {
     EXPECT_EQ(t.shipped, t.library) << t.key;

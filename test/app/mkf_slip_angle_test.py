@@ -8,7 +8,7 @@ spinning front wheel's speed creeps in through the gate and takes vx and vy with
 
 The drive: velest-sim autocross on gravel at aggression 1.3, seed 7, 60 s. velest replay --output mkf with the
 shipped configuration, and with the same file but wheel_heading_slip_per_rad2 = 0. Passes when the shipped
-one's vx and vy RMSE against ground truth are both below 0.92 of the other's (measured: 0.83 and 0.87).
+one's vx and vy RMSE against ground truth are both below 0.92 of the other's (measured: 0.76 and 0.91).
 
 usage: mkf_slip_angle_test.py VELEST_SIM VELEST CAR_TOML WORK_DIR
 """

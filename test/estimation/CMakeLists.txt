@@ -36,6 +36,15 @@ if(TARGET velest-eval-run AND NOT CMAKE_CROSSCOMPILING)
     $<TARGET_FILE:velest-eval-run> ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test-paper-mkf)
   set_tests_properties(test_paper_mkf PROPERTIES LABELS "integration" TIMEOUT 120)
 endif()
+
+# The single-track MKF's grip state follows the surface and keeps a gravel launch's vx (velest-sim drives).
+if(TARGET velest-eval-run AND TARGET velest-sim AND NOT CMAKE_CROSSCOMPILING AND EXISTS /usr/bin/python3)
+  add_test(NAME test_mkf_grip COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mkf_grip_test.py
+    $<TARGET_FILE:velest-sim> $<TARGET_FILE:velest-eval-run> ${PROJECT_SOURCE_DIR}/app/config/fs-car.toml
+    ${PROJECT_BINARY_DIR}/test-mkf-grip)
+  set_tests_properties(test_mkf_grip PROPERTIES LABELS "integration" TIMEOUT 300)
+endif()
+
 # velest-tyre-fit recovers the simulator's tyre from the sample drive and a gravel drive's grip (host only:
 # the simulator's drives are the x86-64 reference).
 if(TARGET velest-tyre-fit AND TARGET velest-sim AND TARGET velest-features AND NOT CMAKE_CROSSCOMPILING)

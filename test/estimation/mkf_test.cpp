@@ -201,7 +201,7 @@ TEST(Mkf, CovarianceStaysSymmetricBoundedPositiveDefinite) {
     const ve::Covariance& P = mkf.covariance();
     ASSERT_EQ(P, P.transpose());
     ASSERT_EQ(Eigen::LLT<ve::Covariance>(P).info(), Eigen::Success);
-    for (int i = 0; i < ve::kStateDim; ++i) {
+    for (int i = 0; i < ve::kOutputDim; ++i) {
       ASSERT_LE(P(i, i), mkf.config().max_variance[static_cast<std::size_t>(i)] * (1.0 + 1e-12));
     }
   }

@@ -76,8 +76,8 @@ void write_row(std::FILE* out, es::TimeNs t_rel_ns, const es::MixedKalmanFilter&
   const es::Covariance& P = mkf.covariance();
   std::fprintf(out, "%.3f,%.6g,%.6g,%.6g,%.6g,%.6g", static_cast<double>(t_rel_ns) * 1e-9, e.vx_m_s, e.vy_m_s,
                e.yaw_rate_rad_s, e.ax_m_s2, e.ay_m_s2);
-  for (int i = 0; i < es::kStateDim; ++i) {
-    for (int j = i; j < es::kStateDim; ++j) {
+  for (int i = 0; i < es::kOutputDim; ++i) {
+    for (int j = i; j < es::kOutputDim; ++j) {
       std::fprintf(out, ",%.6g", P(i, j));
     }
   }

@@ -72,6 +72,9 @@ class ConfigReader {
 
   /// Records an error about a key that the caller validated itself.
   void fail(std::string_view table, std::string_view key, const std::string& what);
+  /// A key velest no longer reads: when present, an error "no longer used: <why>" in place of
+  /// reject_unread()'s "unknown key", so that an older file's reader learns what became of it.
+  void retired(std::string_view table, std::string_view key, const std::string& why);
 
   /// Adds an error for every key of `tables` (or every table when empty) that
   /// was not read. Call after all reads.

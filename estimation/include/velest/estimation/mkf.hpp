@@ -11,7 +11,9 @@
 /// kSingleTrack (the default) measures only the speed along each wheel's heading and ties vy and the yaw
 /// rate to the IMUs' lateral and yaw accelerations through the tyres' lateral forces (tyre_model.hpp),
 /// and bounds the states through sensor outages (an explicit hold without IMUs, vx within what the
-/// accelerations allow since the last wheel update).
+/// accelerations allow since the last wheel update); it also carries the surface grip as a sixth state,
+/// which scales both tyre maps (MkfTyreConfig::grip_init). The paper's filter keeps it at 1 and runs on
+/// the other five, bit for bit as before.
 ///
 /// Usage, once per 5 ms grid instant:
 ///   const ZohFrame& f = zoh.tick(t);   // after pushing the samples received
@@ -112,7 +114,6 @@ struct MkfStats {
   std::uint64_t stale_events{0};   ///< transitions into kStale
   std::uint64_t outage_clamps{0};  ///< steps whose vx was held within the outage bound (kSingleTrack)
   std::uint64_t holds{0};          ///< steps propagated as a hold: no IMU healthy (kSingleTrack)
-  std::uint64_t grip_updates{0};   ///< slip-slope updates of the grip estimate applied
 };
 
 /// What the filter did in the last step (for logging and NIS/NEES evaluation).
@@ -127,8 +128,8 @@ struct MkfStepInfo {
 
 /// An outside estimate of some of the states (the network's outputs), each with its variance.
 struct StateObservation {
-  std::array<double, kStateDim> value{};     ///< vx, vy, r, ax, ay (state order)
-  std::array<double, kStateDim> variance{};  ///< > 0 and finite: observed; otherwise not observed
+  std::array<double, kOutputDim> value{};     ///< vx, vy, r, ax, ay (state order)
+  std::array<double, kOutputDim> variance{};  ///< > 0 and finite: observed; otherwise not observed
 };
 
 /// Calibrated sensor biases (raw reading minus true value).
@@ -152,12 +153,13 @@ struct MkfEstimate {
   double yaw_rate_rad_s{0.0};
   double ax_m_s2{0.0};
   double ay_m_s2{0.0};
-  std::array<double, kStateDim> std_dev{};  ///< sqrt of the covariance diagonal, same order
+  std::array<double, kOutputDim> std_dev{};  ///< sqrt of the covariance diagonal, same order
   /// Per state: the filter is initialised, the sensors the state depends on are alive, and its standard
   /// deviation is below MkfValidity::max_std (r, ax, ay: an IMU; vx: an IMU and a wheel speed; vy: also
   /// the steering angle).
-  std::array<bool, kStateDim> valid{};
-  double grip{1.0};  ///< surface grip relative to the car file's tyres (kSingleTrack; 1 for kPaper)
+  std::array<bool, kOutputDim> valid{};
+  double grip{1.0};      ///< surface grip relative to the car file's tyres (kSingleTrack; 1 for kPaper)
+  double grip_std{0.0};  ///< its standard deviation (kSingleTrack; 0 for kPaper)
   bool initialised{false};
   CalibrationState calibration{CalibrationState::kWaiting};
 };
@@ -197,8 +199,9 @@ class MixedKalmanFilter {
   VELEST_RT void update_wheel_heading(const ZohFrame& f, std::size_t w, double delta, double load) noexcept;
   VELEST_RT void update_tyres(const ZohFrame& f) noexcept;
   VELEST_RT void update_vy_prior(double dt) noexcept;
-  VELEST_RT void estimate_grip(const ZohFrame& f, double dt) noexcept;
-  VELEST_RT void set_grip(double g) noexcept;
+  VELEST_RT void update_slip_slope(const ZohFrame& f) noexcept;
+  /// The tyre maps on the grip state (clamped to [grip_min, grip_max]), when it has moved.
+  VELEST_RT void follow_grip() noexcept;
   /// The SR map in use: the car file's (kPaper), or on the estimated surface (kSingleTrack).
   [[nodiscard]] const SlipMapConfig& slip() const noexcept {
     return cfg_.model == MkfModel::kSingleTrack ? slip_now_ : cfg_.slip;
@@ -230,9 +233,8 @@ class MixedKalmanFilter {
   // Outage bound (kSingleTrack): vx after the last applied wheel update, and when.
   double vx_wheel_{0.0};
   TimeNs t_wheel_ns_{0};
-  // Surface grip (kSingleTrack): estimate, variance, and the tyre maps scaled to it.
+  // Surface grip (kSingleTrack): the grip the tyre maps are scaled to (the state's), and the maps.
   double grip_{1.0};
-  double grip_var_{0.0};
   SlipMapConfig slip_now_{};
   MkfTyreConfig tyre_now_{};
 

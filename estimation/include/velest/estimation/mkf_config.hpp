@@ -60,13 +60,13 @@ struct MkfWheelNoise {
   /// MkfModel::kSingleTrack: additive model error of the speed along the wheel's heading (m/s), in place of
   /// long_m_s: the SR map's error is slow (surface, load), so the filter must not average it away.
   double heading_m_s{0.4};
-  /// MkfModel::kSingleTrack: slip_rel_uncertainty of the heading update (the grip is estimated, not known).
+  /// MkfModel::kSingleTrack: slip_rel_uncertainty of the heading update (the SR map's error beyond the grip's).
   double heading_slip_rel{2.0};
   /// MkfModel::kSingleTrack: the SR map knows only the torque, but a wheel at a large slip angle has little
   /// longitudinal stiffness left (combined slip) and spins up or down with almost no torque: an extra error
   /// of heading_slip_per_rad2 * slip angle^2 * wheel speed (1 sigma), the wheel's slip angle from the state
   /// (0.2 rad: 8 % of its speed). Chosen on the tuning drives: tools/eval/README.md.
-  double heading_slip_per_rad2{2.0};
+  double heading_slip_per_rad2{6.0};
 };
 
 /// The torque-to-slip-ratio map SR(T): the inverse of a pure longitudinal Magic
@@ -137,18 +137,18 @@ struct MkfTyreConfig {
   double vy_prior_m_s{0.5};
   /// Below this speed (m/s) slip angles are undefined: the force updates are skipped.
   double min_speed_m_s{3.0};
-  /// Surface grip g, estimated online (the car file's tyres are for its usual surface): both tyre maps
-  /// (the SR map and the lateral Magic Formula) use D g and B sqrt(g), so that the slip stiffness scales
-  /// with g^1.5. g is a random walk (grip_walk per sqrt(s)) in [grip_min, grip_max], measured by the
-  /// slip-slope of the driven wheels: the difference of two wheels' measured slip ratios against the
-  /// SR map's difference for their torques (relative model error grip_slip_rel), and bounded below by
-  /// the friction utilisation (the tyres gave the measured acceleration, so g is at least that much).
+  /// Surface grip g relative to the car file's tyres, a state of the filter (its last, kGrip): both tyre
+  /// maps (the SR map and the lateral Magic Formula) use D g and B sqrt(g), so that the slip stiffness
+  /// scales with g^1.5. g starts at grip_init (1 std 0.3), walks at grip_walk per sqrt(s) and stays in
+  /// [grip_min, grip_max]. The wheel update measures it: a wheel's speed against the state's vx tells its
+  /// slip, which the SR map at g must explain, and the IMUs' integrated accelerations keep vx from taking
+  /// all of a slip the map did not expect. The tyre balance uses it but does not estimate it (a consider
+  /// update: its model error near the limit is large and slow). Chosen on the tuning drives:
+  /// tools/eval/README.md, "The grip as a state".
   double grip_init{1.0};
   double grip_min{0.3};
   double grip_max{1.3};
-  double grip_walk{0.1};
-  double grip_slip_rel{0.3};
-  double grip_min_force_ratio{0.05};  ///< |Fx / Fz| below this: the wheel carries no slip-slope information
+  double grip_walk{0.05};
 };
 
 /// When a state is sent as valid: the sensors it depends on are alive, and its standard deviation is

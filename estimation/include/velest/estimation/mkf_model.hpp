@@ -3,9 +3,11 @@
 /// The Mixed Kalman Filter's models as plain functions, so that tests can
 /// check them against finite differences and independent computations.
 ///
-/// State x = [vx, vy, r, ax, ay] (m/s, m/s, rad/s, m/s^2, m/s^2) at the CoG,
-/// car frame. Propagation (Euler, step dt):
-///   v' = a + [vy r, -vx r],  r' = 0,  a' = 0   (plus white noise).
+/// State x = [vx, vy, r, ax, ay, g] (m/s, m/s, rad/s, m/s^2, m/s^2, 1) at the CoG,
+/// car frame: the five estimates the filter sends and, for MkfModel::kSingleTrack, the surface grip g
+/// relative to the car file's tyres (MkfTyreConfig::grip_init; constant 1 in the paper's filter).
+/// Propagation (Euler, step dt):
+///   v' = a + [vy r, -vx r],  r' = 0,  a' = 0,  g' = 0   (plus white noise).
 
 #include <array>
 #include <cmath>
@@ -17,8 +19,10 @@
 
 namespace velest::estimation {
 
-inline constexpr int kStateDim = 5;
-enum StateIndex : int { kVx = 0, kVy = 1, kR = 2, kAx = 3, kAy = 4 };
+inline constexpr int kStateDim = 6;
+/// The estimates the filter sends (vx, vy, r, ax, ay): the state's first kOutputDim entries.
+inline constexpr int kOutputDim = 5;
+enum StateIndex : int { kVx = 0, kVy = 1, kR = 2, kAx = 3, kAy = 4, kGrip = 5 };
 using State = Vec<kStateDim>;
 using Covariance = Mat<kStateDim, kStateDim>;
 
@@ -45,7 +49,7 @@ VELEST_RT inline Covariance propagation_jacobian(const State& x, double dt) noex
   return F;
 }
 
-/// Process noise added in one step of length dt.
+/// Process noise added in one step of length dt (the grip's random walk is the filter's: MkfTyreConfig::grip_walk).
 VELEST_RT inline Covariance process_noise(const MkfProcessNoise& q, double dt) noexcept {
   Covariance Q = Covariance::Zero();
   Q(kVx, kVx) = q.vel_m_s2 * q.vel_m_s2 * dt;
