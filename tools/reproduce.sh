@@ -16,7 +16,8 @@
 #      paper's recipe (input/output normalisation, 500-step windows whose first 200 steps are outside the
 #      RMSE loss, Adam, gradient clipping, early stopping on the validation split) with what measured
 #      better here (tools/train/README.md): the mean of the five outputs' RMSEs as the loss, batch 32, Adam
-#      from 1e-3 with a cosine decay over the epochs, validation on whole drives as the app runs them, no
+#      from 1e-3 with a cosine decay over the epochs (RNN-1: batch 128 from 3e-3, 30 epochs, in the time
+#      batch 32 takes for 16), validation on whole drives as the app runs them, no
 #      output dropout (the paper's 7.5% was worse on validation with this much data) and a tanh candidate
 #      (leaky-ReLU was worse on validation with this recipe);
 #      validation = the standard dataset's 4 validation drives;
@@ -33,11 +34,13 @@
 #      fixed point;
 #   6. Table III against ground truth and the reference target, and the paper's figures.
 #   tools/reproduce.sh [build-dir] [out-dir] [epochs] [extra seeds, e.g. "2 3 4 5 6 7 8" or ""]
+#      (epochs: both models' at most; "" or absent: each its own, RNN-1 30 and RNN-2 16)
 # nn/models/rnn1.vnn and rnn2.vnn came from
 #   tools/reproduce.sh build/release build/reproduce
-# RNN-1 (stop 26): steps 1-4 and 4b for rnn1 alone (train.py with the options above and --augment-mirror 0.5
-# on the 4 h 41 min of the plan plus the 4 h 30 min of tools/train/hard_drives.sh; 16 epochs, best validation at
-# epoch 16, 52.4 min on one core beside another training; its variance head 2.5 min). RNN-2 (stop 23, not
+# RNN-1 (stop 29): steps 1-4 and 4b for rnn1 alone (train.py with the options above and --augment-mirror 0.5
+# on the 4 h 41 min of the plan plus the 4 h 30 min of tools/train/hard_drives.sh; 30 epochs at batch 128 from
+# 3e-3, best validation at epoch 27, 50.8 min on one core beside other work; its variance head and calibration
+# 2.5 min; stop 26's, batch 32 for 16 epochs: 52.4 min, its best validation 0.0312 against 0.0294). RNN-2 (stop 23, not
 # retrained since: it trains without the hard drives and the mirror images, as above): steps 4 and 4b on the feature files of
 # stop 22's run of steps 1-3, the same seeds and generator; 16 epochs, best validation at epoch 16, 64.2
 # min side by side with stop 23's RNN-1 (46.9 min) on the shared 2-core machine (stop 22, with dropout
@@ -48,7 +51,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build/release}
 out=${2:-build/reproduce}
-epochs=${3:-16}
+epochs=${3:-}
 extra_seeds=${4-2 3 4 5 6 7 8 9}
 py=/usr/bin/python3
 export OPENBLAS_NUM_THREADS=1 MALLOC_MMAP_THRESHOLD_=4294967296 MALLOC_TRIM_THRESHOLD_=4294967296
@@ -90,18 +93,22 @@ data_rnn2=("${data[@]}")
 # (train.py --augment-mirror, its variance head too); the committed RNN-2 (stop 23) had none
 opts_rnn1=(--augment-mirror 0.5)
 opts_rnn2=()
+# and for the mean model's training only (step 4; not the variance head's): RNN-1 (stop 29) at 4x the batch and
+# 3x the learning rate, whose epochs take 0.58 of the time, for 30 epochs (tools/train/README.md, "Epochs")
+mean_rnn1=(--batch 128 --lr 3e-3 --epochs "${epochs:-30}")
+mean_rnn2=(--epochs "${epochs:-16}")
 . tools/train/recipe.sh  # recipe=(...), the options of step 4
 if [ "${REPRODUCE_FROM_COMMITTED:-0}" = 1 ]; then
   echo "reproduce: 4/6 skipped: starting from the committed nn/models/rnn1.vnn and rnn2.vnn"
   for arch in rnn1 rnn2; do mkdir -p "$out/$arch" && cp "nn/models/$arch.vnn" "$out/$arch/mean.vnn"; done
 else
-  echo "reproduce: 4/6 training rnn1 and rnn2 side by side ($epochs epochs at most, early stopping on validation;" \
+  echo "reproduce: 4/6 training rnn1 and rnn2 side by side (${epochs:-30 and 16} epochs at most, early stopping on validation;" \
     "progress in $out/rnn1.train.log, $out/rnn2.train.log)"
   pids=()
   for arch in rnn1 rnn2; do
-    declare -n arch_data="data_$arch" arch_opts="opts_$arch"
+    declare -n arch_data="data_$arch" arch_opts="opts_$arch" arch_mean="mean_$arch"
     "$py" tools/train/train.py "${arch_data[@]}" --val "$out/features/validation_*.vfeat" \
-      --arch "$arch" "${recipe[@]}" ${arch_opts[@]+"${arch_opts[@]}"} --epochs "$epochs" --out "$out/$arch.mean" --quiet \
+      --arch "$arch" "${recipe[@]}" ${arch_opts[@]+"${arch_opts[@]}"} "${arch_mean[@]}" --out "$out/$arch.mean" --quiet \
       >"$out/$arch.train.log" 2>&1 &
     pids+=($!)
   done

@@ -254,9 +254,10 @@ TEST(Fusion, AFusedStateIsNoMoreCertainThanTheNetwork) {
   std::printf("fused vx within 1 std %.1f%%, 2 std %.1f%%; %zu of %zu fused states at the network's std\n",
               100.0 * static_cast<double>(within1) / n, 100.0 * static_cast<double>(within2) / n, floored, into);
   EXPECT_GT(static_cast<double>(into), 1.5 * n) << "the network's vx and vy enter nearly every step";
-  // How often the floor binds depends on the network (stop 25's RNN-1: 4664 of 9202, stop 26's: 4195 of 9200);
-  // a floor that did nothing would bind almost never.
-  EXPECT_GT(floored, into / 3) << "the network's std is the binding one for a large share of the fused states";
+  // How often the floor binds depends on the network and the inflation (stop 25's RNN-1: 4664 of 9202, stop 26's:
+  // 4195 of 9200; stop 29's with vx inflated 3.5, whose wider filter std is above the network's more often: 2380 of
+  // 9201); a floor that did nothing would bind almost never.
+  EXPECT_GT(floored, into / 8) << "the network's std is the binding one for a share of the fused states";
   EXPECT_GT(static_cast<double>(within2) / n, 0.8);
 }
 
