@@ -852,9 +852,7 @@ void MixedKalmanFilter::publish(TimeNs t) noexcept {
   }
   est_.initialised = have_time_;
   est_.calibration = cal_state_;
-  const bool grip_state = cfg_.model == MkfModel::kSingleTrack;
-  est_.grip = grip_state ? x_(kGrip) : 1.0;
-  est_.grip_std = grip_state ? std::sqrt(std::fmax(P_(kGrip, kGrip), 0.0)) : 0.0;
+  est_.grip = cfg_.model == MkfModel::kSingleTrack ? x_(kGrip) : 1.0;
   const bool any_wheel = any_healthy_wheel();
   const bool any_imu = healthy(MkfSensor::kImu1) || healthy(MkfSensor::kImu2);
   const bool velocity_sensor =

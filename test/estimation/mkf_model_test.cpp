@@ -17,7 +17,7 @@ namespace {
 ve::State random_state(std::mt19937& rng) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   ve::State x;
-  x << 20.0 * u(rng), 3.0 * u(rng), 2.0 * u(rng), 10.0 * u(rng), 15.0 * u(rng);
+  x << 20.0 * u(rng), 3.0 * u(rng), 2.0 * u(rng), 10.0 * u(rng), 15.0 * u(rng), 1.0 + 0.3 * u(rng);
   return x;
 }
 
@@ -45,7 +45,7 @@ TEST(MkfModel, PropagationJacobianMatchesFiniteDifferences) {
 TEST(MkfModel, PropagationIsTheBodyFrameKinematics) {
   // Constant speed on a circle: v' = a + [vy r, -vx r] = 0 when a is the centripetal acceleration.
   ve::State x;
-  x << 10.0, 0.0, 0.5, 0.0, 5.0;
+  x << 10.0, 0.0, 0.5, 0.0, 5.0, 1.0;
   const ve::State y = ve::propagate(x, 0.005);
   EXPECT_NEAR(y(ve::kVx), 10.0, 1e-12);
   EXPECT_NEAR(y(ve::kVy), 0.0, 1e-12);

@@ -158,8 +158,7 @@ struct MkfEstimate {
   /// deviation is below MkfValidity::max_std (r, ax, ay: an IMU; vx: an IMU and a wheel speed; vy: also
   /// the steering angle).
   std::array<bool, kOutputDim> valid{};
-  double grip{1.0};      ///< surface grip relative to the car file's tyres (kSingleTrack; 1 for kPaper)
-  double grip_std{0.0};  ///< its standard deviation (kSingleTrack; 0 for kPaper)
+  double grip{1.0};  ///< surface grip relative to the car file's tyres (kSingleTrack; 1 for kPaper)
   bool initialised{false};
   CalibrationState calibration{CalibrationState::kWaiting};
 };

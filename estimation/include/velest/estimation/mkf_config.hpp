@@ -65,7 +65,7 @@ struct MkfWheelNoise {
   /// MkfModel::kSingleTrack: the SR map knows only the torque, but a wheel at a large slip angle has little
   /// longitudinal stiffness left (combined slip) and spins up or down with almost no torque: an extra error
   /// of heading_slip_per_rad2 * slip angle^2 * wheel speed (1 sigma), the wheel's slip angle from the state
-  /// (0.2 rad: 8 % of its speed). Chosen on the tuning drives: tools/eval/README.md.
+  /// (0.2 rad: 24 % of its speed). Chosen on the tuning drives: tools/eval/README.md.
   double heading_slip_per_rad2{6.0};
 };
 
