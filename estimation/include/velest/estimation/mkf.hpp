@@ -198,7 +198,6 @@ class MixedKalmanFilter {
   VELEST_RT void update_wheel_heading(const ZohFrame& f, std::size_t w, double delta, double load) noexcept;
   VELEST_RT void update_tyres(const ZohFrame& f) noexcept;
   VELEST_RT void update_vy_prior(double dt) noexcept;
-  VELEST_RT void update_slip_slope(const ZohFrame& f) noexcept;
   /// The tyre maps on the grip state (clamped to [grip_min, grip_max]), when it has moved.
   VELEST_RT void follow_grip() noexcept;
   /// The SR map in use: the car file's (kPaper), or on the estimated surface (kSingleTrack).
