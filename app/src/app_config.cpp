@@ -74,6 +74,14 @@ void read_mkf(ConfigReader& r, estimation::MkfConfig& m) {
   if (y.grip_min > y.grip_max || y.grip_init < y.grip_min || y.grip_init > y.grip_max) {
     r.fail(t, "grip_init", "grip_min <= grip_init <= grip_max does not hold");
   }
+  estimation::WheelRadiusConfig& w = m.wheel_radius;
+  w.tau_s = r.number_or(t, "wheel_radius_tau_s", 0.0, 3600.0, w.tau_s);
+  w.max_rel = r.number_or(t, "wheel_radius_max_rel", 0.0, 0.2, w.max_rel);
+  w.min_speed_m_s = r.number_or(t, "wheel_radius_min_speed_m_s", 1.0, 100.0, w.min_speed_m_s);
+  w.max_yaw_rate_rad_s = r.number_or(t, "wheel_radius_max_yaw_rate_rad_s", 0.0, 2.0, w.max_yaw_rate_rad_s);
+  w.max_steer_rad = r.number_or(t, "wheel_radius_max_steer_rad", 0.0, 0.5, w.max_steer_rad);
+  w.max_force_ratio = r.number_or(t, "wheel_radius_max_force_ratio", 0.0, 1.0, w.max_force_ratio);
+  w.max_decel_m_s2 = r.number_or(t, "wheel_radius_max_decel_m_s2", 0.0, 50.0, w.max_decel_m_s2);
   auto& v = m.validity;
   v.max_std[0] = r.number_or(t, "valid_std_vx_m_s", 0.0, 1e3, v.max_std[0]);
   v.max_std[1] = r.number_or(t, "valid_std_vy_m_s", 0.0, 1e3, v.max_std[1]);

@@ -101,7 +101,7 @@ GeometryError validate(const VehicleGeometry& g) noexcept {
 }
 
 MixedKalmanFilter::MixedKalmanFilter(const MkfConfig& config, const VehicleGeometry& geometry) noexcept
-    : cfg_{config}, geo_{geometry} {
+    : cfg_{config}, geo_{geometry}, radius_est_{config.wheel_radius} {
   reset();
 }
 
@@ -124,6 +124,8 @@ void MixedKalmanFilter::reset() noexcept {
   imu_update_ns_ = {};
   wheel_gated_run_ = 0;
   velocity_gated_run_ = {};
+  radius_est_.reset();
+  radius_ = geo_.wheel_radius_m;
   cal_state_ = cfg_.bias.enabled ? CalibrationState::kWaiting : CalibrationState::kSkipped;
   cal_start_ns_ = 0;
   cal_started_ = false;
@@ -205,6 +207,9 @@ void MixedKalmanFilter::step(const ZohFrame& f) noexcept {
     for (std::size_t i = 0; i < kNumImus; ++i) {
       update_imu(f, i);
     }
+  }
+  if (single_track) {
+    learn_radii(f, dt);
   }
   update_wheels(f);
   if (single_track) {
@@ -477,7 +482,7 @@ void MixedKalmanFilter::update_wheels(const ZohFrame& f) noexcept {
       continue;
     }
     any_healthy = true;
-    const double ratio = std::fabs(force_ratio(slip(), f.wheel[i].value.torque_nm, geo_.wheel_radius_m[i], fz[i]));
+    const double ratio = std::fabs(force_ratio(slip(), f.wheel[i].value.torque_nm, radius_[i], fz[i]));
     if (!f.wheel[i].fresh() || !(ratio <= slip().max_force_ratio)) {
       continue;
     }
@@ -493,7 +498,7 @@ void MixedKalmanFilter::update_wheels(const ZohFrame& f) noexcept {
   double best_abs = std::numeric_limits<double>::infinity();
   if (best >= 0) {
     const auto b = static_cast<std::size_t>(best);
-    info_.slip_ratio[b] = slip_ratio_from_torque(slip(), f.wheel[b].value.torque_nm, geo_.wheel_radius_m[b], fz[b]);
+    info_.slip_ratio[b] = slip_ratio_from_torque(slip(), f.wheel[b].value.torque_nm, radius_[b], fz[b]);
     best_abs = std::fabs(info_.slip_ratio[b]);
   }
   if (best < 0 || best_abs > slip().max_abs_slip) {
@@ -502,7 +507,7 @@ void MixedKalmanFilter::update_wheels(const ZohFrame& f) noexcept {
   }
   const auto w = static_cast<std::size_t>(best);
   const Vec2 p = geo_.wheel_m[w];
-  const double radius = geo_.wheel_radius_m[w];
+  const double radius = radius_[w];
   const double d0 = is_front(w) ? delta : 0.0;
   const double omega0 = f.wheel[w].value.omega_rad_s;
   const double torque0 = f.wheel[w].value.torque_nm;
@@ -560,12 +565,52 @@ void MixedKalmanFilter::update_wheels(const ZohFrame& f) noexcept {
   record(MkfUpdate::kWheel, r);
 }
 
+void MixedKalmanFilter::learn_radii(const ZohFrame& f, double dt) noexcept {
+  const WheelRadiusConfig& c = radius_est_.config();
+  if (!(c.tau_s > 0.0) || !(dt > 0.0) || cal_state_ == CalibrationState::kWaiting || !healthy(MkfSensor::kSteering)) {
+    return;
+  }
+  const double delta = f.steering.value.delta_rad;
+  if (!(x_(kVx) > c.min_speed_m_s) || !(std::fabs(x_(kR)) < c.max_yaw_rate_rad_s) ||
+      !(std::fabs(delta) < c.max_steer_rad) || !(x_(kAx) > -c.max_decel_m_s2)) {
+    return;
+  }
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    if (!healthy(wheel_sensor(i))) {
+      return;
+    }
+  }
+  follow_grip();
+  const std::array<double, kNumWheels> fz =
+      wheel_loads(slip_now_, geo_.lf_m(), geo_.lr_m(), geo_.track_m(), x_(kVx), x_(kAx), x_(kAy));
+  std::array<double, kNumWheels> reading{};
+  std::array<double, kNumWheels> expected{};
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    // The car file's radius: the scales are relative to it.
+    const double radius = geo_.wheel_radius_m[i];
+    const double torque = f.wheel[i].value.torque_nm;
+    if (!(std::fabs(force_ratio(slip_now_, torque, radius, fz[i])) <= c.max_force_ratio)) {
+      return;
+    }
+    const double sr = slip_ratio_from_torque(slip_now_, torque, radius, fz[i]);
+    reading[i] = f.wheel[i].value.omega_rad_s * radius / (1.0 + sr);
+    const Vec2 p = geo_.wheel_m[i];
+    const double d = is_front(i) ? delta : 0.0;
+    expected[i] = (x_(kVx) - x_(kR) * p.y) * std::cos(d) + (x_(kVy) + x_(kR) * p.x) * std::sin(d);
+  }
+  if (radius_est_.observe(reading, expected, dt)) {
+    for (std::size_t i = 0; i < kNumWheels; ++i) {
+      radius_[i] = geo_.wheel_radius_m[i] / radius_est_.scale(i);
+    }
+  }
+}
+
 void MixedKalmanFilter::update_wheel_heading(const ZohFrame& f, std::size_t w, double delta, double load) noexcept {
   // The wheel's sensors tell its speed along its heading, omega R / (SR + 1), and nothing of its slip
   // angle: implicit measurement 0 = v_wheel . heading - omega R / (SR + 1), with the sensors' noise
   // [omega, delta, T] propagated through it by the unscented transform.
   const Vec2 p = geo_.wheel_m[w];
-  const double radius = geo_.wheel_radius_m[w];
+  const double radius = radius_[w];
   const double omega0 = f.wheel[w].value.omega_rad_s;
   const double torque0 = f.wheel[w].value.torque_nm;
   const MkfWheelNoise& wn = cfg_.wheel;
@@ -853,6 +898,7 @@ void MixedKalmanFilter::publish(TimeNs t) noexcept {
   est_.initialised = have_time_;
   est_.calibration = cal_state_;
   est_.grip = cfg_.model == MkfModel::kSingleTrack ? x_(kGrip) : 1.0;
+  est_.wheel_radius_m = radius_;
   const bool any_wheel = any_healthy_wheel();
   const bool any_imu = healthy(MkfSensor::kImu1) || healthy(MkfSensor::kImu2);
   const bool velocity_sensor =

@@ -167,7 +167,7 @@ TEST(AppConfig, ShippedCarFileCarriesTheLibrariesTunedDefaults) {
     double shipped;
     double library;
   };
-  const std::array<Tuned, 12> tuned{{
+  const std::array<Tuned, 19> tuned{{
       {"[mkf] wheel_omega_rad_s", c.mkf.wheel.omega_rad_s, m.wheel.omega_rad_s},
       {"[mkf] wheel_heading_m_s", c.mkf.wheel.heading_m_s, m.wheel.heading_m_s},
       {"[mkf] wheel_heading_slip_rel", c.mkf.wheel.heading_slip_rel, m.wheel.heading_slip_rel},
@@ -180,6 +180,14 @@ TEST(AppConfig, ShippedCarFileCarriesTheLibrariesTunedDefaults) {
       {"[mkf] grip_min", c.mkf.tyre.grip_min, m.tyre.grip_min},
       {"[mkf] grip_max", c.mkf.tyre.grip_max, m.tyre.grip_max},
       {"[mkf] grip_walk", c.mkf.tyre.grip_walk, m.tyre.grip_walk},
+      {"[mkf] wheel_radius_tau_s", c.mkf.wheel_radius.tau_s, m.wheel_radius.tau_s},
+      {"[mkf] wheel_radius_max_rel", c.mkf.wheel_radius.max_rel, m.wheel_radius.max_rel},
+      {"[mkf] wheel_radius_min_speed_m_s", c.mkf.wheel_radius.min_speed_m_s, m.wheel_radius.min_speed_m_s},
+      {"[mkf] wheel_radius_max_yaw_rate_rad_s", c.mkf.wheel_radius.max_yaw_rate_rad_s,
+       m.wheel_radius.max_yaw_rate_rad_s},
+      {"[mkf] wheel_radius_max_steer_rad", c.mkf.wheel_radius.max_steer_rad, m.wheel_radius.max_steer_rad},
+      {"[mkf] wheel_radius_max_force_ratio", c.mkf.wheel_radius.max_force_ratio, m.wheel_radius.max_force_ratio},
+      {"[mkf] wheel_radius_max_decel_m_s2", c.mkf.wheel_radius.max_decel_m_s2, m.wheel_radius.max_decel_m_s2},
   }};
   for (const Tuned& t : tuned) {
     EXPECT_EQ(t.shipped, t.library) << t.key;

@@ -64,7 +64,8 @@ const char* csv_header() noexcept {
          "nis_imu1_yaw,nis_imu2_yaw,nis_imu1_acc,nis_imu2_acc,nis_wheel,nis_optical,nis_gnss,"
          "wheel_used,calibration,imu1_health,imu2_health,"
          "imu1_ax_raw,imu1_ay_raw,imu1_r_raw,imu2_ax_raw,imu2_ay_raw,imu2_r_raw,"
-         "nis_tyre,grip,valid_vx,valid_vy,valid_yaw_rate,valid_ax,valid_ay";
+         "nis_tyre,grip,valid_vx,valid_vy,valid_yaw_rate,valid_ax,valid_ay,"
+         "radius_fl_m,radius_fr_m,radius_rl_m,radius_rr_m,radius_samples";
 }
 
 namespace {
@@ -105,7 +106,10 @@ void write_row(std::FILE* out, es::TimeNs t_rel_ns, const es::MixedKalmanFilter&
   for (const bool v : e.valid) {
     std::fprintf(out, ",%d", v ? 1 : 0);
   }
-  std::fputc('\n', out);
+  for (const double r : e.wheel_radius_m) {
+    std::fprintf(out, ",%.6f", r);
+  }
+  std::fprintf(out, ",%llu\n", static_cast<unsigned long long>(mkf.wheel_radius().samples()));
 }
 
 }  // namespace

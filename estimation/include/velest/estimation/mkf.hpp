@@ -34,6 +34,7 @@
 #include "velest/estimation/mkf_config.hpp"
 #include "velest/estimation/mkf_model.hpp"
 #include "velest/estimation/vehicle.hpp"
+#include "velest/estimation/wheel_radius.hpp"
 #include "velest/estimation/zoh.hpp"
 #include "velest/platform/realtime.hpp"
 
@@ -159,6 +160,8 @@ struct MkfEstimate {
   /// the steering angle).
   std::array<bool, kOutputDim> valid{};
   double grip{1.0};  ///< surface grip relative to the car file's tyres (kSingleTrack; 1 for kPaper)
+  /// Each wheel's rolling radius in use (m): the car file's, divided by its learnt reading scale (kSingleTrack)
+  std::array<double, kNumWheels> wheel_radius_m{};
   bool initialised{false};
   CalibrationState calibration{CalibrationState::kWaiting};
 };
@@ -183,6 +186,7 @@ class MixedKalmanFilter {
   [[nodiscard]] const Covariance& covariance() const noexcept { return P_; }
   [[nodiscard]] const MkfStats& stats() const noexcept { return stats_; }
   [[nodiscard]] const MkfStepInfo& last_step() const noexcept { return info_; }
+  [[nodiscard]] const WheelRadiusEstimate& wheel_radius() const noexcept { return radius_est_; }
   [[nodiscard]] SensorHealth health(MkfSensor s) const noexcept { return health_[static_cast<std::size_t>(s)]; }
   [[nodiscard]] const ImuBias& bias(ImuId imu) const noexcept { return bias_[index(imu)]; }
   [[nodiscard]] const MkfConfig& config() const noexcept { return cfg_; }
@@ -195,6 +199,8 @@ class MixedKalmanFilter {
   VELEST_RT void predict(double dt) noexcept;
   VELEST_RT void update_imu(const ZohFrame& f, std::size_t i) noexcept;
   VELEST_RT void update_wheels(const ZohFrame& f) noexcept;
+  /// kSingleTrack: one sample of the wheels' relative radii where the driving allows (wheel_radius.hpp).
+  VELEST_RT void learn_radii(const ZohFrame& f, double dt) noexcept;
   VELEST_RT void update_wheel_heading(const ZohFrame& f, std::size_t w, double delta, double load) noexcept;
   VELEST_RT void update_tyres(const ZohFrame& f) noexcept;
   VELEST_RT void update_vy_prior(double dt) noexcept;
@@ -235,6 +241,9 @@ class MixedKalmanFilter {
   double grip_{1.0};
   SlipMapConfig slip_now_{};
   MkfTyreConfig tyre_now_{};
+  // The wheels' rolling radii in use (the car file's over the learnt scales; the car file's for kPaper).
+  WheelRadiusEstimate radius_est_;
+  std::array<double, kNumWheels> radius_{};
 
   std::array<SensorHealth, kNumMkfSensors> health_{};
   std::array<ImuReading, kNumImus> last_imu_{};

@@ -8,6 +8,7 @@
 #include <cstdint>
 
 #include "velest/estimation/samples.hpp"
+#include "velest/estimation/wheel_radius.hpp"
 #include "velest/estimation/zoh.hpp"
 
 namespace velest::estimation {
@@ -180,6 +181,9 @@ struct MkfConfig {
   /// configured noises always, as the paper's filter, which never adapts).
   double imu_noise_adapt_s{1.0};
   MkfWheelNoise wheel{};
+  /// MkfModel::kSingleTrack: the wheels' relative rolling radii, learnt on near-straight light-torque
+  /// driving (wheel_radius.hpp); the paper's filter uses the car file's radii as they are.
+  WheelRadiusConfig wheel_radius{};
   SlipMapConfig slip{};
   std::array<double, kNumVelocitySources> velocity_sensor_m_s{{0.05, 0.10}};  ///< optical, GNSS noise (m/s)
   MkfStaleness staleness{};
