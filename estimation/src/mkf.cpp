@@ -101,7 +101,7 @@ GeometryError validate(const VehicleGeometry& g) noexcept {
 }
 
 MixedKalmanFilter::MixedKalmanFilter(const MkfConfig& config, const VehicleGeometry& geometry) noexcept
-    : cfg_{config}, geo_{geometry}, radius_est_{config.wheel_radius} {
+    : cfg_{config}, geo_{geometry}, slip_base_{single_track_slip_map(config)}, radius_est_{config.wheel_radius} {
   reset();
 }
 
@@ -635,7 +635,6 @@ void MixedKalmanFilter::update_wheel_heading(const ZohFrame& f, std::size_t w, d
   const double speed0 = omega0 * radius / (sr0 + 1.0);
   // The SR map is the grip state's: a sigma point with another grip has its own map.
   const double g0 = x_(kGrip);
-  const SlipMapConfig base = single_track_slip_map(cfg_);
   auto h = [&](const State& xs, const Vec<3>& n) noexcept -> Vec<1> {
     const double u = xs(kVx) - xs(kR) * p.y;
     const double v = xs(kVy) + xs(kR) * p.x;
@@ -647,9 +646,9 @@ void MixedKalmanFilter::update_wheel_heading(const ZohFrame& f, std::size_t w, d
     }
     // Each noise sigma point moves one sensor: the others' terms are the nominal ones, bit for bit.
     const double torque = torque0 + n(2);
-    const double grip = std::fmin(std::fmax(xs(kGrip), cfg_.tyre.grip_min), cfg_.tyre.grip_max);
+    const double grip = clamped_grip(xs(kGrip));
     const double sr = g_same ? (same_bits(torque, torque0) ? sr0 : slip_ratio_clamped(sc, torque, radius, load))
-                             : slip_ratio_clamped(slip_map_on_surface(base, grip), torque, radius, load);
+                             : slip_ratio_clamped(slip_map_on_surface(slip_base_, grip), torque, radius, load);
     const double d = delta + n(1);
     const bool d0 = same_bits(d, delta);
     out << u * (d0 ? c0 : std::cos(d)) + v * (d0 ? s0 : std::sin(d)) - (omega0 + n(0)) * radius / (sr + 1.0);
@@ -749,13 +748,13 @@ void MixedKalmanFilter::update_tyres(const ZohFrame& f) noexcept {
 
 void MixedKalmanFilter::follow_grip() noexcept {
   if (cfg_.model == MkfModel::kSingleTrack) {
-    x_(kGrip) = std::fmin(std::fmax(x_(kGrip), cfg_.tyre.grip_min), cfg_.tyre.grip_max);
+    x_(kGrip) = clamped_grip(x_(kGrip));
   }
   if (same_bits(x_(kGrip), grip_)) {
     return;
   }
   grip_ = x_(kGrip);
-  slip_now_ = slip_map_on_surface(single_track_slip_map(cfg_), grip_);
+  slip_now_ = slip_map_on_surface(slip_base_, grip_);
   tyre_now_ = tyre_on_surface(cfg_.tyre, grip_);
 }
 

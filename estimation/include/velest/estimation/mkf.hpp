@@ -28,6 +28,7 @@
 /// does not allocate.
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 
 #include "velest/estimation/kalman.hpp"
@@ -206,6 +207,9 @@ class MixedKalmanFilter {
   VELEST_RT void update_vy_prior(double dt) noexcept;
   /// The tyre maps on the grip state (clamped to [grip_min, grip_max]), when it has moved.
   VELEST_RT void follow_grip() noexcept;
+  [[nodiscard]] double clamped_grip(double g) const noexcept {
+    return std::fmin(std::fmax(g, cfg_.tyre.grip_min), cfg_.tyre.grip_max);
+  }
   /// The SR map in use: the car file's (kPaper), or on the estimated surface (kSingleTrack).
   [[nodiscard]] const SlipMapConfig& slip() const noexcept {
     return cfg_.model == MkfModel::kSingleTrack ? slip_now_ : cfg_.slip;
@@ -237,7 +241,9 @@ class MixedKalmanFilter {
   // Outage bound (kSingleTrack): vx after the last applied wheel update, and when.
   double vx_wheel_{0.0};
   TimeNs t_wheel_ns_{0};
-  // Surface grip (kSingleTrack): the grip the tyre maps are scaled to (the state's), and the maps.
+  // Surface grip (kSingleTrack): the SR map at grip 1, the grip the tyre maps are scaled to (the state's),
+  // and the maps.
+  SlipMapConfig slip_base_{};
   double grip_{1.0};
   SlipMapConfig slip_now_{};
   MkfTyreConfig tyre_now_{};
