@@ -47,6 +47,7 @@
 # and an idler machine: 39.2 and 52.7 min; the whole script 63 min). The variance heads: 3 epochs each,
 # about 2 min side by side. Stop 27 ran the whole script at fae55fd: 64.5 min wall on the 2-core machine (RNN-1
 # 52.7 min beside RNN-2's 43.2), 9.0 GB peak memory, both models bit for bit as committed.
+# shellcheck disable=SC2034  # data_*, opts_*, mean_*: read through the namerefs of steps 4 and 4b
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build/release}
@@ -121,14 +122,12 @@ fi
 echo "reproduce: 4b/6 variance heads (GRU and mean head fixed; Gaussian NLL; calibrated on validation + tuning drives)"
 tune="$out/tuning"
 mkdir -p "$tune"
-# 24 drives in three blocks of 8: the aggressions repeat, the surfaces move on by one each block
-surfaces=(flat gravel bumpy wet flat gravel bumpy flat)
-aggressions=(1.0 1.05 1.1 1.15 1.2 1.25 1.3 1.1)
+# 24 drives in three blocks of 8 (tools/eval/tuning_plan.sh)
+. tools/eval/tuning_plan.sh
 for i in $(seq 0 23); do
   s=$((8001 + i))
-  j=$((i % 8))
   "$build/tools/sim/velest-sim" drive --out "$tune/t$s" --track autocross --track-seed "$s" \
-    --surface "${surfaces[$(((j + i / 8) % 8))]}" --duration 80 --aggression "${aggressions[$j]}" --seed "$s" \
+    --surface "$(tuning_surface "$i")" --duration 80 --aggression "$(tuning_aggression "$i")" --seed "$s" \
     --fault frame_loss:all@0-end:0.0005 >/dev/null
   "$build/tools/features/velest-features" --log "$tune/t$s.log" --truth "$tune/t$s.truth.csv" --out "$tune/t$s.vfeat" \
     2>/dev/null

@@ -14,14 +14,12 @@ build=${1:-build/release}
 out=${2:-build/tunevary}
 sim="$build/tools/sim/velest-sim"
 mkdir -p "$out"
-surfaces=(flat gravel bumpy wet flat gravel bumpy flat)
-aggressions=(1.0 1.05 1.1 1.15 1.2 1.25 1.3 1.1)
+. tools/eval/tuning_plan.sh
 for i in $(seq 0 16); do
   s=$((8101 + i))
   [ "$s" -eq 8114 ] && continue
-  j=$((i % 8))
-  surface=${surfaces[$(((j + i / 8) % 8))]}
-  aggression=${aggressions[$j]}
+  surface=$(tuning_surface "$i")
+  aggression=$(tuning_aggression "$i")
   [ "$s" -eq 8117 ] && { surface=bumpy; aggression=1.25; }  # in 8114's place
   "$sim" drive --out "$out/v$s" --track autocross --track-seed "$s" --surface "$surface" --duration 60 \
     --aggression "$aggression" --seed "$s" --vary "$s" --fault frame_loss:all@0-end:0.0005 >/dev/null
