@@ -25,10 +25,12 @@
 #      the mean head stay as trained in step 4, bit for bit (--freeze-mean), and a log-variance dense layer
 #      over the same hidden state trains with the Gaussian negative log-likelihood (3 epochs), then its
 #      variance is calibrated against ground truth (tools/train/calibrate.py, one factor per output) on
-#      the 4 validation drives and 24 tuning drives (velest-sim drive, seeds 8001-8024, autocross at
+#      the 4 validation drives, 24 tuning drives (velest-sim drive, seeds 8001-8024, autocross at
 #      aggression 1.0-1.3 on every surface: the validation drives alone, at 1.0-1.1, left the network's
 #      vy overconfident on harder drives, and with 8 tuning drives it still was: 85 % within 2 std on
-#      the test and held-out drives); with REPRODUCE_FROM_COMMITTED=1 step 4 starts from the committed
+#      the test and held-out drives) and 16 tuning drives of randomised cars (tools/eval/randomised_tuning.sh,
+#      seeds 8101-8117: with the car file's car alone the std was overconfident on cars unlike it, vx 47 %
+#      and vy 58 % within 1 std on those 16; stop 30); with REPRODUCE_FROM_COMMITTED=1 step 4 starts from the committed
 #      nn/models/rnn1.vnn and rnn2.vnn instead of training them (how the committed heads were made);
 #   5. the standard dataset's test drives replayed through `velest replay` with each model, float and
 #      fixed point;
@@ -132,6 +134,12 @@ for i in $(seq 0 23); do
   "$build/tools/features/velest-features" --log "$tune/t$s.log" --truth "$tune/t$s.truth.csv" --out "$tune/t$s.vfeat" \
     2>/dev/null
 done
+# and 16 randomised cars (tools/eval/randomised_tuning.sh)
+tune_random="$out/tuning_random"
+tools/eval/randomised_tuning.sh "$build" "$tune_random" >/dev/null
+for log in "$tune_random"/*.log; do
+  "$build/tools/features/velest-features" --log "$log" --truth "${log%.log}.truth.csv" --out "${log%.log}.vfeat" 2>/dev/null
+done
 variance=(--loss nll --freeze-mean --batch 32 --lr 3e-3 --lr-schedule cosine --lr-min 1e-5 --clip 1 --dropout 0
           --window 500 --stride 100 --warmup 200 --val-mode drives --epochs 3 --patience 3 --seed 1)
 for arch in rnn1 rnn2; do
@@ -140,7 +148,7 @@ for arch in rnn1 rnn2; do
     "${variance[@]}" ${arch_opts[@]+"${arch_opts[@]}"} --out "$out/$arch.var" --quiet >"$out/$arch.variance.log" 2>&1 ||
     { echo "reproduce: variance head failed, see $out/$arch.variance.log" >&2; exit 1; }
   "$py" tools/train/calibrate.py "$out/$arch.var/model.vnn" "$out/features/validation_*.vfeat" "$tune/*.vfeat" \
-    --out "$out/$arch/model.vnn"
+    "$tune_random/*.vfeat" --out "$out/$arch/model.vnn"
 done
 echo "reproduce: 5/6 velest replay of the test drives"
 extra=()

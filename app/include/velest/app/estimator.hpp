@@ -120,10 +120,10 @@ struct EstimatorConfig {
   /// update as independent: 200 updates a second would shrink its covariance
   /// far below the network's own error. The factor counts roughly one
   /// correlation time's worth of updates as one independent measurement; its
-  /// value was chosen on the tuning drives (tools/train/README.md: vx 3.5 with
-  /// the grip-state MKF and the stop-29 RNN-1, the largest whose fused std still
-  /// covers at most 75 % of their errors within 1 std; vy 4.07, already there).
-  std::array<double, nn::kOutputCount> fused_variance_inflation{3.5, 4.07, 5.0, 5.0, 5.0};
+  /// value was chosen on the tuning drives (tools/train/README.md: vx 4.5 with
+  /// the stop-30 calibration, on randomised cars too, the largest whose fused std
+  /// still covers at most 75 % of their errors within 1 std; vy 4.07, already there).
+  std::array<double, nn::kOutputCount> fused_variance_inflation{4.5, 4.07, 5.0, 5.0, 5.0};
   /// kFused: the gate tests each fused output against the filter's state with
   /// the network's own (not inflated) variance; after this many network steps
   /// in a row that it rejected a state, the next one is passed to the filter
