@@ -101,7 +101,7 @@ GeometryError validate(const VehicleGeometry& g) noexcept {
 }
 
 MixedKalmanFilter::MixedKalmanFilter(const MkfConfig& config, const VehicleGeometry& geometry) noexcept
-    : cfg_{config}, geo_{geometry}, slip_base_{single_track_slip_map(config)}, radius_est_{config.wheel_radius} {
+    : cfg_{config}, geo_{geometry}, radius_est_{config.wheel_radius} {
   reset();
 }
 
@@ -647,8 +647,9 @@ void MixedKalmanFilter::update_wheel_heading(const ZohFrame& f, std::size_t w, d
     // Each noise sigma point moves one sensor: the others' terms are the nominal ones, bit for bit.
     const double torque = torque0 + n(2);
     const double grip = clamped_grip(xs(kGrip));
-    const double sr = g_same ? (same_bits(torque, torque0) ? sr0 : slip_ratio_clamped(sc, torque, radius, load))
-                             : slip_ratio_clamped(slip_map_on_surface(slip_base_, grip), torque, radius, load);
+    const double sr =
+        g_same ? (same_bits(torque, torque0) ? sr0 : slip_ratio_clamped(sc, torque, radius, load))
+               : slip_ratio_clamped(slip_map_on_surface(single_track_slip_map(cfg_), grip), torque, radius, load);
     const double d = delta + n(1);
     const bool d0 = same_bits(d, delta);
     out << u * (d0 ? c0 : std::cos(d)) + v * (d0 ? s0 : std::sin(d)) - (omega0 + n(0)) * radius / (sr + 1.0);
@@ -754,7 +755,7 @@ void MixedKalmanFilter::follow_grip() noexcept {
     return;
   }
   grip_ = x_(kGrip);
-  slip_now_ = slip_map_on_surface(slip_base_, grip_);
+  slip_now_ = slip_map_on_surface(single_track_slip_map(cfg_), grip_);
   tyre_now_ = tyre_on_surface(cfg_.tyre, grip_);
 }
 

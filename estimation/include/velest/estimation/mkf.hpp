@@ -241,9 +241,7 @@ class MixedKalmanFilter {
   // Outage bound (kSingleTrack): vx after the last applied wheel update, and when.
   double vx_wheel_{0.0};
   TimeNs t_wheel_ns_{0};
-  // Surface grip (kSingleTrack): the SR map at grip 1, the grip the tyre maps are scaled to (the state's),
-  // and the maps.
-  SlipMapConfig slip_base_{};
+  // Surface grip (kSingleTrack): the grip the tyre maps are scaled to (the state's), and the maps.
   double grip_{1.0};
   SlipMapConfig slip_now_{};
   MkfTyreConfig tyre_now_{};
