@@ -26,12 +26,9 @@ WHEELS = ("fl", "fr", "rl", "rr")
 
 
 def car_files(car, work):
-    """The shipped car file (its weights path made absolute, so that the copies load it) as is and without
-    learning."""
-    text = open(car).read()
-    base = os.path.dirname(os.path.abspath(car))
-    text = re.sub(r'^weights = "([^"]+)"', lambda m: 'weights = "%s"' % os.path.join(base, m.group(1)), text,
-                  flags=re.M)
+    """The shipped car file as is and without learning, each without a network (velest-eval-run runs the MKF
+    alone; the weights path is relative to the shipped file, which the copies are not beside)."""
+    text = re.sub(r"^weights = .*$", 'weights = ""', open(car).read(), flags=re.M)
     off, n = re.subn(r"^wheel_radius_tau_s = .*$", "wheel_radius_tau_s = 0", text, flags=re.M)
     if n != 1:
         raise SystemExit("FAIL %s has no wheel_radius_tau_s line" % car)
