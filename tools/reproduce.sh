@@ -30,7 +30,9 @@
 #      vy overconfident on harder drives, and with 8 tuning drives it still was: 85 % within 2 std on
 #      the test and held-out drives) and 16 tuning drives of randomised cars (tools/eval/randomised_tuning.sh,
 #      seeds 8101-8117: with the car file's car alone the std was overconfident on cars unlike it, vx 47 %
-#      and vy 58 % within 1 std on those 16; stop 30); with REPRODUCE_FROM_COMMITTED=1 step 4 starts from the committed
+#      and vy 58 % within 1 std on those 16; stop 30), then vx again on the car file's car alone (validation
+#      and the 24): most of the randomised cars' extra vx error is their wheels' mean radius, which the app's
+#      vx std carries as a term of its own (`[mkf] wheel_radius_prior_rel`; stop 31); with REPRODUCE_FROM_COMMITTED=1 step 4 starts from the committed
 #      nn/models/rnn1.vnn and rnn2.vnn instead of training them (how the committed heads were made);
 #   5. the standard dataset's test drives replayed through `velest replay` with each model, float and
 #      fixed point;
@@ -148,7 +150,11 @@ for arch in rnn1 rnn2; do
     "${variance[@]}" ${arch_opts[@]+"${arch_opts[@]}"} --out "$out/$arch.var" --quiet >"$out/$arch.variance.log" 2>&1 ||
     { echo "reproduce: variance head failed, see $out/$arch.variance.log" >&2; exit 1; }
   "$py" tools/train/calibrate.py "$out/$arch.var/model.vnn" "$out/features/validation_*.vfeat" "$tune/*.vfeat" \
-    "$tune_random/*.vfeat" --out "$out/$arch/model.vnn"
+    "$tune_random/*.vfeat" --out "$out/$arch.var/all_cars.vnn"
+  # vx again on the car file's car alone: the randomised cars' extra vx error is their wheels' mean radius,
+  # which the app's std carries as its own term (estimation/include/velest/estimation/wheel_radius.hpp)
+  "$py" tools/train/calibrate.py "$out/$arch.var/all_cars.vnn" "$out/features/validation_*.vfeat" "$tune/*.vfeat" \
+    --outputs vx --out "$out/$arch/model.vnn"
 done
 echo "reproduce: 5/6 velest replay of the test drives"
 extra=()

@@ -82,6 +82,9 @@ void read_mkf(ConfigReader& r, estimation::MkfConfig& m) {
   w.max_steer_rad = r.number_or(t, "wheel_radius_max_steer_rad", 0.0, 0.5, w.max_steer_rad);
   w.max_force_ratio = r.number_or(t, "wheel_radius_max_force_ratio", 0.0, 1.0, w.max_force_ratio);
   w.max_decel_m_s2 = r.number_or(t, "wheel_radius_max_decel_m_s2", 0.0, 50.0, w.max_decel_m_s2);
+  w.prior_rel = r.number_or(t, "wheel_radius_prior_rel", 0.0, 0.2, w.prior_rel);
+  w.prior_s = r.number_or(t, "wheel_radius_prior_s", 0.0, 3600.0, w.prior_s);
+  w.common_rel = r.number_or(t, "wheel_radius_common_rel", 0.0, 0.2, w.common_rel);
   auto& v = m.validity;
   v.max_std[0] = r.number_or(t, "valid_std_vx_m_s", 0.0, 1e3, v.max_std[0]);
   v.max_std[1] = r.number_or(t, "valid_std_vy_m_s", 0.0, 1e3, v.max_std[1]);

@@ -645,6 +645,20 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
       }
       break;
   }
+  // Whatever the source, its speed has the scale of the wheels' radii, whose common error no estimator
+  // here observes (a car 1 % off in mean radius: every vx 1 % off); the std says so. The filter's own
+  // std leaves it out, as it is common to the network's and the filter's speed and so cannot weigh them.
+  const double k = m.speed_scale_std;
+  out_.speed_scale_std = k;
+  for (const Output o : {Output::vx, Output::vy}) {
+    const std::size_t i = nn::index(o);
+    const double sd = out_.std_dev[i];
+    const double scale = k * out_.value[i];
+    if (std::isfinite(sd) && std::isfinite(scale)) {
+      out_.std_dev[i] = std::sqrt(sd * sd + scale * scale);
+      out_.valid[i] = out_.valid[i] && out_.std_dev[i] < mkf_.config().validity.max_std[i];
+    }
+  }
   return out_;
 }
 

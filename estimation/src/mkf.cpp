@@ -904,6 +904,7 @@ void MixedKalmanFilter::publish(TimeNs t) noexcept {
   const bool velocity_sensor =
       cfg_.mode == MkfMode::kReference && (healthy(MkfSensor::kOptical) || healthy(MkfSensor::kGnss));
   const bool vx_sensors = any_imu && (any_wheel || velocity_sensor);
+  est_.speed_scale_std = velocity_sensor ? 0.0 : radius_est_.speed_scale_std();
   const std::array<bool, kOutputDim> alive{
       {vx_sensors, vx_sensors && (healthy(MkfSensor::kSteering) || velocity_sensor), any_imu, any_imu, any_imu}};
   for (std::size_t i = 0; i < static_cast<std::size_t>(kOutputDim); ++i) {

@@ -167,7 +167,7 @@ TEST(AppConfig, ShippedCarFileCarriesTheLibrariesTunedDefaults) {
     double shipped;
     double library;
   };
-  const std::array<Tuned, 19> tuned{{
+  const std::array<Tuned, 22> tuned{{
       {"[mkf] wheel_omega_rad_s", c.mkf.wheel.omega_rad_s, m.wheel.omega_rad_s},
       {"[mkf] wheel_heading_m_s", c.mkf.wheel.heading_m_s, m.wheel.heading_m_s},
       {"[mkf] wheel_heading_slip_rel", c.mkf.wheel.heading_slip_rel, m.wheel.heading_slip_rel},
@@ -188,6 +188,9 @@ TEST(AppConfig, ShippedCarFileCarriesTheLibrariesTunedDefaults) {
       {"[mkf] wheel_radius_max_steer_rad", c.mkf.wheel_radius.max_steer_rad, m.wheel_radius.max_steer_rad},
       {"[mkf] wheel_radius_max_force_ratio", c.mkf.wheel_radius.max_force_ratio, m.wheel_radius.max_force_ratio},
       {"[mkf] wheel_radius_max_decel_m_s2", c.mkf.wheel_radius.max_decel_m_s2, m.wheel_radius.max_decel_m_s2},
+      {"[mkf] wheel_radius_prior_rel", c.mkf.wheel_radius.prior_rel, m.wheel_radius.prior_rel},
+      {"[mkf] wheel_radius_prior_s", c.mkf.wheel_radius.prior_s, m.wheel_radius.prior_s},
+      {"[mkf] wheel_radius_common_rel", c.mkf.wheel_radius.common_rel, m.wheel_radius.common_rel},
   }};
   for (const Tuned& t : tuned) {
     EXPECT_EQ(t.shipped, t.library) << t.key;

@@ -218,9 +218,11 @@ TEST(Fusion, FusedBeatsTheMkfAndSendsItsOwnStd) {
   }
   EXPECT_GT(static_cast<double>(fused_cycles), 0.9 * static_cast<double>(fused.est.size() - from));
   EXPECT_EQ(fused.counters.fused_applied, fused_cycles + count(fused, app::NetworkUpdate::kApplied, 0.0, 2.0));
-  // --output gru now sends the network's own std too
-  EXPECT_TRUE(std::isfinite(gru.est.back().std_dev[1]));
-  EXPECT_EQ(gru.est.back().std_dev[1], gru.est.back().gru_std[1]);
+  // --output gru now sends the network's own std too (with the speed's scale, as every source)
+  const app::Estimate& last = gru.est.back();
+  EXPECT_TRUE(std::isfinite(last.std_dev[1]));
+  const double scale = last.speed_scale_std * last.value[1];
+  EXPECT_DOUBLE_EQ(last.std_dev[1], std::sqrt(last.gru_std[1] * last.gru_std[1] + scale * scale));
 }
 
 // The filter takes the network's 200 updates a second as independent; their
@@ -242,7 +244,12 @@ TEST(Fusion, AFusedStateIsNoMoreCertainThanTheNetwork) {
       if (e.fused_into[i]) {
         ++into;
         ASSERT_GE(e.std_dev[i], e.gru_std[i]) << "state " << i << " at " << static_cast<double>(k) * 0.005 << " s";
-        floored += e.std_dev[i] == e.gru_std[i] ? 1U : 0U;
+        // the network's std, with the speed's scale (its own too) added as for any source
+        const double scale = e.speed_scale_std * e.value[i];
+        floored +=
+            std::fabs(e.std_dev[i] - std::sqrt(e.gru_std[i] * e.gru_std[i] + scale * scale)) <= 1e-12 * e.std_dev[i]
+                ? 1U
+                : 0U;
         ASSERT_TRUE(!e.valid[i] || e.std_dev[i] < 0.5) << "valid with a std above valid_std";
       }
     }
@@ -259,6 +266,51 @@ TEST(Fusion, AFusedStateIsNoMoreCertainThanTheNetwork) {
   // 9201); a floor that did nothing would bind almost never.
   EXPECT_GT(floored, into / 8) << "the network's std is the binding one for a share of the fused states";
   EXPECT_GT(static_cast<double>(within2) / n, 0.8);
+}
+
+// The speed's own scale (the wheels' mean radius against the car file's) is in every vx and vy std sent,
+// and only there: a common radius error declared in the car file widens the std by exactly that term and
+// changes no estimate; a std so widened past its bound clears the valid bit.
+TEST(Fusion, TheSentSpeedStdCarriesTheWheelRadiiScale) {
+  const FusionRun& base = mkf_alone();
+  const Drive& d = sample();
+  std::vector<std::string> errors;
+  app::AppConfig cfg = app::load_app_config(app::default_car_file(), errors);
+  ASSERT_TRUE(errors.empty());
+  cfg.estimator.policy = app::OutputPolicy::kMkf;
+  cfg.mkf.wheel_radius.common_rel = 0.02;
+  app::GruModel none;
+  auto pipe = std::make_unique<app::Pipeline>(cfg, none, 0, 0);
+  std::array<drv::CanFrame, app::kMaxCycleFrames> out{};
+  std::size_t next = 0;
+  std::size_t widened = 0;
+  std::size_t cleared = 0;
+  for (std::size_t k = 0; k < base.est.size(); ++k) {
+    const TimeNs t = d.t0 + static_cast<TimeNs>(k) * est::kGridPeriodNs;
+    while (next < d.frames.size() && d.frames[next].timestamp_ns <= t) {
+      pipe->on_frame(d.frames[next].frame, d.frames[next].timestamp_ns);
+      ++next;
+    }
+    pipe->cycle(t, out);
+    const app::Estimate& e = pipe->estimator().estimate();
+    const app::Estimate& b = base.est[k];
+    ASSERT_EQ(e.value, b.value) << "at " << static_cast<double>(k) * 0.005 << " s";
+    ASSERT_GE(e.speed_scale_std, 0.02);
+    ASSERT_GT(b.speed_scale_std, 0.0) << "the car file's prior (wheel_radius_prior_rel)";
+    for (std::size_t i = 0; i < 2; ++i) {
+      const double own = e.std_dev[i] * e.std_dev[i] - std::pow(e.speed_scale_std * e.value[i], 2);
+      const double own_base = b.std_dev[i] * b.std_dev[i] - std::pow(b.speed_scale_std * b.value[i], 2);
+      ASSERT_NEAR(own, own_base, 1e-9 * (1.0 + own_base)) << "state " << i << " at " << static_cast<double>(k) * 0.005;
+      widened += e.std_dev[i] > b.std_dev[i] ? 1U : 0U;
+      ASSERT_TRUE(!e.valid[i] || e.std_dev[i] < cfg.mkf.validity.max_std[i]);
+      cleared += b.valid[i] && !e.valid[i] ? 1U : 0U;
+    }
+    for (std::size_t i = 2; i < nn::kOutputCount; ++i) {
+      ASSERT_EQ(e.std_dev[i], b.std_dev[i]) << "the yaw rate and accelerations have no speed scale";
+    }
+  }
+  std::printf("common radius error 2 %%: %zu vx/vy stds widened, %zu valid bits cleared\n", widened, cleared);
+  EXPECT_GT(widened, base.est.size()) << "vx and vy are widened wherever the car moves";
 }
 
 TEST(Fusion, ANetworkWithoutAVarianceHeadIsNotFused) {

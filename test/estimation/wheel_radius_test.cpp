@@ -125,3 +125,43 @@ TEST(WheelRadius, TauZeroIsOffAndResetForgets) {
   EXPECT_EQ(est.samples(), 0U);
   EXPECT_EQ(est.scale(0), 1.0);
 }
+
+TEST(WheelRadius, TheSpeedScaleStdIsThePriorsUntilSamplesThenTheLearntSpreads) {
+  es::WheelRadiusConfig c;
+  c.prior_rel = 0.01;
+  c.prior_s = 0.5;
+  c.common_rel = 0.0;
+  es::WheelRadiusEstimate est{c};
+  // Nothing sampled: each wheel off by 1 % (1 std), their mean by half of it.
+  EXPECT_NEAR(est.speed_scale_std(), 0.005, 1e-12);
+
+  // Wheels 1.2 % apart around their mean (scales 1 +- 0.012 alternately: spread^2 = 4 * 0.012^2 / 3),
+  // noise-free: after prior_s of samples the std is the spread's alone.
+  const Speeds radius{{1.0 / 1.012, 1.0 / 0.988, 1.0 / 1.012, 1.0 / 0.988}};
+  std::mt19937 rng{3};
+  const int half = static_cast<int>(std::lround(0.5 * c.prior_s / kDt));
+  for (int k = 0; k < half; ++k) {
+    ASSERT_TRUE(est.observe(readings(radius, 0.0, rng), kExpected, kDt));
+  }
+  const double spread2 = 4.0 * 0.012 * 0.012 / 3.0;
+  // Half way: the mean of the two variances.
+  EXPECT_NEAR(est.speed_scale_std(), std::sqrt((0.5 * spread2 + 0.5 * 1e-4) / 4.0), 1e-6);
+  for (int k = 0; k < half; ++k) {
+    ASSERT_TRUE(est.observe(readings(radius, 0.0, rng), kExpected, kDt));
+  }
+  EXPECT_NEAR(est.sampled_s(), c.prior_s, 1e-9);
+  const double learnt = std::sqrt(spread2 / 4.0);
+  EXPECT_NEAR(est.speed_scale_std(), learnt, 1e-6);
+
+  // A common error adds in quadrature; learning off leaves the prior; reset forgets the samples.
+  c.common_rel = 0.004;
+  es::WheelRadiusEstimate common{c};
+  EXPECT_NEAR(common.speed_scale_std(), std::sqrt(0.004 * 0.004 + 0.005 * 0.005), 1e-12);
+  c.tau_s = 0.0;
+  c.common_rel = 0.0;
+  es::WheelRadiusEstimate off{c};
+  EXPECT_NEAR(off.speed_scale_std(), 0.005, 1e-12);
+  est.reset();
+  EXPECT_EQ(est.sampled_s(), 0.0);
+  EXPECT_NEAR(est.speed_scale_std(), 0.005, 1e-12);
+}

@@ -11,7 +11,10 @@ misses); the factor goes into the file (version 2, `variance scale`).
     /usr/bin/python3 tools/train/calibrate.py MODEL.vnn 'val/*.vfeat' [--out CALIBRATED.vnn] [--against target]
 
 Without --out it only reports. Uses the file's present scale as the starting point (the factor
-found multiplies it).
+found multiplies it). --outputs vx,... fits only those outputs and keeps the others' present scale:
+tools/reproduce.sh fits vx on the car file's drives alone, because the speed's own scale (the wheels'
+mean radius), which randomised cars are off in, has its own term in the app's std
+(estimation/include/velest/estimation/wheel_radius.hpp).
 """
 
 from __future__ import annotations
@@ -57,8 +60,9 @@ def fit_scale(z2: np.ndarray) -> tuple[float, float, float]:
     return best[1], best[2], best[3]
 
 
-def fit_model(model, features, files, outputs, warmup=200, against="truth"):
-    """Factors (to multiply the model's var_scale with) and a report; the model is not changed."""
+def fit_model(model, features, files, outputs, warmup=200, against="truth", only=None):
+    """Scales (the model's var_scale times the factors found) and a report; the model is not changed.
+    only: the outputs to fit (None: all); the others keep factor 1."""
     z2 = [[] for _ in outputs]
     for f in files:
         e, v = drive_errors(model, features, f, outputs, warmup, against)
@@ -67,6 +71,9 @@ def fit_model(model, features, files, outputs, warmup=200, against="truth"):
             z2[k].append(e[ok, k] ** 2 / v[ok, k])
     lines, factors = [], []
     for k, o in enumerate(outputs):
+        if only is not None and o not in only:
+            factors.append(1.0)
+            continue
         zz = np.concatenate(z2[k])
         before1, before2 = float(np.mean(zz <= 1)), float(np.mean(zz <= 4))
         c, c1, c2 = fit_scale(zz)
@@ -84,6 +91,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out")
     ap.add_argument("--against", choices=("truth", "target"), default="truth")
     ap.add_argument("--warmup", type=int, default=200)
+    ap.add_argument("--outputs", help="comma-separated outputs to fit (default: all); the others keep their scale")
     a = ap.parse_args(argv)
     torch.set_num_threads(1)
     from export import model_from_spec
@@ -94,7 +102,13 @@ def main(argv=None) -> int:
     files = sorted(f for p in a.drives for f in glob.glob(p))
     if not files:
         raise SystemExit(f"calibrate: no files match {a.drives}")
-    scales, report = fit_model(model, spec.inputs, files, spec.outputs, a.warmup, a.against)
+    only = None
+    if a.outputs:
+        only = set(a.outputs.split(","))
+        unknown = sorted(only - set(spec.outputs))
+        if unknown:
+            raise SystemExit(f"calibrate: --outputs {','.join(unknown)}: not among {a.model}'s outputs {spec.outputs}")
+    scales, report = fit_model(model, spec.inputs, files, spec.outputs, a.warmup, a.against, only)
     print(report)
     if a.out:
         spec.var_scale = scales.astype(np.float32)

@@ -13,7 +13,8 @@ small synthetic set, in about a minute on the CPU.
 5. The same seed reproduces the same losses.
 6. --loss beta_nll from a trained model (--init): the file gains a calibrated
    variance head, and the C++ network's predicted std equals PyTorch's (float
-   to 1e-4 relative, fixed point to 5%).
+   to 1e-4 relative, fixed point to 5%); calibrate.py --outputs refits only the
+   outputs named.
 
     /usr/bin/python3 tools/train/smoke_test.py PATH/TO/velest-nn
 """
@@ -137,6 +138,26 @@ def main() -> int:
         info4 = run_cpp(tool, "info", str(tmp / "var" / "model.vnn"))
         check("+Variance(64->5)" in info4, f"velest-nn info sees the variance head: {info4.splitlines()[0]}")
         compare_with_cpp(tool, tmp, tmp / "var" / "model.vnn", r4, drive, "rnn1_var", vf.PAPER_FEATURES)
+        # calibrate.py --outputs: only the outputs named are fitted, the others keep the file's scale
+        import calibrate
+        calibrate.main([str(tmp / "var" / "model.vnn"), str(tmp / "data" / "synth_0*.vfeat"), "--outputs", "vy",
+                        "--out", str(tmp / "var" / "vy_only.vnn")])
+        calibrate.main([str(tmp / "var" / "model.vnn"), str(tmp / "data" / "synth_0*.vfeat"),
+                        "--out", str(tmp / "var" / "all.vnn")])
+        spec5 = vf.read_weights(tmp / "var" / "vy_only.vnn")
+        spec6 = vf.read_weights(tmp / "var" / "all.vnn")
+        vy = spec4.outputs.index("vy")
+        others = [k for k in range(len(spec4.outputs)) if k != vy]
+        check(spec5.var_scale[vy] == spec6.var_scale[vy] and
+              (spec5.var_scale[others] == spec4.var_scale[others]).all() and
+              (spec6.var_scale[others] != spec4.var_scale[others]).any(),
+              f"calibrate --outputs vy: vy's scale as a fit of all ({spec5.var_scale[vy]:.4g}), the others "
+              f"unchanged ({spec5.var_scale[others]}; a fit of all: {spec6.var_scale[others]})")
+        try:
+            calibrate.main([str(tmp / "var" / "model.vnn"), str(tmp / "data" / "synth_0*.vfeat"), "--outputs", "beta"])
+            check(False, "calibrate --outputs beta is refused")
+        except SystemExit as e:
+            check("not among" in str(e), f"calibrate --outputs beta is refused: {e}")
 
         again = train.train(train.parse_args(common + ["--arch", "rnn2", "--activation", "tanh", "--epochs", "2",
                                                        "--out", str(tmp / "rnn2b")]))

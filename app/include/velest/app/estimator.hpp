@@ -122,8 +122,10 @@ struct EstimatorConfig {
   /// correlation time's worth of updates as one independent measurement; its
   /// value was chosen on the tuning drives (tools/train/README.md: vx 4.5 with
   /// the stop-30 calibration, on randomised cars too, the largest whose fused std
-  /// still covers at most 75 % of their errors within 1 std; vy 4.07, already there).
-  std::array<double, nn::kOutputCount> fused_variance_inflation{4.5, 4.07, 5.0, 5.0, 5.0};
+  /// still covered at most 75 % of their errors within 1 std; vy 4.07, already there;
+  /// stop 31: vx 6.5, the same measurement noise with the vx head calibrated on the
+  /// car file's car alone, whose variance is 1 / 1.445 of stop 30's).
+  std::array<double, nn::kOutputCount> fused_variance_inflation{6.5, 4.07, 5.0, 5.0, 5.0};
   /// kFused: the gate tests each fused output against the filter's state with
   /// the network's own (not inflated) variance; after this many network steps
   /// in a row that it rejected a state, the next one is passed to the filter
@@ -166,6 +168,9 @@ struct Estimate {
   std::array<double, nn::kOutputCount> gru{};
   /// The network's predicted 1-sigma (NaN: no variance head, or not estimated).
   std::array<double, nn::kOutputCount> gru_std{};
+  /// The relative std of the speed's own scale (the wheels' mean radius, MkfEstimate::speed_scale_std), which
+  /// std_dev's vx and vy carry, whatever the source: std_dev = sqrt(source's std^2 + (this * value)^2).
+  double speed_scale_std{0.0};
   bool gru_ran{false};                          ///< the network stepped this cycle
   bool gru_usable{false};                       ///< warmed up and every input fresh
   NetworkUpdate network{NetworkUpdate::kNone};  ///< kFused: what became of the network's outputs

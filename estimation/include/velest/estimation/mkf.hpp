@@ -161,6 +161,11 @@ struct MkfEstimate {
   /// the steering angle).
   std::array<bool, kOutputDim> valid{};
   double grip{1.0};  ///< surface grip relative to the car file's tyres (kSingleTrack; 1 for kPaper)
+  /// The relative std of the speed's own scale, which the wheels' radii leave and no update observes
+  /// (WheelRadiusEstimate::speed_scale_std; 0 while a velocity sensor is healthy in reference mode). Not in
+  /// std_dev: it is common to every wheel-speed estimate (the network's too), so it cannot weigh one
+  /// against the other; whoever reports a velocity adds it (app::Estimator: std^2 + (k v)^2).
+  double speed_scale_std{0.0};
   /// Each wheel's rolling radius in use (m): the car file's, divided by its learnt reading scale (kSingleTrack)
   std::array<double, kNumWheels> wheel_radius_m{};
   bool initialised{false};

@@ -18,6 +18,15 @@
 /// their exponential mean over tau_s, and the filter uses R_i / c_i as the wheel's rolling radius. A sample
 /// with any rho_i further than max_rel from 1 (a spinning or locking wheel, a sensor fault) is not taken,
 /// so c_i stays within 1 +- max_rel.
+///
+/// What the learning cannot see is the speed's own scale: the four radii's mean error against the car
+/// file's, which every wheel-speed estimate (the filter's, the network's, the fused one) carries alike, a
+/// 1 % larger mean radius reading every speed 1 % slow. speed_scale_std() gives the relative std that leaves
+/// on the velocity: if each wheel's radius is off by an independent error of std sigma_w, the mean of the
+/// four is off by sigma_w / 2, and sigma_w is what the learnt scales' spread shows (before prior_s of samples,
+/// blended from the configured prior); a common error (wear or pressure alike on all four, which no spread
+/// shows) is added as configured. On the benchmark's randomised cars (radii +-2 % per wheel) the fused vx
+/// error's mean was minus the radii's mean offset on every drive (tools/eval/README.md, "Wheel radii").
 
 #include <array>
 #include <cmath>
@@ -39,6 +48,14 @@ struct WheelRadiusConfig {
   /// Least ax (m/s^2) is -this: the friction brakes' torque is not on the bus, so a braking wheel's slip is
   /// unknown; under power the torques are the inverters', whose slip the SR map gives
   double max_decel_m_s2{1.0};
+  /// Each wheel's radius error (relative, 1 std) before any sample: tyre wear, pressure and temperature
+  double prior_rel{0.01};
+  /// Sampled time (s) over which the prior gives way to the learnt scales' spread (the first samples set
+  /// the scales, whose spread then overstates the radii's by the readings' noise: the safe side)
+  double prior_s{0.5};
+  /// The four radii's common error (relative, 1 std), which the spread cannot show: 0 for radii measured
+  /// on the car as it runs, more for tyres worn or pressured unlike when they were measured
+  double common_rel{0.0};
 };
 
 /// The relative scales c_i of the wheels' speed readings (1: the car file's radius is right).
@@ -49,6 +66,7 @@ class WheelRadiusEstimate {
   void reset() noexcept {
     scale_.fill(1.0);
     samples_ = 0;
+    sampled_s_ = 0.0;
   }
 
   /// One sample: each wheel's speed reading along its heading (m/s, with the car file's radius and the
@@ -84,19 +102,36 @@ class WheelRadiusEstimate {
       scale_[i] += a * (q[i] - scale_[i]);
     }
     ++samples_;
+    sampled_s_ += dt;
     return true;
+  }
+
+  /// The relative std of the speed's scale that the radii leave (file comment): sqrt(common_rel^2 +
+  /// sigma_w^2 / 4), sigma_w^2 the learnt scales' spread sum (c_i - 1)^2 / 3, blended with prior_rel^2 by
+  /// the sampled time until prior_s of it (learning off: the prior alone).
+  [[nodiscard]] VELEST_RT double speed_scale_std() const noexcept {
+    double spread2 = 0.0;
+    for (const double c : scale_) {
+      spread2 += (c - 1.0) * (c - 1.0);
+    }
+    spread2 /= static_cast<double>(kNumWheels - 1);
+    const double w = !(cfg_.tau_s > 0.0) ? 0.0 : cfg_.prior_s > 0.0 ? std::fmin(1.0, sampled_s_ / cfg_.prior_s) : 1.0;
+    const double wheel2 = w * spread2 + (1.0 - w) * cfg_.prior_rel * cfg_.prior_rel;
+    return std::sqrt(cfg_.common_rel * cfg_.common_rel + wheel2 / static_cast<double>(kNumWheels));
   }
 
   /// Wheel i's reading relative to the four's mean: its rolling radius is the car file's / scale(i).
   [[nodiscard]] double scale(std::size_t i) const noexcept { return scale_[i]; }
   [[nodiscard]] const std::array<double, kNumWheels>& scales() const noexcept { return scale_; }
   [[nodiscard]] std::uint64_t samples() const noexcept { return samples_; }
+  [[nodiscard]] double sampled_s() const noexcept { return sampled_s_; }
   [[nodiscard]] const WheelRadiusConfig& config() const noexcept { return cfg_; }
 
  private:
   WheelRadiusConfig cfg_;
   std::array<double, kNumWheels> scale_{};
   std::uint64_t samples_{0};
+  double sampled_s_{0.0};
 };
 
 }  // namespace velest::estimation
