@@ -25,8 +25,8 @@
 /// on the velocity: if each wheel's radius is off by an independent error of std sigma_w, the mean of the
 /// four is off by sigma_w / 2, and sigma_w is what the learnt scales' spread shows (before prior_s of samples,
 /// blended from the configured prior); a common error (wear or pressure alike on all four, which no spread
-/// shows) is added as configured. On the benchmark's randomised cars (radii +-2 % per wheel) the fused vx
-/// error's mean was minus the radii's mean offset on every drive (tools/eval/README.md, "Wheel radii").
+/// shows) is added as configured. On randomised cars (radii +-2 % per wheel) the fused vx error's mean
+/// followed minus the radii's mean offset (correlation -0.94 over 31 drives; tools/train/README.md, "Stop 31").
 
 #include <array>
 #include <cmath>
