@@ -50,7 +50,11 @@
 # min side by side with stop 23's RNN-1 (46.9 min) on the shared 2-core machine (stop 22, with dropout
 # and an idler machine: 39.2 and 52.7 min; the whole script 63 min). The variance heads: 3 epochs each,
 # about 2 min side by side. Stop 27 ran the whole script at fae55fd: 64.5 min wall on the 2-core machine (RNN-1
-# 52.7 min beside RNN-2's 43.2), 9.0 GB peak memory, both models bit for bit as committed.
+# 52.7 min beside RNN-2's 43.2), 9.0 GB peak memory, both models bit for bit as committed. Stop 31 ran it at
+# d5de525: 64.0 min wall, 9.0 GB peak; RNN-2's variance scales as committed (its file differs from byte 329,
+# not looked into), RNN-1 not bit for bit: 6 of the 180 hard drives' reference targets moved by up to 0.012
+# m/s with stop 30's wheel-radius learning, its training parted from epoch 2 (best validation 0.0296 at epoch
+# 27 against the committed 0.0294; test RMSE vx 0.075, vy 0.050, as committed to 3 decimals).
 # shellcheck disable=SC2034  # data_*, opts_*, mean_*: read through the namerefs of steps 4 and 4b
 set -euo pipefail
 cd "$(dirname "$0")/.."
