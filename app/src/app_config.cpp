@@ -85,6 +85,12 @@ void read_mkf(ConfigReader& r, estimation::MkfConfig& m) {
   w.prior_rel = r.number_or(t, "wheel_radius_prior_rel", 0.0, 0.2, w.prior_rel);
   w.prior_s = r.number_or(t, "wheel_radius_prior_s", 0.0, 3600.0, w.prior_s);
   w.common_rel = r.number_or(t, "wheel_radius_common_rel", 0.0, 0.2, w.common_rel);
+  estimation::SteeringOffsetConfig& so = m.steering_offset;
+  so.tau_s = r.number_or(t, "steering_offset_tau_s", 0.0, 86400.0, so.tau_s);
+  so.min_speed_m_s = r.number_or(t, "steering_offset_min_speed_m_s", 1.0, 100.0, so.min_speed_m_s);
+  so.max_ay_m_s2 = r.number_or(t, "steering_offset_max_ay_m_s2", 0.1, 20.0, so.max_ay_m_s2);
+  so.prior_s = r.number_or(t, "steering_offset_prior_s", 0.0, 3600.0, so.prior_s);
+  so.max_abs_rad = r.number_or(t, "steering_offset_max_abs_rad", 0.0, 0.2, so.max_abs_rad);
   auto& v = m.validity;
   v.max_std[0] = r.number_or(t, "valid_std_vx_m_s", 0.0, 1e3, v.max_std[0]);
   v.max_std[1] = r.number_or(t, "valid_std_vy_m_s", 0.0, 1e3, v.max_std[1]);

@@ -101,7 +101,7 @@ GeometryError validate(const VehicleGeometry& g) noexcept {
 }
 
 MixedKalmanFilter::MixedKalmanFilter(const MkfConfig& config, const VehicleGeometry& geometry) noexcept
-    : cfg_{config}, geo_{geometry}, radius_est_{config.wheel_radius} {
+    : cfg_{config}, geo_{geometry}, radius_est_{config.wheel_radius}, steer_est_{config.steering_offset} {
   reset();
 }
 
@@ -125,6 +125,7 @@ void MixedKalmanFilter::reset() noexcept {
   wheel_gated_run_ = 0;
   velocity_gated_run_ = {};
   radius_est_.reset();
+  steer_est_.reset();
   radius_ = geo_.wheel_radius_m;
   cal_state_ = cfg_.bias.enabled ? CalibrationState::kWaiting : CalibrationState::kSkipped;
   cal_start_ns_ = 0;
@@ -209,6 +210,7 @@ void MixedKalmanFilter::step(const ZohFrame& f) noexcept {
     }
   }
   if (single_track) {
+    learn_steering_offset(f, dt);
     learn_radii(f, dt);
   }
   update_wheels(f);
@@ -467,7 +469,7 @@ void MixedKalmanFilter::update_wheels(const ZohFrame& f) noexcept {
   }
   follow_grip();  // the IMU updates move the grip too, through its covariance with the accelerations
   const bool steering_ok = healthy(MkfSensor::kSteering);
-  const double delta = steering_ok ? f.steering.value.delta_rad : 0.0;
+  const double delta = steering_ok ? steering_rad(f) : 0.0;
   const std::array<double, kNumWheels> fz =
       wheel_loads(slip(), geo_.lf_m(), geo_.lr_m(), geo_.track_m(), x_(kVx), x_(kAx), x_(kAy));
 
@@ -570,7 +572,7 @@ void MixedKalmanFilter::learn_radii(const ZohFrame& f, double dt) noexcept {
   if (!(c.tau_s > 0.0) || !(dt > 0.0) || cal_state_ == CalibrationState::kWaiting || !healthy(MkfSensor::kSteering)) {
     return;
   }
-  const double delta = f.steering.value.delta_rad;
+  const double delta = steering_rad(f);
   if (!(x_(kVx) > c.min_speed_m_s) || !(std::fabs(x_(kR)) < c.max_yaw_rate_rad_s) ||
       !(std::fabs(delta) < c.max_steer_rad) || !(x_(kAx) > -c.max_decel_m_s2)) {
     return;
@@ -603,6 +605,14 @@ void MixedKalmanFilter::learn_radii(const ZohFrame& f, double dt) noexcept {
       radius_[i] = geo_.wheel_radius_m[i] / radius_est_.scale(i);
     }
   }
+}
+
+void MixedKalmanFilter::learn_steering_offset(const ZohFrame& f, double dt) noexcept {
+  if (cfg_.mode == MkfMode::kReference || cal_state_ == CalibrationState::kWaiting || !healthy(MkfSensor::kSteering) ||
+      !(healthy(MkfSensor::kImu1) || healthy(MkfSensor::kImu2))) {
+    return;
+  }
+  (void)steer_est_.observe(f.steering.value.delta_rad, x_(kR), x_(kVx), x_(kAy), geo_.lf_m() + geo_.lr_m(), dt);
 }
 
 void MixedKalmanFilter::update_wheel_heading(const ZohFrame& f, std::size_t w, double delta, double load) noexcept {
@@ -683,7 +693,7 @@ void MixedKalmanFilter::update_tyres(const ZohFrame& f) noexcept {
   if (!any_imu || !any_wheel || !healthy(MkfSensor::kSteering) || !(x_(kVx) > tc.min_speed_m_s)) {
     return;
   }
-  const double delta = f.steering.value.delta_rad;
+  const double delta = steering_rad(f);
   std::array<double, kNumWheels> torque{};
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     torque[i] = healthy(wheel_sensor(i)) ? f.wheel[i].value.torque_nm : 0.0;
@@ -899,6 +909,7 @@ void MixedKalmanFilter::publish(TimeNs t) noexcept {
   est_.calibration = cal_state_;
   est_.grip = cfg_.model == MkfModel::kSingleTrack ? x_(kGrip) : 1.0;
   est_.wheel_radius_m = radius_;
+  est_.steering_offset_rad = steer_est_.offset_rad();
   const bool any_wheel = any_healthy_wheel();
   const bool any_imu = healthy(MkfSensor::kImu1) || healthy(MkfSensor::kImu2);
   const bool velocity_sensor =

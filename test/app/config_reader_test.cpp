@@ -167,7 +167,7 @@ TEST(AppConfig, ShippedCarFileCarriesTheLibrariesTunedDefaults) {
     double shipped;
     double library;
   };
-  const std::array<Tuned, 22> tuned{{
+  const std::array<Tuned, 27> tuned{{
       {"[mkf] wheel_omega_rad_s", c.mkf.wheel.omega_rad_s, m.wheel.omega_rad_s},
       {"[mkf] wheel_heading_m_s", c.mkf.wheel.heading_m_s, m.wheel.heading_m_s},
       {"[mkf] wheel_heading_slip_rel", c.mkf.wheel.heading_slip_rel, m.wheel.heading_slip_rel},
@@ -191,6 +191,11 @@ TEST(AppConfig, ShippedCarFileCarriesTheLibrariesTunedDefaults) {
       {"[mkf] wheel_radius_prior_rel", c.mkf.wheel_radius.prior_rel, m.wheel_radius.prior_rel},
       {"[mkf] wheel_radius_prior_s", c.mkf.wheel_radius.prior_s, m.wheel_radius.prior_s},
       {"[mkf] wheel_radius_common_rel", c.mkf.wheel_radius.common_rel, m.wheel_radius.common_rel},
+      {"[mkf] steering_offset_tau_s", c.mkf.steering_offset.tau_s, m.steering_offset.tau_s},
+      {"[mkf] steering_offset_min_speed_m_s", c.mkf.steering_offset.min_speed_m_s, m.steering_offset.min_speed_m_s},
+      {"[mkf] steering_offset_max_ay_m_s2", c.mkf.steering_offset.max_ay_m_s2, m.steering_offset.max_ay_m_s2},
+      {"[mkf] steering_offset_prior_s", c.mkf.steering_offset.prior_s, m.steering_offset.prior_s},
+      {"[mkf] steering_offset_max_abs_rad", c.mkf.steering_offset.max_abs_rad, m.steering_offset.max_abs_rad},
   }};
   for (const Tuned& t : tuned) {
     EXPECT_EQ(t.shipped, t.library) << t.key;

@@ -6,6 +6,7 @@ velest_add_test(test_kalman_updates LABELS unit SOURCES kalman_test.cpp LIBS vel
 velest_add_test(test_mkf_model LABELS unit SOURCES mkf_model_test.cpp LIBS velest_estimation velest_numerics)
 velest_add_test(test_pair_math LABELS unit SOURCES pair_math_test.cpp LIBS velest_estimation velest_numerics)
 velest_add_test(test_wheel_radius LABELS unit SOURCES wheel_radius_test.cpp LIBS velest_estimation)
+velest_add_test(test_steering_offset LABELS unit SOURCES steering_offset_test.cpp LIBS velest_estimation)
 velest_add_test(test_mkf LABELS unit SOURCES mkf_test.cpp
   LIBS velest_estimation_testkit velest_estimation velest_alloc_counter velest_numerics)
 
@@ -49,6 +50,11 @@ if(TARGET velest-eval-run AND TARGET velest-sim AND NOT CMAKE_CROSSCOMPILING AND
     $<TARGET_FILE:velest-sim> $<TARGET_FILE:velest-eval-run> ${PROJECT_SOURCE_DIR}/app/config/fs-car.toml
     ${PROJECT_BINARY_DIR}/test-mkf-wheel-radius)
   set_tests_properties(test_mkf_wheel_radius PROPERTIES LABELS "integration" TIMEOUT 300)
+  # ... and learns a randomised car's steering offset, which then no longer passes for vy.
+  add_test(NAME test_mkf_steering_offset COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mkf_steering_offset_test.py
+    $<TARGET_FILE:velest-sim> $<TARGET_FILE:velest-eval-run> ${PROJECT_SOURCE_DIR}/app/config/fs-car.toml
+    ${PROJECT_BINARY_DIR}/test-mkf-steering-offset)
+  set_tests_properties(test_mkf_steering_offset PROPERTIES LABELS "integration" TIMEOUT 300)
 endif()
 
 # velest-tyre-fit recovers the simulator's tyre from the sample drive and a gravel drive's grip (host only:

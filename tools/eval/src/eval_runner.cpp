@@ -65,7 +65,7 @@ const char* csv_header() noexcept {
          "wheel_used,calibration,imu1_health,imu2_health,"
          "imu1_ax_raw,imu1_ay_raw,imu1_r_raw,imu2_ax_raw,imu2_ay_raw,imu2_r_raw,"
          "nis_tyre,grip,valid_vx,valid_vy,valid_yaw_rate,valid_ax,valid_ay,"
-         "radius_fl_m,radius_fr_m,radius_rl_m,radius_rr_m,radius_samples";
+         "radius_fl_m,radius_fr_m,radius_rl_m,radius_rr_m,radius_samples,steering_offset_rad,steering_offset_samples";
 }
 
 namespace {
@@ -109,7 +109,8 @@ void write_row(std::FILE* out, es::TimeNs t_rel_ns, const es::MixedKalmanFilter&
   for (const double r : e.wheel_radius_m) {
     std::fprintf(out, ",%.6f", r);
   }
-  std::fprintf(out, ",%llu\n", static_cast<unsigned long long>(mkf.wheel_radius().samples()));
+  std::fprintf(out, ",%llu,%.6f,%llu\n", static_cast<unsigned long long>(mkf.wheel_radius().samples()),
+               e.steering_offset_rad, static_cast<unsigned long long>(mkf.steering_offset().samples()));
 }
 
 }  // namespace

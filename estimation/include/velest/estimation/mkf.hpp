@@ -34,6 +34,7 @@
 #include "velest/estimation/kalman.hpp"
 #include "velest/estimation/mkf_config.hpp"
 #include "velest/estimation/mkf_model.hpp"
+#include "velest/estimation/steering_offset.hpp"
 #include "velest/estimation/vehicle.hpp"
 #include "velest/estimation/wheel_radius.hpp"
 #include "velest/estimation/zoh.hpp"
@@ -168,6 +169,8 @@ struct MkfEstimate {
   double speed_scale_std{0.0};
   /// Each wheel's rolling radius in use (m): the car file's, divided by its learnt reading scale (kSingleTrack)
   std::array<double, kNumWheels> wheel_radius_m{};
+  /// The steering offset subtracted from the measured angle (rad; SteeringOffsetEstimate, 0 while not learnt)
+  double steering_offset_rad{0.0};
   bool initialised{false};
   CalibrationState calibration{CalibrationState::kWaiting};
 };
@@ -193,6 +196,7 @@ class MixedKalmanFilter {
   [[nodiscard]] const MkfStats& stats() const noexcept { return stats_; }
   [[nodiscard]] const MkfStepInfo& last_step() const noexcept { return info_; }
   [[nodiscard]] const WheelRadiusEstimate& wheel_radius() const noexcept { return radius_est_; }
+  [[nodiscard]] const SteeringOffsetEstimate& steering_offset() const noexcept { return steer_est_; }
   [[nodiscard]] SensorHealth health(MkfSensor s) const noexcept { return health_[static_cast<std::size_t>(s)]; }
   [[nodiscard]] const ImuBias& bias(ImuId imu) const noexcept { return bias_[index(imu)]; }
   [[nodiscard]] const MkfConfig& config() const noexcept { return cfg_; }
@@ -207,6 +211,12 @@ class MixedKalmanFilter {
   VELEST_RT void update_wheels(const ZohFrame& f) noexcept;
   /// kSingleTrack: one sample of the wheels' relative radii where the driving allows (wheel_radius.hpp).
   VELEST_RT void learn_radii(const ZohFrame& f, double dt) noexcept;
+  /// kSingleTrack, baseline mode: one sample of the steering offset where the driving allows (steering_offset.hpp).
+  VELEST_RT void learn_steering_offset(const ZohFrame& f, double dt) noexcept;
+  /// The road-wheel steering angle: the sensor's reading less the learnt offset.
+  [[nodiscard]] double steering_rad(const ZohFrame& f) const noexcept {
+    return f.steering.value.delta_rad - steer_est_.offset_rad();
+  }
   VELEST_RT void update_wheel_heading(const ZohFrame& f, std::size_t w, double delta, double load) noexcept;
   VELEST_RT void update_tyres(const ZohFrame& f) noexcept;
   VELEST_RT void update_vy_prior(double dt) noexcept;
@@ -252,6 +262,7 @@ class MixedKalmanFilter {
   MkfTyreConfig tyre_now_{};
   // The wheels' rolling radii in use (the car file's over the learnt scales; the car file's for kPaper).
   WheelRadiusEstimate radius_est_;
+  SteeringOffsetEstimate steer_est_;
   std::array<double, kNumWheels> radius_{};
 
   std::array<SensorHealth, kNumMkfSensors> health_{};

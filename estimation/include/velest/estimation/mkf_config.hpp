@@ -8,6 +8,7 @@
 #include <cstdint>
 
 #include "velest/estimation/samples.hpp"
+#include "velest/estimation/steering_offset.hpp"
 #include "velest/estimation/wheel_radius.hpp"
 #include "velest/estimation/zoh.hpp"
 
@@ -184,6 +185,10 @@ struct MkfConfig {
   /// MkfModel::kSingleTrack: the wheels' relative rolling radii, learnt on near-straight light-torque
   /// driving (wheel_radius.hpp); the paper's filter uses the car file's radii as they are.
   WheelRadiusConfig wheel_radius{};
+  /// MkfModel::kSingleTrack, baseline mode: the steering sensor's offset, learnt where the tyres are linear
+  /// (steering_offset.hpp); every use of the steering angle subtracts it. The paper's filter and the
+  /// reference mode (the training targets' filter, whose velocity sensors measure vy) take the angle as read.
+  SteeringOffsetConfig steering_offset{};
   SlipMapConfig slip{};
   std::array<double, kNumVelocitySources> velocity_sensor_m_s{{0.05, 0.10}};  ///< optical, GNSS noise (m/s)
   MkfStaleness staleness{};

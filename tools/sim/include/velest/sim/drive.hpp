@@ -92,6 +92,7 @@ struct DriveResult {
   double peak_launch_slip = 0.0;     ///< largest 4-wheel mean slip ratio, first 1.5 s of a launch, vx >= 1 m/s
   double time_0_100_s = -1.0;        ///< from the start of the launch, -1 if not reached
   double max_lateral_error_m = 0.0;  ///< largest distance of the CoG from the centreline
+  double steering_offset_rad = 0.0;  ///< the steering sensor's offset (reading less the true angle)
 };
 
 /// Builds the track of a spec (throws on a bad CSV).

@@ -215,6 +215,8 @@ class SensorSuite {
   [[nodiscard]] const std::vector<Fault>& faults() const { return faults_; }
   /// The IMU's current total bias (turn-on + random walk + temperature): ax, ay, gyro.
   [[nodiscard]] std::array<double, 3> imu_bias(int imu, double t_s) const;
+  /// The steering sensor's calibration offset: its reading less the road-wheel angle, noise aside [rad].
+  [[nodiscard]] double steering_offset_rad() const { return steer_offset_; }
 
  private:
   struct ImuState {
