@@ -7,7 +7,7 @@ radii, mass, tyres, IMU mounting; 60 s autocross): seeds 31 and 32 on flat aspha
 the steering sensor silent for 3 s. velest-eval-run with the shipped car file, and with the same file at
 `steering_offset_tau_s = 0` (the angle as the sensor reads it). Passes when
 - on each drive the learnt offset is within 0.0015 rad (0.09 deg) of the sensor's true one (the drive's meta
-  file, `steering_offset_rad`), from at least 5 s of samples (measured 0.00028, 0.00088 and 0.00014 rad off,
+  file, `steering_sensor_offset_rad`), from at least 5 s of samples (measured 0.00028, 0.00088 and 0.00014 rad off,
   from 23, 25 and 21 s);
 - pooled over the three, the MKF's vy RMSE with the learnt offset is below 0.95 of the one without (measured
   0.191 against 0.207 m/s) and its vx RMSE no more than 1.02 of it (0.119 against 0.121).
@@ -43,9 +43,9 @@ def car_files(car, work):
 
 
 def true_offset(meta):
-    m = re.search(r"^steering_offset_rad = (\S+)", open(meta).read(), re.M)
+    m = re.search(r"^steering_sensor_offset_rad = (\S+)", open(meta).read(), re.M)
     if not m:
-        raise SystemExit("FAIL %s has no steering_offset_rad" % meta)
+        raise SystemExit("FAIL %s has no steering_sensor_offset_rad" % meta)
     return float(m.group(1))
 
 

@@ -351,7 +351,7 @@ void write_meta(const DriveResult& r, const std::string& path, std::size_t frame
   std::fprintf(o, "duration_s = %.3f\nt0_unix_s = %.6f\nframes = %zu\n", r.duration_s, sp.t0_unix_s, frames_written);
   std::fprintf(o, "peak_ay_g = %.3f\npeak_beta_rear_deg = %.2f\nmax_lateral_error_m = %.2f\n",
                r.peak_ay_m_s2 / kGravity_m_s2, r.peak_beta_rear_rad * 180.0 / 3.141592653589793, r.max_lateral_error_m);
-  std::fprintf(o, "steering_offset_rad = %.6f\n", r.steering_offset_rad);
+  std::fprintf(o, "steering_sensor_offset_rad = %.6f\n", r.steering_offset_rad);
   std::fprintf(o, "faults = [");
   for (std::size_t i = 0; i < r.faults.size(); ++i) {
     std::fprintf(o, "%s\"%s\"", i == 0 ? "" : ", ", fault_label(r.faults[i]).c_str());
