@@ -16,30 +16,16 @@ usage: mkf_steering_offset_test.py VELEST_SIM VELEST_EVAL_RUN CAR_TOML WORK_DIR
 """
 import os
 import re
-import subprocess
 import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools", "eval"))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import numpy as np  # noqa: E402
 import velest_eval as ve  # noqa: E402  (the project's evaluation: its CSV reader and error definitions)
+from mkf_learning import car_files, run_drive  # noqa: E402
 
 MAX_OFFSET_ERROR_RAD = 0.0015
 MIN_SAMPLES = 1000  # 5 s at 200 Hz
-
-
-def car_files(car, work):
-    """The shipped car file as is and without the learning, each without a network (velest-eval-run runs the MKF
-    alone; the weights path is relative to the shipped file, which the copies are not beside)."""
-    text = re.sub(r"^weights = .*$", 'weights = ""', open(car).read(), flags=re.M)
-    off, n = re.subn(r"^steering_offset_tau_s = .*$", "steering_offset_tau_s = 0", text, flags=re.M)
-    if n != 1:
-        raise SystemExit("FAIL %s has no steering_offset_tau_s line" % car)
-    paths = {}
-    for name, body in (("on", text), ("off", off)):
-        paths[name] = os.path.join(work, "car_%s.toml" % name)
-        with open(paths[name], "w") as f:
-            f.write(body)
-    return paths
 
 
 def true_offset(meta):
@@ -52,29 +38,21 @@ def true_offset(meta):
 def main():
     sim, runner, car, work = sys.argv[1:5]
     os.makedirs(work, exist_ok=True)
-    cars = car_files(car, work)
+    cars = car_files(car, work, "steering_offset_tau_s")
     failures = []
     errors = {"on": {"vx_m_s": [], "vy_m_s": []}, "off": {"vx_m_s": [], "vy_m_s": []}}
     drives = (("flat_31", 31, "flat", []), ("flat_32", 32, "flat", []),
               ("wet_33", 33, "wet", ["--fault", "dropout:steering@15-18"]))
     for name, seed, surface, extra in drives:
-        prefix = os.path.join(work, name)
-        subprocess.run([sim, "drive", "--out", prefix, "--track", "autocross", "--surface", surface, "--duration",
-                        "60", "--seed", str(seed), "--vary", str(seed)] + extra, check=True,
-                       stdout=subprocess.DEVNULL)
-        truth, _ = ve.read_table(prefix + ".truth.csv")
-        for mode, cfg in cars.items():
-            out = "%s.%s.csv" % (prefix, mode)
-            subprocess.run([runner, "--config", cfg, "--truth", prefix + ".truth.csv", "--out", out, prefix + ".log"],
-                           check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            est, _ = ve.read_table(out)
+        truth, est = run_drive(sim, runner, cars, work, name, seed, surface, 60, extra)
+        for mode in cars:
             for state in ("vx_m_s", "vy_m_s"):
-                errors[mode][state].append(ve.drive_errors(truth, est, state, 1.0))
-            if mode == "on":
-                learnt = float(est["steering_offset_rad"][-1])
-                samples = int(est["steering_offset_samples"][-1])
-            elif np.any(est["steering_offset_rad"] != 0.0):
-                failures.append("%s: an offset learnt at steering_offset_tau_s = 0" % name)
+                errors[mode][state].append(ve.drive_errors(truth, est[mode], state, 1.0))
+        learnt = float(est["on"]["steering_offset_rad"][-1])
+        samples = int(est["on"]["steering_offset_samples"][-1])
+        if np.any(est["off"]["steering_offset_rad"] != 0.0):
+            failures.append("%s: an offset learnt at steering_offset_tau_s = 0" % name)
+        prefix = os.path.join(work, name)
         want = true_offset(prefix + ".meta.toml")
         print("%-8s true offset %+.5f rad, learnt %+.5f (%d samples): %.5f off" %
               (name, want, learnt, samples, abs(learnt - want)))

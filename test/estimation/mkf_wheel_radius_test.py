@@ -7,37 +7,24 @@ seed 21 and 22 on flat asphalt, seed 22 on gravel with the rear-left inverter si
 taken while a wheel is missing). velest-eval-run with the shipped car file, and with the same file at
 `wheel_radius_tau_s = 0` (the car file's radii as they are). Passes when
 - on each drive, every wheel's learnt radius relative to the four's mean is within 0.4 % of its true one
-  (the drive's meta file; measured 0.06 %, 0.07 % and 0.22 %), from at least 50 samples (1160, 1465, 144);
+  (the drive's meta file; measured 0.07 %, 0.07 % and 0.19 %), from at least 50 samples (1163, 1479, 143);
 - pooled over the three, the MKF's vx RMSE with the learnt radii is below 0.8 of the one without (measured
-  0.108 against 0.208 m/s) and its vy RMSE no more than 1.05 of it (measured 0.179 against 0.193).
+  0.095 against 0.181 m/s) and its vy RMSE no more than 1.05 of it (measured 0.110 against 0.141; with the
+  steering offset learnt in both, stop 32; before it 0.108 against 0.208 and 0.179 against 0.193).
 
 usage: mkf_wheel_radius_test.py VELEST_SIM VELEST_EVAL_RUN CAR_TOML WORK_DIR
 """
 import os
 import re
-import subprocess
 import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools", "eval"))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import numpy as np  # noqa: E402
 import velest_eval as ve  # noqa: E402  (the project's evaluation: its CSV reader and error definitions)
+from mkf_learning import car_files, run_drive  # noqa: E402
 
 WHEELS = ("fl", "fr", "rl", "rr")
-
-
-def car_files(car, work):
-    """The shipped car file as is and without learning, each without a network (velest-eval-run runs the MKF
-    alone; the weights path is relative to the shipped file, which the copies are not beside)."""
-    text = re.sub(r"^weights = .*$", 'weights = ""', open(car).read(), flags=re.M)
-    off, n = re.subn(r"^wheel_radius_tau_s = .*$", "wheel_radius_tau_s = 0", text, flags=re.M)
-    if n != 1:
-        raise SystemExit("FAIL %s has no wheel_radius_tau_s line" % car)
-    paths = {}
-    for name, body in (("on", text), ("off", off)):
-        paths[name] = os.path.join(work, "car_%s.toml" % name)
-        with open(paths[name], "w") as f:
-            f.write(body)
-    return paths
 
 
 def true_scales(meta):
@@ -49,27 +36,19 @@ def true_scales(meta):
 def main():
     sim, runner, car, work = sys.argv[1:5]
     os.makedirs(work, exist_ok=True)
-    cars = car_files(car, work)
+    cars = car_files(car, work, "wheel_radius_tau_s")
     failures = []
     errors = {"on": {"vx_m_s": [], "vy_m_s": []}, "off": {"vx_m_s": [], "vy_m_s": []}}
     drives = (("flat_21", 21, "flat", []), ("flat_22", 22, "flat", []),
               ("gravel_22", 22, "gravel", ["--fault", "dropout:inverter_rl@10-15"]))
     for name, seed, surface, extra in drives:
-        prefix = os.path.join(work, name)
-        subprocess.run([sim, "drive", "--out", prefix, "--track", "autocross", "--surface", surface, "--duration",
-                        "40", "--seed", str(seed), "--vary", str(seed)] + extra, check=True,
-                       stdout=subprocess.DEVNULL)
-        truth, _ = ve.read_table(prefix + ".truth.csv")
-        for mode, cfg in cars.items():
-            out = "%s.%s.csv" % (prefix, mode)
-            subprocess.run([runner, "--config", cfg, "--truth", prefix + ".truth.csv", "--out", out, prefix + ".log"],
-                           check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            est, _ = ve.read_table(out)
+        truth, est = run_drive(sim, runner, cars, work, name, seed, surface, 40, extra)
+        for mode in cars:
             for state in ("vx_m_s", "vy_m_s"):
-                errors[mode][state].append(ve.drive_errors(truth, est, state, 1.0))
-            if mode == "on":
-                learnt = np.array([est["radius_%s_m" % w][-1] for w in WHEELS])
-                samples = int(est["radius_samples"][-1])
+                errors[mode][state].append(ve.drive_errors(truth, est[mode], state, 1.0))
+        learnt = np.array([est["on"]["radius_%s_m" % w][-1] for w in WHEELS])
+        samples = int(est["on"]["radius_samples"][-1])
+        prefix = os.path.join(work, name)
         scales = true_scales(prefix + ".meta.toml")
         want = scales / scales.mean()
         got = learnt / learnt.mean()
