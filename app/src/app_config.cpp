@@ -91,6 +91,11 @@ void read_mkf(ConfigReader& r, estimation::MkfConfig& m) {
   so.max_ay_m_s2 = r.number_or(t, "steering_offset_max_ay_m_s2", 0.1, 20.0, so.max_ay_m_s2);
   so.prior_s = r.number_or(t, "steering_offset_prior_s", 0.0, 3600.0, so.prior_s);
   so.max_abs_rad = r.number_or(t, "steering_offset_max_abs_rad", 0.0, 0.2, so.max_abs_rad);
+  m.steering_freeze_span_rad = r.number_or(t, "steering_freeze_span_rad", 0.0, 1.0, m.steering_freeze_span_rad);
+  m.steering_freeze_max_ay_m_s2 =
+      r.number_or(t, "steering_freeze_max_ay_m_s2", 0.1, 50.0, m.steering_freeze_max_ay_m_s2);
+  m.steering_freeze_min_repeats = static_cast<std::uint32_t>(
+      r.integer_or(t, "steering_freeze_min_repeats", 1, 1000000, m.steering_freeze_min_repeats));
   auto& v = m.validity;
   v.max_std[0] = r.number_or(t, "valid_std_vx_m_s", 0.0, 1e3, v.max_std[0]);
   v.max_std[1] = r.number_or(t, "valid_std_vy_m_s", 0.0, 1e3, v.max_std[1]);

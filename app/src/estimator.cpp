@@ -337,7 +337,9 @@ bool Estimator::gru_inputs_fresh(const estimation::ZohFrame& f, int substituted_
         age = wheel_age(3);
         break;
       case Signal::steering_angle:
-        age = f.steering.age_ns;
+        // A frozen sensor (the MKF's freeze test) holds a value as old as its first repeat.
+        age = mkf_.health(estimation::MkfSensor::kSteering) == estimation::SensorHealth::kFrozen ? estimation::kNeverNs
+                                                                                                 : f.steering.age_ns;
         break;
       case Signal::optical_vx:
       case Signal::optical_vy:

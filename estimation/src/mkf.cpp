@@ -119,6 +119,10 @@ void MixedKalmanFilter::reset() noexcept {
   health_ = {};
   last_imu_ = {};
   imu_repeats_ = {};
+  last_steer_rad_ = 0.0;
+  steer_repeats_ = 0;
+  steer_kin_min_ = 0.0;
+  steer_kin_max_ = 0.0;
   imu_noise_var_ = {};
   imu_last_sample_ = {};
   imu_update_ns_ = {};
@@ -277,10 +281,42 @@ void MixedKalmanFilter::update_health(const ZohFrame& f) noexcept {
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     set(wheel_sensor(i), age_health(f.wheel[i], cfg_.staleness.wheel_ns));
   }
-  set(MkfSensor::kSteering, age_health(f.steering, cfg_.staleness.steering_ns));
+  set(MkfSensor::kSteering, steering_health(f));
   for (std::size_t i = 0; i < kNumVelocitySources; ++i) {
     set(velocity_sensor(i), age_health(f.velocity[i], cfg_.staleness.velocity_ns[i]));
   }
+}
+
+SensorHealth MixedKalmanFilter::steering_health(const ZohFrame& f) noexcept {
+  const SensorHealth s = age_health(f.steering, cfg_.staleness.steering_ns);
+  if (cfg_.model != MkfModel::kSingleTrack || cfg_.mode == MkfMode::kReference ||
+      !(cfg_.steering_freeze_span_rad > 0.0)) {
+    return s;
+  }
+  if (s == SensorHealth::kOk && f.steering.fresh()) {
+    const double d = f.steering.value.delta_rad;
+    if (d == last_steer_rad_) {  // NOLINT: bitwise repeats, as the IMUs'
+      ++steer_repeats_;
+    } else {
+      steer_repeats_ = 0;
+      steer_kin_min_ = std::numeric_limits<double>::infinity();
+      steer_kin_max_ = -std::numeric_limits<double>::infinity();
+    }
+    last_steer_rad_ = d;
+    // The angle the yaw rate asks for where that is known (steering_offset.hpp): the tyres near enough linear.
+    const SteeringOffsetConfig& c = steer_est_.config();
+    if (steer_repeats_ > 0 && x_(kVx) > c.min_speed_m_s && std::fabs(x_(kAy)) < cfg_.steering_freeze_max_ay_m_s2) {
+      const double kin = (geo_.lf_m() + geo_.lr_m()) * x_(kR) / x_(kVx) + steer_est_.gradient_rad_per_m_s2() * x_(kAy) +
+                         steer_est_.offset_rad();
+      steer_kin_min_ = std::fmin(steer_kin_min_, kin);
+      steer_kin_max_ = std::fmax(steer_kin_max_, kin);
+    }
+  } else if (s != SensorHealth::kOk) {
+    steer_repeats_ = 0;
+  }
+  const bool frozen = steer_repeats_ >= cfg_.steering_freeze_min_repeats &&
+                      steer_kin_max_ - steer_kin_min_ > cfg_.steering_freeze_span_rad;
+  return s == SensorHealth::kOk && frozen ? SensorHealth::kFrozen : s;
 }
 
 bool MixedKalmanFilter::standstill(const ZohFrame& f) const noexcept {

@@ -66,6 +66,13 @@ if(NOT CMAKE_CROSSCOMPILING AND EXISTS /usr/bin/python3)
     $<TARGET_FILE:velest> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/no_wheels)
   set_tests_properties(app_no_wheel_speeds PROPERTIES LABELS "integration" TIMEOUT 120)
 endif()
+# A frozen steering sensor (velest-sim's freeze:steering): found by the MKF's freeze test, the angle and the
+# network's steering input left out, vy not valid; the clean twin unchanged.
+if(TARGET velest-sim AND NOT CMAKE_CROSSCOMPILING AND EXISTS /usr/bin/python3)
+  add_test(NAME app_steering_freeze COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/steering_freeze_test.py
+    $<TARGET_FILE:velest> $<TARGET_FILE:velest-sim> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/steering_freeze)
+  set_tests_properties(app_steering_freeze PROPERTIES LABELS "integration" TIMEOUT 120)
+endif()
 
 # libFuzzer targets: the TOML configuration and replay's --cycles-at file (the fuzz preset, .ci/fuzz.sh).
 velest_add_fuzzer(fuzz_config SOURCES fuzz/fuzz_config.cpp LIBS velest_app)

@@ -167,7 +167,7 @@ TEST(AppConfig, ShippedCarFileCarriesTheLibrariesTunedDefaults) {
     double shipped;
     double library;
   };
-  const std::array<Tuned, 27> tuned{{
+  const std::array<Tuned, 30> tuned{{
       {"[mkf] wheel_omega_rad_s", c.mkf.wheel.omega_rad_s, m.wheel.omega_rad_s},
       {"[mkf] wheel_heading_m_s", c.mkf.wheel.heading_m_s, m.wheel.heading_m_s},
       {"[mkf] wheel_heading_slip_rel", c.mkf.wheel.heading_slip_rel, m.wheel.heading_slip_rel},
@@ -196,6 +196,10 @@ TEST(AppConfig, ShippedCarFileCarriesTheLibrariesTunedDefaults) {
       {"[mkf] steering_offset_max_ay_m_s2", c.mkf.steering_offset.max_ay_m_s2, m.steering_offset.max_ay_m_s2},
       {"[mkf] steering_offset_prior_s", c.mkf.steering_offset.prior_s, m.steering_offset.prior_s},
       {"[mkf] steering_offset_max_abs_rad", c.mkf.steering_offset.max_abs_rad, m.steering_offset.max_abs_rad},
+      {"[mkf] steering_freeze_span_rad", c.mkf.steering_freeze_span_rad, m.steering_freeze_span_rad},
+      {"[mkf] steering_freeze_max_ay_m_s2", c.mkf.steering_freeze_max_ay_m_s2, m.steering_freeze_max_ay_m_s2},
+      {"[mkf] steering_freeze_min_repeats", static_cast<double>(c.mkf.steering_freeze_min_repeats),
+       static_cast<double>(m.steering_freeze_min_repeats)},
   }};
   for (const Tuned& t : tuned) {
     EXPECT_EQ(t.shipped, t.library) << t.key;

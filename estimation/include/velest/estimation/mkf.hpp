@@ -94,7 +94,7 @@ enum class SensorHealth : std::uint8_t {
   kNever = 0,  ///< no sample yet
   kOk,
   kStale,   ///< held sample older than its staleness limit
-  kFrozen,  ///< identical values repeated (IMUs only)
+  kFrozen,  ///< identical values repeated (IMUs; the steering angle while the car turns, MkfConfig)
 };
 
 struct UpdateStats {
@@ -205,6 +205,8 @@ class MixedKalmanFilter {
  private:
   VELEST_RT void init_state() noexcept;
   VELEST_RT void update_health(const ZohFrame& f) noexcept;
+  /// The steering sensor's health with the freeze test (MkfConfig::steering_freeze_span_rad).
+  VELEST_RT SensorHealth steering_health(const ZohFrame& f) noexcept;
   VELEST_RT void calibrate(const ZohFrame& f) noexcept;
   VELEST_RT void predict(double dt) noexcept;
   VELEST_RT void update_imu(const ZohFrame& f, std::size_t i) noexcept;
@@ -268,6 +270,12 @@ class MixedKalmanFilter {
   std::array<SensorHealth, kNumMkfSensors> health_{};
   std::array<ImuReading, kNumImus> last_imu_{};
   std::array<std::uint32_t, kNumImus> imu_repeats_{};
+  // Steering freeze (MkfConfig::steering_freeze_span_rad): the last fresh angle, how often it repeated, and
+  // the range of the angle the yaw rate asked for meanwhile.
+  double last_steer_rad_{0.0};
+  std::uint32_t steer_repeats_{0};
+  double steer_kin_min_{0.0};
+  double steer_kin_max_{0.0};
   // Adaptive IMU noise (kSingleTrack, imu_noise_adapt_s > 0): per IMU the estimated noise variance of
   // yaw rate, ax, ay, the last fresh sample of each, and when it was taken.
   std::array<std::array<double, 3>, kNumImus> imu_noise_var_{};

@@ -204,6 +204,19 @@ struct MkfConfig {
   std::uint32_t velocity_reacquire_after{20};
   /// An IMU whose fresh samples repeat the identical (ax, ay, r) this many times in a row is frozen.
   std::uint32_t imu_freeze_repeats{4};
+  /// MkfModel::kSingleTrack, baseline mode: a steering sensor whose fresh samples repeat the identical angle
+  /// while the angle the yaw rate asks for ((lf + lr) r / vx + K ay + the learnt offset, steering_offset.hpp,
+  /// taken above the offset's least speed and below steering_freeze_max_ay_m_s2) spans more than this (rad)
+  /// is frozen: a held wheel repeats its reading too (an encoder without noise on a straight), but the car
+  /// then goes where it points. 0: off. Frozen, the angle is not used and vy is not valid until the reading
+  /// changes.
+  double steering_freeze_span_rad{0.02};
+  /// ... the lateral acceleration up to which that angle is taken (m/s^2): the tyres near enough linear. The
+  /// offset's own bound (3) is left within 0.1 s when a corner starts off a straight, which made a freeze on
+  /// the straight wait for the corner's exit.
+  double steering_freeze_max_ay_m_s2{6.0};
+  /// ... and only after at least this many repeats (0.1 s at 200 Hz).
+  std::uint32_t steering_freeze_min_repeats{20};
   /// Time constant of the yaw-acceleration estimate (the yaw-rate state differenced and low-passed),
   /// used for the IMU lever-arm correction and the delay compensation below (s).
   double yaw_acc_filter_s{0.02};
