@@ -44,7 +44,7 @@
 # RNN-1 (stop 29): steps 1-4 and 4b for rnn1 alone (train.py with the options above and --augment-mirror 0.5
 # on the 4 h 41 min of the plan plus the 4 h 30 min of tools/train/hard_drives.sh; 30 epochs at batch 128 from
 # 3e-3, best validation at epoch 27, 50.8 min on one core beside other work; its variance head and calibration
-# 2.5 min; stop 26's, batch 32 for 16 epochs: 52.4 min, its best validation 0.0312 against 0.0294). RNN-2 (stop 23, not
+# 2.5 min; stop 26's, batch 32 for 16 epochs: 52.4 min, its best validation 0.0312 against 0.0294). RNN-2 (stop 23's recipe, not
 # retrained since: it trains without the hard drives and the mirror images, as above): steps 4 and 4b on the feature files of
 # stop 22's run of steps 1-3, the same seeds and generator; 16 epochs, best validation at epoch 16, 64.2
 # min side by side with stop 23's RNN-1 (46.9 min) on the shared 2-core machine (stop 22, with dropout
@@ -55,6 +55,9 @@
 # not looked into), RNN-1 not bit for bit: 6 of the 180 hard drives' reference targets moved by up to 0.012
 # m/s with stop 30's wheel-radius learning, its training parted from epoch 2 (best validation 0.0296 at epoch
 # 27 against the committed 0.0294; test RMSE vx 0.075, vy 0.050, as committed to 3 decimals).
+# Stop 32 ran it at 89e19d2: 81.4 min wall beside builds and evaluations (RNN-1 68.9 min, RNN-2 64.0), 9.0 GB
+# peak; RNN-1 came out as stop 31's run (best validation 0.0296 at epoch 27) and both models are now the committed
+# ones, bit for bit (RNN-2's file differed from stop 23's because it was trained on stop 22's feature files).
 # shellcheck disable=SC2034  # data_*, opts_*, mean_*: read through the namerefs of steps 4 and 4b
 set -euo pipefail
 cd "$(dirname "$0")/.."
