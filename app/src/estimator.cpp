@@ -605,6 +605,11 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
       out_.std_dev[i] = gru_has[i] ? out_.gru_std[i] : m.std_dev[i];
     }
   };
+  // A std made wider than its source's (below): the valid bit follows it, as the MKF's own follows its std.
+  const auto widen = [this](std::size_t i, double sd) noexcept {
+    out_.std_dev[i] = sd;
+    out_.valid[i] = out_.valid[i] && sd < mkf_.config().validity.max_std[i];
+  };
   switch (config_.policy) {
     case OutputPolicy::kMkf:
       send_mkf();
@@ -627,12 +632,14 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
       // correlation, a fusion of two estimates cannot honestly claim more
       // than the better input (covariance intersection); the filter follows
       // the network where it is the better one, so its std is the floor. The
-      // valid bit follows the std so floored.
+      // valid bit follows the std so floored. (With fused_variance_inflation's
+      // factors the posterior is the larger at most steps: without the floor
+      // the 40 tuning drives' fused vx and vy are 2 points less often within
+      // 1 std, 80 % against 82 % and 81 %; tools/eval/README.md, "The fused std's calibration".)
       for (std::size_t i = 0; i < nn::kOutputCount; ++i) {
         const double sd = out_.gru_std[i];
         if (fused_into_[i] && sd > out_.std_dev[i]) {
-          out_.std_dev[i] = sd;
-          out_.valid[i] = out_.valid[i] && sd < mkf_.config().validity.max_std[i];
+          widen(i, sd);
         }
       }
       break;
@@ -657,8 +664,7 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
     const double sd = out_.std_dev[i];
     const double scale = k * out_.value[i];
     if (std::isfinite(sd) && std::isfinite(scale)) {
-      out_.std_dev[i] = std::sqrt(sd * sd + scale * scale);
-      out_.valid[i] = out_.valid[i] && out_.std_dev[i] < mkf_.config().validity.max_std[i];
+      widen(i, std::sqrt(sd * sd + scale * scale));
     }
   }
   return out_;

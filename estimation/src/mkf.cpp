@@ -293,26 +293,30 @@ SensorHealth MixedKalmanFilter::steering_health(const ZohFrame& f) noexcept {
       !(cfg_.steering_freeze_span_rad > 0.0)) {
     return s;
   }
+  // A run of repeats, and the span of angles the car asked for during it, start over at every new angle and
+  // after every stale spell (a sensor back from one has to show its freeze again).
+  const auto restart = [this]() noexcept {
+    steer_repeats_ = 0;
+    steer_kin_min_ = std::numeric_limits<double>::infinity();
+    steer_kin_max_ = -std::numeric_limits<double>::infinity();
+  };
   if (s == SensorHealth::kOk && f.steering.fresh()) {
     const double d = f.steering.value.delta_rad;
     if (d == last_steer_rad_) {  // NOLINT: bitwise repeats, as the IMUs'
       ++steer_repeats_;
     } else {
-      steer_repeats_ = 0;
-      steer_kin_min_ = std::numeric_limits<double>::infinity();
-      steer_kin_max_ = -std::numeric_limits<double>::infinity();
+      restart();
     }
     last_steer_rad_ = d;
     // The angle the yaw rate asks for where that is known (steering_offset.hpp): the tyres near enough linear.
     const SteeringOffsetConfig& c = steer_est_.config();
     if (steer_repeats_ > 0 && x_(kVx) > c.min_speed_m_s && std::fabs(x_(kAy)) < cfg_.steering_freeze_max_ay_m_s2) {
-      const double kin = (geo_.lf_m() + geo_.lr_m()) * x_(kR) / x_(kVx) + steer_est_.gradient_rad_per_m_s2() * x_(kAy) +
-                         steer_est_.offset_rad();
+      const double kin = steer_est_.predicted_angle_rad(x_(kR), x_(kVx), x_(kAy), geo_.lf_m() + geo_.lr_m());
       steer_kin_min_ = std::fmin(steer_kin_min_, kin);
       steer_kin_max_ = std::fmax(steer_kin_max_, kin);
     }
   } else if (s != SensorHealth::kOk) {
-    steer_repeats_ = 0;
+    restart();
   }
   const bool frozen = steer_repeats_ >= cfg_.steering_freeze_min_repeats &&
                       steer_kin_max_ - steer_kin_min_ > cfg_.steering_freeze_span_rad;

@@ -51,6 +51,15 @@ TEST(SteeringOffset, FindsTheOffsetAndTheUndersteerGradient) {
   EXPECT_NEAR(est.gradient_rad_per_m_s2(), k, 0.1 * k);
   EXPECT_EQ(est.samples(), 6000U);
   EXPECT_NEAR(est.sampled_s(), 30.0, 1e-9);
+  // What the fit says the sensor reads (the frozen-sensor test's reference): the noiseless corner's angle.
+  std::mt19937 quiet(4);
+  for (const double v : {12.0, 20.0}) {
+    for (const double ay : {-2.5, 0.0, 1.5}) {
+      const Sample s = corner(v, ay, k, offset, 0.0, quiet);
+      EXPECT_NEAR(est.predicted_angle_rad(s.r, s.v, s.ay, kWheelbase), s.delta, 0.1 * offset) << v << " " << ay;
+    }
+  }
+  EXPECT_DOUBLE_EQ(es::SteeringOffsetEstimate::kinematic_rad(0.5, 10.0, kWheelbase), kWheelbase * 0.05);
 }
 
 TEST(SteeringOffset, StraightDrivingAloneGivesTheOffset) {

@@ -62,7 +62,7 @@ class SteeringOffsetEstimate {
         !(wheelbase_m > 0.0)) {
       return false;
     }
-    const double y = delta_rad - wheelbase_m * yaw_rate_rad_s / vx_m_s;
+    const double y = delta_rad - kinematic_rad(yaw_rate_rad_s, vx_m_s, wheelbase_m);
     const double keep = cfg_.tau_s / (cfg_.tau_s + dt);
     s11_ = keep * s11_ + dt;
     s12_ = keep * s12_ + dt * ay_m_s2;
@@ -80,6 +80,19 @@ class SteeringOffsetEstimate {
     ++samples_;
     sampled_s_ += dt;
     return true;
+  }
+
+  /// The angle a yaw rate asks for at a speed with no slip-angle difference between the axles, (lf + lr) r / vx
+  /// (rad): the term the fit subtracts from the measured angle.
+  [[nodiscard]] VELEST_RT static double kinematic_rad(double yaw_rate_rad_s, double vx_m_s,
+                                                      double wheelbase_m) noexcept {
+    return wheelbase_m * yaw_rate_rad_s / vx_m_s;
+  }
+  /// The angle the sensor should read now by the fit, (lf + lr) r / vx + K ay + offset (rad): where the
+  /// tyres are near enough linear, what a sensor that still follows the wheels reads (a frozen one does not).
+  [[nodiscard]] VELEST_RT double predicted_angle_rad(double yaw_rate_rad_s, double vx_m_s, double ay_m_s2,
+                                                     double wheelbase_m) const noexcept {
+    return kinematic_rad(yaw_rate_rad_s, vx_m_s, wheelbase_m) + gradient_ * ay_m_s2 + offset_;
   }
 
   /// The offset to subtract from the measured angle (rad).
