@@ -131,6 +131,61 @@ TEST(Mkf, FrozenImuIsDetectedAndRejected) {
   EXPECT_GT(corrupted.ay, good.ay + 0.5);
 }
 
+TEST(Mkf, FrozenSteeringIsFoundWhenTheCarTurnsAndAgainAfterAStaleSpell) {
+  // Cornering at 14 m/s within the tyres' linear range (r = 0.35 sin(2 pi (t - 4.8) / 6): |ay| < 5 m/s^2, the
+  // angle the yaw rate asks for swinging by +-0.038 rad). The steering sensor freezes at 12.3 s (a peak of r:
+  // frames keep coming with that angle), goes silent 17.3-18.3 s and comes back still frozen.
+  vt::SyntheticConfig sc;
+  sc.duration_s = 24.0;
+  sc.yaw_amp_rad_s = 0.35;
+  std::vector<ve::ZohFrame> frames = frames_of(vt::make_drive(sc));
+  constexpr ve::TimeNs kFreeze = 12'300'000'000;
+  constexpr ve::TimeNs kSilent = 17'300'000'000;
+  constexpr ve::TimeNs kBack = 18'300'000'000;
+  double held = 0.0;
+  for (ve::ZohFrame& f : frames) {
+    ve::Held<ve::SteeringReading>& s = f.steering;
+    if (f.t_ns < kFreeze) {
+      held = s.value.delta_rad;
+    } else if (f.t_ns >= kSilent && f.t_ns < kBack) {
+      s.value.delta_rad = held;
+      s.new_samples = 0;
+      s.sample_t_ns = kSilent;
+      s.age_ns = f.t_ns - kSilent;
+    } else {
+      s.value.delta_rad = held;
+    }
+  }
+  ve::MixedKalmanFilter mkf(config(ve::MkfMode::kBaseline, ve::MkfModel::kSingleTrack), ve::VehicleGeometry{});
+  ve::TimeNs first = -1;
+  ve::TimeNs again = -1;
+  bool stale = false;
+  for (const ve::ZohFrame& f : frames) {
+    mkf.step(f);
+    const ve::SensorHealth h = mkf.health(ve::MkfSensor::kSteering);
+    if (f.t_ns < kFreeze) {
+      ASSERT_EQ(h, ve::SensorHealth::kOk) << f.t_ns;
+    }
+    if (h == ve::SensorHealth::kFrozen && f.t_ns < kSilent && first < 0) {
+      first = f.t_ns;
+    }
+    stale = stale || (f.t_ns >= kSilent && f.t_ns < kBack && h == ve::SensorHealth::kStale);
+    if (h == ve::SensorHealth::kFrozen && f.t_ns >= kBack && again < 0) {
+      again = f.t_ns;
+    }
+  }
+  // Found once r has moved the angle by 0.02 rad from its peak: about 1 s in.
+  ASSERT_GE(first, kFreeze);
+  EXPECT_LT(first, kFreeze + 2'000'000'000);
+  EXPECT_TRUE(stale);
+  // Back from the stale spell the test starts over: 20 repeats alone (0.1 s) do not make it frozen; the angle
+  // asked for has to span 0.02 rad again (about 1 s from this peak of r), and then it is.
+  ASSERT_GE(again, kBack);
+  EXPECT_GT(again, kBack + 500'000'000);
+  EXPECT_LT(again, kBack + 2'500'000'000);
+  EXPECT_GE(mkf.stats().frozen_events, 2U);
+}
+
 TEST(Mkf, SilentImuIsStaleAndRejected) {
   vt::SyntheticConfig sc;
   sc.duration_s = 12.0;
