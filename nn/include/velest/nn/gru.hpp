@@ -37,6 +37,7 @@
 
 #include "velest/nn/features.hpp"
 #include "velest/nn/kernel.hpp"
+#include "velest/nn/model_io.hpp"
 #include "velest/nn/uncertainty.hpp"
 #include "velest/nn/weights.hpp"
 #include "velest/platform/realtime.hpp"
@@ -194,30 +195,19 @@ class GruNetwork {
     if (auto e = detail::check_architecture(spec, MaxIn, MaxOut, kHidden, origin)) {
       return e;
     }
-    n_in_ = spec.inputs.size();
-    n_out_ = spec.outputs.size();
-    std::copy(spec.inputs.begin(), spec.inputs.end(), inputs_.begin());
-    std::copy(spec.outputs.begin(), spec.outputs.end(), outputs_.begin());
-    for (std::size_t i = 0; i < n_in_; ++i) {
-      mean_[i] = spec.input_mean[i];
-      std_[i] = spec.input_std[i];
-    }
-    std::copy(spec.output_mean.begin(), spec.output_mean.end(), out_mean_.begin());
-    std::copy(spec.output_std.begin(), spec.output_std.end(), out_std_.begin());
+    io_.load(spec);
     kernel_ = &detail::selected_table();
     chain_.load(spec, 0, *kernel_);
     dense_ = {};
     dense_b_ = {};
     const std::size_t hs = spec.layers.back().hidden_size;
-    for (std::size_t o = 0; o < n_out_; ++o) {
+    for (std::size_t o = 0; o < io_.n_out(); ++o) {
       for (std::size_t c = 0; c < hs; ++c) {
         dense_[o * kLastHidden + c] = spec.dense_w[o * hs + c];
       }
       dense_b_[o] = spec.dense_b[o];
     }
-    sample_rate_hz_ = spec.sample_rate_hz;
     variance_.load(spec);
-    range_.load(spec);
     loaded_ = true;
     reset();
     return std::nullopt;
@@ -232,10 +222,10 @@ class GruNetwork {
   /// refused: the state and `out` stay as they were and it returns false, so
   /// one bad sample cannot poison the hidden state for the rest of the drive.
   [[nodiscard]] VELEST_RT bool forward(const std::array<float, MaxIn>& raw, std::array<float, MaxOut>& out) noexcept {
-    alignas(32) std::array<float, kInPad> x{};  // inputs past n_in_: exactly 0
+    alignas(32) std::array<float, kInPad> x{};  // inputs past io_.n_in(): exactly 0
     bool finite = true;
-    for (std::size_t i = 0; i < n_in_; ++i) {
-      x[i] = (raw[i] - mean_[i]) / std_[i];
+    for (std::size_t i = 0; i < io_.n_in(); ++i) {
+      x[i] = io_.normalised(raw, i);
       finite = finite && std::isfinite(x[i]);
     }
     if (!loaded_ || !finite) {
@@ -244,8 +234,8 @@ class GruNetwork {
     const float* h = chain_.step(x.data());
     alignas(32) std::array<float, MaxOut> y{};
     kernel_->dense(dense_.data(), MaxOut, kLastHidden, h, y.data());
-    for (std::size_t o = 0; o < n_out_; ++o) {
-      out[o] = (y[o] + dense_b_[o]) * out_std_[o] + out_mean_[o];
+    for (std::size_t o = 0; o < io_.n_out(); ++o) {
+      out[o] = io_.denormalised(y[o] + dense_b_[o], o);
     }
     return true;
   }
@@ -255,16 +245,12 @@ class GruNetwork {
   /// False (nothing written) when an input is not finite or nothing is loaded.
   [[nodiscard]] VELEST_RT bool step(const SignalFrame& frame, std::array<float, kOutputCount>& by_output) noexcept {
     std::array<float, MaxIn> raw{};
-    for (std::size_t i = 0; i < n_in_; ++i) {
-      raw[i] = frame[index(inputs_[i])];
-    }
+    io_.gather(frame, raw);
     std::array<float, MaxOut> y{};
     if (!forward(raw, y)) {
       return false;
     }
-    for (std::size_t o = 0; o < n_out_; ++o) {
-      by_output[index(outputs_[o])] = y[o];
-    }
+    io_.scatter(y, by_output);
     return true;
   }
 
@@ -276,9 +262,7 @@ class GruNetwork {
   VELEST_RT void variance_by_output(std::array<float, kOutputCount>& by_output) const noexcept {
     std::array<float, MaxOut> v{};
     variance(v);
-    for (std::size_t o = 0; o < n_out_; ++o) {
-      by_output[index(outputs_[o])] = v[o];
-    }
+    io_.scatter(v, by_output);
   }
 
   /// The first of the frame's network inputs outside its training range
@@ -286,20 +270,15 @@ class GruNetwork {
   /// or the file records no ranges).
   [[nodiscard]] VELEST_RT std::optional<Signal> outside_training_range(const SignalFrame& frame,
                                                                        float margin) const noexcept {
-    std::array<float, MaxIn> raw{};
-    for (std::size_t i = 0; i < n_in_; ++i) {
-      raw[i] = frame[index(inputs_[i])];
-    }
-    const int i = range_.first_outside(raw, margin);
-    return i < 0 ? std::nullopt : std::optional<Signal>{inputs_[static_cast<std::size_t>(i)]};
+    return io_.outside_training_range(frame, margin);
   }
 
   [[nodiscard]] bool has_variance() const noexcept { return variance_.present(); }
-  [[nodiscard]] bool has_input_ranges() const noexcept { return range_.known(); }
+  [[nodiscard]] bool has_input_ranges() const noexcept { return io_.has_input_ranges(); }
   [[nodiscard]] bool loaded() const noexcept { return loaded_; }
-  [[nodiscard]] std::span<const Signal> inputs() const noexcept { return {inputs_.data(), n_in_}; }
-  [[nodiscard]] std::span<const Output> outputs() const noexcept { return {outputs_.data(), n_out_}; }
-  [[nodiscard]] float sample_rate_hz() const noexcept { return sample_rate_hz_; }
+  [[nodiscard]] std::span<const Signal> inputs() const noexcept { return io_.inputs(); }
+  [[nodiscard]] std::span<const Output> outputs() const noexcept { return io_.outputs(); }
+  [[nodiscard]] float sample_rate_hz() const noexcept { return io_.sample_rate_hz(); }
   /// The kernel the last load() took (kernel.hpp's selected_kernel() then).
   [[nodiscard]] Kernel kernel() const noexcept { return kernel_->id; }
 
@@ -308,16 +287,10 @@ class GruNetwork {
   alignas(32) std::array<float, MaxOut * kLastHidden> dense_{};  ///< row-major [o][h]
   Chain chain_;
   const detail::KernelTable* kernel_ = &detail::kReferenceKernel;
-  std::size_t n_in_ = 0, n_out_ = 0;
-  InputRange<MaxIn> range_;
+  detail::ModelIo<MaxIn, MaxOut> io_;
   VarianceHead<MaxOut, kLastHidden> variance_;
-  float sample_rate_hz_ = 0.0F;
   std::array<float, MaxOut> dense_b_{};
-  std::array<float, MaxOut> out_mean_{}, out_std_{};
-  std::array<float, MaxIn> mean_{}, std_{};
   bool loaded_ = false;
-  std::array<Output, MaxOut> outputs_{};
-  std::array<Signal, MaxIn> inputs_{};
 };
 
 /// The paper's networks over its 13 inputs and 5 outputs (capacity: any

@@ -42,6 +42,7 @@
 #include "velest/nn/features.hpp"
 #include "velest/nn/gru.hpp"
 #include "velest/nn/kernel.hpp"
+#include "velest/nn/model_io.hpp"
 #include "velest/nn/uncertainty.hpp"
 #include "velest/nn/weights.hpp"
 #include "velest/platform/realtime.hpp"
@@ -271,18 +272,11 @@ class FixedGruNetwork {  // NOLINT(clang-analyzer-optin.performance.Padding): 32
                            ": weights too large for the fixed-point formats (a row's "
                            "sum |w| must stay below 2^15 / 2^(13 - activation fraction bits))"};
     }
-    n_in_ = spec.inputs.size();
-    n_out_ = spec.outputs.size();
-    std::copy(spec.inputs.begin(), spec.inputs.end(), inputs_.begin());
-    std::copy(spec.outputs.begin(), spec.outputs.end(), outputs_.begin());
-    for (std::size_t i = 0; i < n_in_; ++i) {
-      mean_[i] = spec.input_mean[i];
-      std_[i] = spec.input_std[i];
-    }
+    io_.load(spec);
     const std::size_t hs = spec.layers.back().hidden_size;
     float max_abs = 0.0F;
     float max_l1 = 0.0F;
-    for (std::size_t o = 0; o < n_out_; ++o) {
+    for (std::size_t o = 0; o < io_.n_out(); ++o) {
       float l1 = 0.0F;
       for (std::size_t c = 0; c < hs; ++c) {
         max_abs = std::max(max_abs, std::fabs(spec.dense_w[o * hs + c]));
@@ -297,17 +291,13 @@ class FixedGruNetwork {  // NOLINT(clang-analyzer-optin.performance.Padding): 32
     }
     dense_scale_ = 1.0F / static_cast<float>(std::int64_t{1} << (act_frac_ + *f));
     dense_ = {};
-    for (std::size_t o = 0; o < n_out_; ++o) {
+    for (std::size_t o = 0; o < io_.n_out(); ++o) {
       for (std::size_t c = 0; c < hs; ++c) {
         dense_[o * kDenseCols + c] = fixed::quantize(spec.dense_w[o * hs + c], *f);
       }
       dense_b_[o] = spec.dense_b[o];
-      out_mean_[o] = spec.output_mean[o];
-      out_std_[o] = spec.output_std[o];
     }
-    sample_rate_hz_ = spec.sample_rate_hz;
     variance_.load(spec);
-    range_.load(spec);
     loaded_ = true;
     reset();
     return std::nullopt;
@@ -321,8 +311,8 @@ class FixedGruNetwork {  // NOLINT(clang-analyzer-optin.performance.Padding): 32
       return false;
     }
     alignas(32) std::array<std::int16_t, kInPad> x{};
-    for (std::size_t i = 0; i < n_in_; ++i) {
-      const float xn = (raw[i] - mean_[i]) / std_[i];
+    for (std::size_t i = 0; i < io_.n_in(); ++i) {
+      const float xn = io_.normalised(raw, i);
       if (!std::isfinite(xn)) {
         return false;
       }
@@ -334,24 +324,20 @@ class FixedGruNetwork {  // NOLINT(clang-analyzer-optin.performance.Padding): 32
     std::copy(h, h + kLastHidden, hv.begin());
     alignas(32) std::array<std::int32_t, MaxOut> acc{};
     kernel_->fixed_dense(dense_.data(), MaxOut, kDenseCols, hv.data(), acc.data());
-    for (std::size_t o = 0; o < n_out_; ++o) {
-      out[o] = (static_cast<float>(acc[o]) * dense_scale_ + dense_b_[o]) * out_std_[o] + out_mean_[o];
+    for (std::size_t o = 0; o < io_.n_out(); ++o) {
+      out[o] = io_.denormalised(static_cast<float>(acc[o]) * dense_scale_ + dense_b_[o], o);
     }
     return true;
   }
 
   [[nodiscard]] VELEST_RT bool step(const SignalFrame& frame, std::array<float, kOutputCount>& by_output) noexcept {
     std::array<float, MaxIn> raw{};
-    for (std::size_t i = 0; i < n_in_; ++i) {
-      raw[i] = frame[index(inputs_[i])];
-    }
+    io_.gather(frame, raw);
     std::array<float, MaxOut> y{};
     if (!forward(raw, y)) {
       return false;
     }
-    for (std::size_t o = 0; o < n_out_; ++o) {
-      by_output[index(outputs_[o])] = y[o];
-    }
+    io_.scatter(y, by_output);
     return true;
   }
 
@@ -362,27 +348,20 @@ class FixedGruNetwork {  // NOLINT(clang-analyzer-optin.performance.Padding): 32
   VELEST_RT void variance_by_output(std::array<float, kOutputCount>& by_output) const noexcept {
     std::array<float, MaxOut> v{};
     variance(v);
-    for (std::size_t o = 0; o < n_out_; ++o) {
-      by_output[index(outputs_[o])] = v[o];
-    }
+    io_.scatter(v, by_output);
   }
   /// As GruNetwork::outside_training_range.
   [[nodiscard]] VELEST_RT std::optional<Signal> outside_training_range(const SignalFrame& frame,
                                                                        float margin) const noexcept {
-    std::array<float, MaxIn> raw{};
-    for (std::size_t i = 0; i < n_in_; ++i) {
-      raw[i] = frame[index(inputs_[i])];
-    }
-    const int i = range_.first_outside(raw, margin);
-    return i < 0 ? std::nullopt : std::optional<Signal>{inputs_[static_cast<std::size_t>(i)]};
+    return io_.outside_training_range(frame, margin);
   }
 
   [[nodiscard]] bool has_variance() const noexcept { return variance_.present(); }
-  [[nodiscard]] bool has_input_ranges() const noexcept { return range_.known(); }
+  [[nodiscard]] bool has_input_ranges() const noexcept { return io_.has_input_ranges(); }
   [[nodiscard]] bool loaded() const noexcept { return loaded_; }
-  [[nodiscard]] std::span<const Signal> inputs() const noexcept { return {inputs_.data(), n_in_}; }
-  [[nodiscard]] std::span<const Output> outputs() const noexcept { return {outputs_.data(), n_out_}; }
-  [[nodiscard]] float sample_rate_hz() const noexcept { return sample_rate_hz_; }
+  [[nodiscard]] std::span<const Signal> inputs() const noexcept { return io_.inputs(); }
+  [[nodiscard]] std::span<const Output> outputs() const noexcept { return io_.outputs(); }
+  [[nodiscard]] float sample_rate_hz() const noexcept { return io_.sample_rate_hz(); }
   /// The kernel the last load() took (kernel.hpp's selected_kernel() then).
   [[nodiscard]] Kernel kernel() const noexcept { return kernel_->id; }
 
@@ -393,14 +372,9 @@ class FixedGruNetwork {  // NOLINT(clang-analyzer-optin.performance.Padding): 32
   const detail::KernelTable* kernel_ = &detail::kReferenceKernel;
   float dense_scale_ = 0.0F;
   int act_frac_ = fixed::kTanhActFrac;
-  std::array<float, MaxOut> dense_b_{}, out_mean_{}, out_std_{};
-  std::array<float, MaxIn> mean_{}, std_{};
-  std::array<Signal, MaxIn> inputs_{};
-  std::array<Output, MaxOut> outputs_{};
-  std::size_t n_in_ = 0, n_out_ = 0;
-  float sample_rate_hz_ = 0.0F;
+  std::array<float, MaxOut> dense_b_{};
+  detail::ModelIo<MaxIn, MaxOut> io_;
   bool loaded_ = false;
-  InputRange<MaxIn> range_;
 };
 
 using FixedRnn1 = FixedGruNetwork<13, 5, 64>;

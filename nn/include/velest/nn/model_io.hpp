@@ -1,0 +1,96 @@
+#pragma once
+/// @file
+/// A network's interface as its weights file gives it, the same for the float network (gru.hpp) and the
+/// fixed-point one (gru_fixed.hpp), which differ only in what happens between the normalised inputs and the
+/// outputs before de-normalisation:
+/// - its inputs and outputs (Signal, Output) in the file's order: where each comes from in the app's signal
+///   frame and where each goes in its output array;
+/// - the normalisation: input (x - mean) / std, output y std + mean;
+/// - the sample rate it was trained at and the inputs' training ranges (uncertainty.hpp's InputRange).
+
+#include <algorithm>
+#include <array>
+#include <cstddef>
+#include <optional>
+#include <span>
+
+#include "velest/nn/features.hpp"
+#include "velest/nn/uncertainty.hpp"
+#include "velest/nn/weights.hpp"
+#include "velest/platform/realtime.hpp"
+
+namespace velest::nn::detail {
+
+template <std::size_t MaxIn, std::size_t MaxOut>
+class ModelIo {
+ public:
+  /// From a weights file whose architecture check_architecture() has passed (at most MaxIn inputs, MaxOut
+  /// outputs).
+  void load(const ModelSpec& spec) noexcept {
+    n_in_ = spec.inputs.size();
+    n_out_ = spec.outputs.size();
+    std::copy(spec.inputs.begin(), spec.inputs.end(), inputs_.begin());
+    std::copy(spec.outputs.begin(), spec.outputs.end(), outputs_.begin());
+    for (std::size_t i = 0; i < n_in_; ++i) {
+      mean_[i] = spec.input_mean[i];
+      std_[i] = spec.input_std[i];
+    }
+    for (std::size_t o = 0; o < n_out_; ++o) {
+      out_mean_[o] = spec.output_mean[o];
+      out_std_[o] = spec.output_std[o];
+    }
+    sample_rate_hz_ = spec.sample_rate_hz;
+    range_.load(spec);
+  }
+
+  /// The network's raw inputs (file order, the first n_in() written) from the app's signal frame.
+  VELEST_RT void gather(const SignalFrame& frame, std::array<float, MaxIn>& raw) const noexcept {
+    for (std::size_t i = 0; i < n_in_; ++i) {
+      raw[i] = frame[index(inputs_[i])];
+    }
+  }
+  /// Outputs in file order into `by_output` (indexed by Output); the others untouched.
+  VELEST_RT void scatter(const std::array<float, MaxOut>& y,
+                         std::array<float, kOutputCount>& by_output) const noexcept {
+    for (std::size_t o = 0; o < n_out_; ++o) {
+      by_output[index(outputs_[o])] = y[o];
+    }
+  }
+
+  /// Input i normalised, (raw - mean) / std (not finite for a non-finite input).
+  [[nodiscard]] VELEST_RT float normalised(const std::array<float, MaxIn>& raw, std::size_t i) const noexcept {
+    return (raw[i] - mean_[i]) / std_[i];
+  }
+  /// Output o in its units from the network's normalised value.
+  [[nodiscard]] VELEST_RT float denormalised(float y, std::size_t o) const noexcept {
+    return y * out_std_[o] + out_mean_[o];
+  }
+
+  /// The first of the frame's inputs outside its training range widened by `margin` of the range at each end,
+  /// or nullopt (all inside, or the file records no ranges).
+  [[nodiscard]] VELEST_RT std::optional<Signal> outside_training_range(const SignalFrame& frame,
+                                                                       float margin) const noexcept {
+    std::array<float, MaxIn> raw{};
+    gather(frame, raw);
+    const int i = range_.first_outside(raw, margin);
+    return i < 0 ? std::nullopt : std::optional<Signal>{inputs_[static_cast<std::size_t>(i)]};
+  }
+
+  [[nodiscard]] std::size_t n_in() const noexcept { return n_in_; }
+  [[nodiscard]] std::size_t n_out() const noexcept { return n_out_; }
+  [[nodiscard]] bool has_input_ranges() const noexcept { return range_.known(); }
+  [[nodiscard]] std::span<const Signal> inputs() const noexcept { return {inputs_.data(), n_in_}; }
+  [[nodiscard]] std::span<const Output> outputs() const noexcept { return {outputs_.data(), n_out_}; }
+  [[nodiscard]] float sample_rate_hz() const noexcept { return sample_rate_hz_; }
+
+ private:
+  std::array<float, MaxIn> mean_{}, std_{};
+  std::array<float, MaxOut> out_mean_{}, out_std_{};
+  InputRange<MaxIn> range_;
+  std::size_t n_in_ = 0, n_out_ = 0;
+  float sample_rate_hz_ = 0.0F;
+  std::array<Signal, MaxIn> inputs_{};
+  std::array<Output, MaxOut> outputs_{};
+};
+
+}  // namespace velest::nn::detail
