@@ -239,13 +239,10 @@ std::optional<std::string> load_gru(const std::string& path, float rate_hz, GruM
 }
 
 void Estimator::reset_network() noexcept {
-  std::visit(
-      [](auto& net) {
-        if constexpr (!std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
-          net.reset();
-        }
-      },
-      model_);
+  (void)with_network(model_, false, [](auto& net) {
+    net.reset();
+    return true;
+  });
 }
 
 Estimator::Estimator(const CarConfig& car, const estimation::MkfConfig& mkf, const EstimatorConfig& config,
@@ -255,15 +252,7 @@ Estimator::Estimator(const CarConfig& car, const estimation::MkfConfig& mkf, con
   out_.gru.fill(std::numeric_limits<double>::quiet_NaN());
   out_.gru_std.fill(std::numeric_limits<double>::quiet_NaN());
   constexpr float kLoopRateHz = 1e9F / static_cast<float>(estimation::kGridPeriodNs);
-  const float model_rate = std::visit(
-      [](const auto& net) -> float {
-        if constexpr (std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
-          return 0.0F;
-        } else {
-          return net.sample_rate_hz();
-        }
-      },
-      model_);
+  const float model_rate = with_network(model_, 0.0F, [](const auto& net) { return net.sample_rate_hz(); });
   gru_decimation_ = std::max<std::uint32_t>(1, gru_decimation(model_rate, kLoopRateHz));
   // A new estimator starts the network from a zero hidden state, as training
   // does (the model may have run before, e.g. in another pipeline).
@@ -294,15 +283,7 @@ void Estimator::reset() noexcept {
 }
 
 bool Estimator::gru_inputs_fresh(const estimation::ZohFrame& f, int substituted_wheel) const noexcept {
-  const auto inputs = std::visit(
-      [](const auto& net) -> std::span<const Signal> {
-        if constexpr (std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
-          return {};
-        } else {
-          return net.inputs();
-        }
-      },
-      model_);
+  const auto inputs = with_network(model_, std::span<const Signal>{}, [](const auto& net) { return net.inputs(); });
   const auto wheel_age = [&f, substituted_wheel](int w) {
     return w == substituted_wheel ? TimeNs{0} : f.wheel[static_cast<std::size_t>(w)].age_ns;
   };
@@ -360,15 +341,7 @@ bool Estimator::gru_inputs_fresh(const estimation::ZohFrame& f, int substituted_
 }
 
 NetworkUpdate Estimator::fuse_network(bool fresh) noexcept {
-  const bool has_variance = std::visit(
-      [](const auto& net) -> bool {
-        if constexpr (std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
-          return false;
-        } else {
-          return net.has_variance();
-        }
-      },
-      model_);
+  const bool has_variance = with_network(model_, false, [](const auto& net) { return net.has_variance(); });
   NetworkUpdate result = NetworkUpdate::kNotReady;
   fused_into_.fill(false);
   estimation::StateObservation obs{};
@@ -378,15 +351,9 @@ NetworkUpdate Estimator::fuse_network(bool fresh) noexcept {
   }
   if (result == NetworkUpdate::kApplied && config_.gru_input_range_margin >= 0.0F) {
     const float margin = config_.gru_input_range_margin;
-    const auto outside = std::visit(
-        [this, margin](const auto& net) -> std::optional<Signal> {
-          if constexpr (std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
-            return std::nullopt;
-          } else {
-            return net.outside_training_range(signals_, margin);
-          }
-        },
-        model_);
+    const auto outside = with_network(model_, std::optional<Signal>{}, [this, margin](const auto& net) {
+      return net.outside_training_range(signals_, margin);
+    });
     if (outside) {
       out_.gru_outside = *outside;
       result = NetworkUpdate::kOutOfRange;
@@ -515,22 +482,16 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
     counters_.gru_imu_substituted += sub.imu ? 1U : 0U;
     counters_.gru_wheel_substituted += sub.wheel >= 0 ? 1U : 0U;
     gru_wheel_substituted_ = sub.wheel >= 0;
-    out_.gru_ran = std::visit(
-        [this, &gru_has](auto& net) -> bool {
-          if constexpr (std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
-            return false;
-          } else {
-            for (const Output o : net.outputs()) {
-              gru_has[nn::index(o)] = true;
-            }
-            if (!net.step(signals_, gru_out_)) {
-              return false;
-            }
-            net.variance_by_output(gru_var_);
-            return true;
-          }
-        },
-        model_);
+    out_.gru_ran = with_network(model_, false, [this, &gru_has](auto& net) {
+      for (const Output o : net.outputs()) {
+        gru_has[nn::index(o)] = true;
+      }
+      if (!net.step(signals_, gru_out_)) {
+        return false;
+      }
+      net.variance_by_output(gru_var_);
+      return true;
+    });
     if (out_.gru_ran) {
       ++counters_.gru_steps;
       ++gru_valid_steps_;

@@ -1,8 +1,6 @@
 #include "velest/app/startup.hpp"
 
 #include <cstdio>
-#include <type_traits>
-#include <variant>
 
 #include "velest/nn/crc32.hpp"
 #include "velest/platform/read_file.hpp"
@@ -73,15 +71,7 @@ std::vector<std::string> start_up(const StartupOptions& opts, Startup& out, GruM
                         ? std::string{"fixed point"}
                         : "float, " + std::string{nn::kernel_name(out.config.gru.kernel)} + " kernel") +
                    ")";
-  const bool has_variance = std::visit(
-      [](const auto& net) -> bool {
-        if constexpr (std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
-          return false;
-        } else {
-          return net.has_variance();
-        }
-      },
-      model);
+  const bool has_variance = with_network(model, false, [](const auto& net) { return net.has_variance(); });
   if (out.config.estimator.policy == OutputPolicy::kFused && !has_variance) {
     out.gru_status += "; it has no variance head (a version 1 weights file?), so the fused output is the MKF alone";
   }

@@ -46,6 +46,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <variant>
 
 #include "velest/app/car.hpp"
@@ -220,6 +221,21 @@ using FixedRnn2AllSignals = nn::FixedGruNetwork<nn::kSignalCount, nn::FixedRnn2:
 /// takes the first that accepts the file, the 13-input ones first.
 using GruModel = std::variant<std::monostate, nn::Rnn1, nn::Rnn2, nn::FixedRnn1, nn::FixedRnn2, Rnn1AllSignals,
                               Rnn2AllSignals, FixedRnn1AllSignals, FixedRnn2AllSignals>;
+
+/// f(net) for the network `model` holds, or `none` when it holds none (std::monostate): the one place that
+/// tells the two apart.
+template <class Model, class R, class F>
+[[nodiscard]] VELEST_RT R with_network(Model& model, R none, F&& f) noexcept {
+  return std::visit(
+      [&none, &f](auto& net) -> R {
+        if constexpr (std::is_same_v<std::decay_t<decltype(net)>, std::monostate>) {
+          return none;
+        } else {
+          return f(net);
+        }
+      },
+      model);
+}
 
 enum class GruPrecision : std::uint8_t { kFloat, kFixed };
 
