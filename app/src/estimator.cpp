@@ -239,10 +239,7 @@ std::optional<std::string> load_gru(const std::string& path, float rate_hz, GruM
 }
 
 void Estimator::reset_network() noexcept {
-  (void)with_network(model_, false, [](auto& net) {
-    net.reset();
-    return true;
-  });
+  with_network(model_, [](auto& net) { net.reset(); });
 }
 
 Estimator::Estimator(const CarConfig& car, const estimation::MkfConfig& mkf, const EstimatorConfig& config,

@@ -236,6 +236,14 @@ template <class Model, class R, class F>
       },
       model);
 }
+/// As above, for an f that returns nothing.
+template <class Model, class F>
+VELEST_RT void with_network(Model& model, F&& f) noexcept {
+  (void)with_network(model, false, [&f](auto& net) {
+    f(net);
+    return true;
+  });
+}
 
 enum class GruPrecision : std::uint8_t { kFloat, kFixed };
 
