@@ -209,7 +209,7 @@ struct MkfConfig {
   /// taken above the offset's least speed and below steering_freeze_max_ay_m_s2) spans more than this (rad)
   /// is frozen: a held wheel repeats its reading too (an encoder without noise on a straight), but the car
   /// then goes where it points. 0: off. Frozen, the angle is not used and vy is not valid until the reading
-  /// changes.
+  /// changes. The repeats and the span start over at a new angle and after a stale spell.
   double steering_freeze_span_rad{0.02};
   /// ... the lateral acceleration up to which that angle is taken (m/s^2): the tyres near enough linear. The
   /// offset's own bound (3) is left within 0.1 s when a corner starts off a straight, which made a freeze on
