@@ -120,6 +120,28 @@ void read_tyre(ConfigReader& r, estimation::MkfTyreConfig& y) {
   y.long_mf_d = r.number_or(t, "long_mf_d", 0.1, 5, y.long_mf_d);
 }
 
+// A comma-separated list of network outputs (vx, vy, yaw_rate, ax, ay) as one flag per output (Output order); an
+// empty string is no output where `empty_ok`.
+std::array<bool, nn::kOutputCount> read_outputs(ConfigReader& r, std::string_view t, std::string_view k,
+                                                const std::string& fallback, bool empty_ok) {
+  const std::string list = r.string_or(t, k, fallback);
+  std::array<bool, nn::kOutputCount> on{};
+  if (empty_ok && list.empty()) {
+    return on;
+  }
+  for (std::size_t start = 0; start <= list.size();) {
+    const std::size_t end = std::min(list.find(',', start), list.size());
+    const std::string name = list.substr(start, end - start);
+    if (const auto o = nn::output_from_name(name)) {
+      on[nn::index(*o)] = true;
+    } else {
+      r.fail(t, k, "\"" + name + "\" is not one of vx, vy, yaw_rate, ax, ay (comma-separated)");
+    }
+    start = end + 1;
+  }
+  return on;
+}
+
 std::vector<int> read_cpus(ConfigReader& r) {
   std::vector<int> cpus;
   if (!r.has("realtime", "cpus")) {
@@ -159,18 +181,8 @@ AppConfig read(ConfigReader& r, std::vector<std::string>& errors) {
     policies.emplace_back(policy_name(p));
   }
   c.estimator.policy = kOutputPolicies[r.choice_or(e, "output", policies, 0)];  // the first: the default
-  const std::string fused = r.string_or(e, "fused_outputs", "vx,vy");
-  c.estimator.fused_outputs.fill(false);
-  for (std::size_t start = 0; start <= fused.size();) {
-    const std::size_t end = std::min(fused.find(',', start), fused.size());
-    const std::string name = fused.substr(start, end - start);
-    if (const auto o = nn::output_from_name(name)) {
-      c.estimator.fused_outputs[nn::index(*o)] = true;
-    } else {
-      r.fail(e, "fused_outputs", "\"" + name + "\" is not one of vx, vy, yaw_rate, ax, ay (comma-separated)");
-    }
-    start = end + 1;
-  }
+  c.estimator.fused_outputs = read_outputs(r, e, "fused_outputs", "vx,vy", false);
+  c.estimator.fused_std_network = read_outputs(r, e, "fused_std_network", "vx", true);
   for (const nn::Output o : {nn::Output::vx, nn::Output::vy, nn::Output::yaw_rate, nn::Output::ax, nn::Output::ay}) {
     const std::string out{nn::name(o)};
     double& bound = c.estimator.gru_max_std[nn::index(o)];

@@ -563,8 +563,9 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
       out_.std_dev[i] = gru_has[i] ? out_.gru_std[i] : m.std_dev[i];
     }
   };
-  // A std made wider than its source's (below): the valid bit follows it, as the MKF's own follows its std.
-  const auto widen = [this](std::size_t i, double sd) noexcept {
+  // A std other than its source's (below): the valid bit follows it, as the MKF's own follows its std (a
+  // narrower one cannot make a state the MKF has not validated valid).
+  const auto set_std = [this](std::size_t i, double sd) noexcept {
     out_.std_dev[i] = sd;
     out_.valid[i] = out_.valid[i] && sd < mkf_.config().validity.max_std[i];
   };
@@ -594,10 +595,11 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
       // factors the posterior is the larger at most steps: without the floor
       // the 40 tuning drives' fused vx and vy are 2 points less often within
       // 1 std, 80 % against 82 % and 81 %; tools/eval/README.md, "The fused std's calibration".)
+      // fused_std_network's states take the network's std whatever the posterior's.
       for (std::size_t i = 0; i < nn::kOutputCount; ++i) {
         const double sd = out_.gru_std[i];
-        if (fused_into_[i] && sd > out_.std_dev[i]) {
-          widen(i, sd);
+        if (fused_into_[i] && (sd > out_.std_dev[i] || (config_.fused_std_network[i] && std::isfinite(sd)))) {
+          set_std(i, sd);
         }
       }
       break;
@@ -622,7 +624,7 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
     const double sd = out_.std_dev[i];
     const double scale = k * out_.value[i];
     if (std::isfinite(sd) && std::isfinite(scale)) {
-      widen(i, std::sqrt(sd * sd + scale * scale));
+      set_std(i, std::sqrt(sd * sd + scale * scale));
     }
   }
   return out_;

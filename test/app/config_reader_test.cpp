@@ -138,6 +138,26 @@ TEST(AppConfig, Avx512IsAcceptedWhereTheCpuRunsItAndOneClearErrorElsewhere) {
 
 // A car file written before the grip became a state of the filter has the slip-slope keys: each gets an error
 // that says what became of it, not "unknown key" (ConfigReader::retired).
+TEST(AppConfig, OutputListsNameTheirStatesAndEachBadName) {
+  std::vector<std::string> errors;
+  const velest::app::AppConfig c = velest::app::parse_app_config(
+      "[estimator]\nfused_outputs = \"vy,yaw_rate\"\nfused_std_network = \"\"\n", "car.toml", errors);
+  std::vector<std::string> list_errors;
+  std::copy_if(errors.begin(), errors.end(), std::back_inserter(list_errors),
+               [](const std::string& e) { return e.find("[estimator].fused_") != std::string::npos; });
+  EXPECT_TRUE(list_errors.empty()) << list_errors.front();
+  EXPECT_EQ(c.estimator.fused_outputs, (std::array<bool, 5>{false, true, true, false, false}));
+  EXPECT_EQ(c.estimator.fused_std_network, (std::array<bool, 5>{}));  // "" = none
+  std::vector<std::string> bad;
+  (void)velest::app::parse_app_config("[estimator]\nfused_outputs = \"\"\nfused_std_network = \"vx,beta\"\n",
+                                      "car.toml", bad);
+  std::vector<std::string> bad_lists;
+  std::copy_if(bad.begin(), bad.end(), std::back_inserter(bad_lists),
+               [](const std::string& e) { return e.find("[estimator].fused_") != std::string::npos; });
+  EXPECT_THAT(bad_lists, ElementsAre(HasSubstr("car.toml: [estimator].fused_outputs: \"\" is not one of vx, vy"),
+                                     HasSubstr("car.toml: [estimator].fused_std_network: \"beta\" is not one of")));
+}
+
 TEST(AppConfig, RetiredKeysSayWhatBecameOfThem) {
   std::vector<std::string> errors;
   (void)velest::app::parse_app_config("[mkf]\ngrip_slip_rel = 0.3\ngrip_min_force_ratio = 0.05\n", "car.toml", errors);
@@ -213,6 +233,8 @@ TEST(AppConfig, ShippedCarFileCarriesTheLibrariesTunedDefaults) {
     EXPECT_EQ(c.estimator.gru_max_std[i], e.gru_max_std[i]) << "gru_max_std_" << out;
     EXPECT_EQ(c.estimator.fused_filter_max_std[i], e.fused_filter_max_std[i]) << "fused_filter_max_std_" << out;
     EXPECT_EQ(c.estimator.fused_gate_max_std[i], e.fused_gate_max_std[i]) << "fused_gate_max_std_" << out;
+    EXPECT_EQ(c.estimator.fused_outputs[i], e.fused_outputs[i]) << "fused_outputs " << out;
+    EXPECT_EQ(c.estimator.fused_std_network[i], e.fused_std_network[i]) << "fused_std_network " << out;
   }
   EXPECT_EQ(c.mkf.imu_delay_compensation, m.imu_delay_compensation);
 }

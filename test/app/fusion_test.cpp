@@ -228,8 +228,8 @@ TEST(Fusion, FusedBeatsTheMkfAndSendsItsOwnStd) {
 // The filter takes the network's 200 updates a second as independent; their
 // errors are correlated over seconds, so its posterior std alone collapses
 // below the error. A state the network's value entered is sent with a std of
-// at least the network's own, the valid bit judged on that std; the others
-// keep the filter's.
+// at least the network's own (exactly the network's for fused_std_network's
+// states), the valid bit judged on that std; the others keep the filter's.
 TEST(Fusion, AFusedStateIsNoMoreCertainThanTheNetwork) {
   const FusionRun& fused = bundled_fused();
   const auto& truth = sample().truth;
@@ -246,10 +246,12 @@ TEST(Fusion, AFusedStateIsNoMoreCertainThanTheNetwork) {
         ASSERT_GE(e.std_dev[i], e.gru_std[i]) << "state " << i << " at " << static_cast<double>(k) * 0.005 << " s";
         // the network's std, with the speed's scale (its own too) added as for any source
         const double scale = e.speed_scale_std * e.value[i];
-        floored +=
-            std::fabs(e.std_dev[i] - std::sqrt(e.gru_std[i] * e.gru_std[i] + scale * scale)) <= 1e-12 * e.std_dev[i]
-                ? 1U
-                : 0U;
+        const bool at_network =
+            std::fabs(e.std_dev[i] - std::sqrt(e.gru_std[i] * e.gru_std[i] + scale * scale)) <= 1e-12 * e.std_dev[i];
+        floored += at_network ? 1U : 0U;
+        // fused_std_network's states (vx by default) are sent with the network's std whatever the filter's
+        ASSERT_TRUE(!app::EstimatorConfig{}.fused_std_network[i] || at_network)
+            << "state " << i << " at " << static_cast<double>(k) * 0.005 << " s";
         ASSERT_TRUE(!e.valid[i] || e.std_dev[i] < 0.5) << "valid with a std above valid_std";
       }
     }

@@ -9,7 +9,8 @@ Subcommands (all read the simulator's drives: <name>.log + <name>.truth.csv):
            calibration of every estimator that gives a standard deviation (baseline and reference MKF: the
            covariance; a velest replay CSV: its vx_std.. columns, i.e. the network's own for --output gru and
            the fused filter's for --output fused): the share of errors against ground truth within 1 and 2
-           standard deviations (a Gaussian: 68.3% and 95.4%) -> coverage.csv
+           standard deviations (a Gaussian: 68.3% and 95.4%) -> coverage.csv, and for vx and vy the same
+           by predicted std (5 groups of equal step count: RMV against RMSE, ENCE) -> calibration_bins.csv
   plots    the paper's figures: vy over a lap, vy error along the track, launch, high sideslip, IMU freeze,
            standstill bias calibration; and the reliability diagram of vx and vy (expected against observed
            coverage of the central intervals, every estimator with a standard deviation)
@@ -279,10 +280,11 @@ def std_of(tab, col):
     return None
 
 
-def normalised_errors(drives_data, est, col, warmup_s):
-    """|error| / std against ground truth over all drives (steps with a finite, positive std), and the share
-    of evaluated steps that had one; (None, 0) when the estimator gives no std for the state."""
-    z, n_all = [], 0
+def errors_with_std(drives_data, est, col, warmup_s):
+    """The errors against ground truth over all drives at the steps with a finite, positive std, those stds,
+    and the share of evaluated steps that had one; (None, None, 0) when the estimator gives no std for the
+    state."""
+    es, ss, n_all = [], [], 0
     for d in drives_data:
         if est not in d or "truth" not in d or col not in d["truth"] or col not in d[est]:
             continue
@@ -297,11 +299,64 @@ def normalised_errors(drives_data, est, col, warmup_s):
         ok = np.isfinite(e)
         n_all += int(ok.sum())
         ok &= np.isfinite(s) & (s > 0)
-        z.append(np.abs(e[ok]) / s[ok])
-    if not z or n_all == 0:
-        return None, 0.0
-    z = np.concatenate(z)
-    return z, len(z) / n_all
+        es.append(e[ok])
+        ss.append(s[ok])
+    if not es or n_all == 0:
+        return None, None, 0.0
+    e, s = np.concatenate(es), np.concatenate(ss)
+    return e, s, len(e) / n_all
+
+
+def normalised_errors(drives_data, est, col, warmup_s):
+    """|error| / std against ground truth over all drives (steps with a finite, positive std), and the share
+    of evaluated steps that had one; (None, 0) when the estimator gives no std for the state."""
+    e, s, share = errors_with_std(drives_data, est, col, warmup_s)
+    return (None, 0.0) if e is None else (np.abs(e) / s, share)
+
+
+def binned_calibration(e, s, bins=5):
+    """Calibration by the predicted std: the steps in `bins` groups of equal count by their std, each group's
+    std range, RMV (root mean predicted variance), RMSE and share within 1 std; and ENCE, the mean over the
+    groups of |RMV - RMSE| / RMV (0: every group's error as large as its std says). A calibrated estimator has
+    RMSE = RMV in every group; coverage alone can be right on average while small stds are too wide and large
+    ones too narrow. ([], nan) with fewer steps than groups."""
+    if e is None or len(e) < bins:
+        return [], float("nan")
+    order = np.argsort(s, kind="stable")
+    rows = []
+    for idx in np.array_split(order, bins):
+        ei, si = e[idx], s[idx]
+        rows.append((float(si.min()), float(si.max()), float(np.sqrt(np.mean(si ** 2))),
+                     float(np.sqrt(np.mean(ei ** 2))), float(np.mean(np.abs(ei) <= si))))
+    ence = float(np.mean([abs(rmv - rmse) / rmv for _, _, rmv, rmse, _ in rows]))
+    return rows, ence
+
+
+CALIBRATION_BIN_STATES = [("vx", "vx_m_s"), ("vy", "vy_m_s")]
+
+
+def calibration_bin_lines(drives_data, estimators, warmup_s, csv_rows):
+    """table.md's section of binned_calibration for vx and vy of every estimator with a std; appends the
+    rows of calibration_bins.csv to csv_rows."""
+    lines = []
+    for est in estimators:
+        for label, col in CALIBRATION_BIN_STATES:
+            e, s, _ = errors_with_std(drives_data, est, col, warmup_s)
+            rows, ence = binned_calibration(e, s)
+            if not rows:
+                continue
+            if not lines:
+                lines = ["## Calibration by predicted standard deviation", "",
+                         "The steps with a std in 5 groups of equal count by their std: each group's RMV (root mean "
+                         "predicted variance) against its RMSE and share within 1 std (calibrated: RMSE = RMV, 68.3%); "
+                         "ENCE: the mean of |RMV - RMSE| / RMV.", "",
+                         "| estimator | state | std range | RMV | RMSE | within 1 std |", "|---|---|---|---|---|---|"]
+            for k, (lo, hi, rmv, rmse, w1) in enumerate(rows):
+                lines.append("| %s | %s | %.4g-%.4g | %.4f | %.4f | %.1f%% |" % (
+                    est if k == 0 else "", label if k == 0 else "", lo, hi, rmv, rmse, 100 * w1))
+                csv_rows.append([est, label, k, "%.6g" % lo, "%.6g" % hi, "%.6f" % rmv, "%.6f" % rmse, "%.4f" % w1])
+            lines.append("| | %s ENCE | | | | %.3f |" % (label, ence))
+    return lines + [""] if lines else []
 
 
 def coverage_table(drives_data, estimators, warmup_s):
@@ -488,6 +543,10 @@ def cmd_table(args, drives, extra):
             for est, res in cov.items():
                 for label, v in res.items():
                     w.writerow([est, label, "%.4f" % v[0], "%.4f" % v[1], "%.4f" % v[2]])
+        bin_rows = [["estimator", "state", "group", "std_min", "std_max", "rmv", "rmse", "within_1std"]]
+        lines += calibration_bin_lines(data, list(cov), args.warmup_s, bin_rows)
+        with open(os.path.join(args.out, "calibration_bins.csv"), "w", newline="") as f:
+            csv.writer(f).writerows(bin_rows)
     checks = {mode: consistency(data, mode, args.warmup_s) for mode in MODES}
     if any(c is not None for c in checks.values()):  # not for a reference without all five states
         lines += ["## MKF consistency against ground truth", "",
