@@ -18,7 +18,9 @@
 ///   carries on with its own model. `source` is kFused after an applied
 ///   network update, kMkf otherwise; Estimate::network says why, and the
 ///   counters count it. A network without a variance head is not fused.
-///   Double counting: see fused_outputs and fused_variance_inflation.
+///   Double counting: see fused_outputs and fused_variance_inflation. The std
+///   sent for a state the network went into: at least the network's own, and
+///   the network's itself for fused_std_network's states (vx by default).
 /// - kMkf: the MKF always;
 /// - kGru: the GRU only; invalid while the GRU cannot run;
 /// - kGruWithFallback: the GRU when it is loaded, warmed up (its
