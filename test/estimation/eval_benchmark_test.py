@@ -10,23 +10,13 @@ import csv
 import io
 import math
 import os
-import pathlib
 import sys
 import tempfile
 from contextlib import redirect_stdout
 
 import numpy as np
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tools" / "eval"))
-import velest_eval as ve  # noqa: E402
-
-failures = []
-
-
-def check(ok, what):
-    print(("ok   " if ok else "FAIL ") + what)
-    if not ok:
-        failures.append(what)
+from eval_checks import check, failures, ve  # noqa: E402
 
 
 # drive: (group, true vy amplitude, estimator vy error, mass_scale)

@@ -7,22 +7,12 @@ range (small stds too wide, large ones too narrow: what coverage alone does not 
   eval_calibration_test.py        (exit 0: ok)
 """
 import io
-import pathlib
 import sys
 from contextlib import redirect_stdout
 
 import numpy as np
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tools" / "eval"))
-import velest_eval as ve  # noqa: E402
-
-failures = []
-
-
-def check(ok, what):
-    print(("ok   " if ok else "FAIL ") + what)
-    if not ok:
-        failures.append(what)
+from eval_checks import check, failures, ve  # noqa: E402
 
 
 rng = np.random.default_rng(7)

@@ -8,22 +8,12 @@ first --warmup-s seconds as a drive's start does.
 """
 import argparse
 import os
-import pathlib
 import sys
 import tempfile
 
 import numpy as np
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tools" / "eval"))
-import velest_eval as ve  # noqa: E402
-
-failures = []
-
-
-def check(ok, what):
-    print(("ok   " if ok else "FAIL ") + what)
-    if not ok:
-        failures.append(what)
+from eval_checks import check, failures, ve  # noqa: E402
 
 
 def main():
