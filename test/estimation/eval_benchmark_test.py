@@ -16,7 +16,7 @@ from contextlib import redirect_stdout
 
 import numpy as np
 
-from eval_checks import check, failures, ve  # noqa: E402
+from eval_checks import check, failures, ve
 
 
 # drive: (group, true vy amplitude, estimator vy error, mass_scale)

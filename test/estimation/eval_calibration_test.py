@@ -12,7 +12,7 @@ from contextlib import redirect_stdout
 
 import numpy as np
 
-from eval_checks import check, failures, ve  # noqa: E402
+from eval_checks import check, failures, ve
 
 
 rng = np.random.default_rng(7)

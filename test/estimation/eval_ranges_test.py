@@ -13,7 +13,7 @@ import tempfile
 
 import numpy as np
 
-from eval_checks import check, failures, ve  # noqa: E402
+from eval_checks import check, failures, ve
 
 
 def main():
