@@ -596,7 +596,8 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
       // the 40 tuning drives' fused vy is 1 point less often within 1 std, 80 %
       // against 81 %; tools/eval/README.md, "The fused std's calibration".)
       // fused_std_network's states (vx) take the network's std whatever the
-      // posterior's: there the posterior is wider than the fused error.
+      // posterior's: there the posterior is wider than the fused error where
+      // it is small.
       for (std::size_t i = 0; i < nn::kOutputCount; ++i) {
         const double sd = out_.gru_std[i];
         if (fused_into_[i] && (sd > out_.std_dev[i] || (config_.fused_std_network[i] && std::isfinite(sd)))) {

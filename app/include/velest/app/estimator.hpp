@@ -120,8 +120,8 @@ struct EstimatorConfig {
   /// kFused: the states (Output order) sent with the network's own std whenever its value went into them,
   /// covariance intersection's bound for the better of two estimates, instead of the larger of it and the
   /// filter's posterior. Default vx: with the network's vx noise inflated fused_variance_inflation times, the
-  /// posterior is wider than fused vx's error at every std (tools/eval/README.md, "The fused std's
-  /// calibration": 82 % of the test drives' errors within 1 std, 77 % with this), while the network's vx std
+  /// posterior is wider than fused vx's error where it is small (tools/eval/README.md, "The fused std's
+  /// calibration": 82 % of the test drives' errors within 1 std, 76 % with this), while the network's vx std
   /// holds on cars unlike the car file's too; its vy std does not (62 % / 88 % within 1 / 2 std on the
   /// randomised tuning drives), and vy keeps the larger of the two.
   std::array<bool, nn::kOutputCount> fused_std_network{true, false, false, false, false};
