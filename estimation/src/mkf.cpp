@@ -120,9 +120,7 @@ void MixedKalmanFilter::reset() noexcept {
   last_imu_ = {};
   imu_repeats_ = {};
   last_steer_rad_ = 0.0;
-  steer_repeats_ = 0;
-  steer_kin_min_ = 0.0;
-  steer_kin_max_ = 0.0;
+  restart_steering_freeze_test();
   imu_noise_var_ = {};
   imu_last_sample_ = {};
   imu_update_ns_ = {};
@@ -295,17 +293,12 @@ SensorHealth MixedKalmanFilter::steering_health(const ZohFrame& f) noexcept {
   }
   // A run of repeats, and the span of angles the car asked for during it, start over at every new angle and
   // after every stale spell (a sensor back from one has to show its freeze again).
-  const auto restart = [this]() noexcept {
-    steer_repeats_ = 0;
-    steer_kin_min_ = std::numeric_limits<double>::infinity();
-    steer_kin_max_ = -std::numeric_limits<double>::infinity();
-  };
   if (s == SensorHealth::kOk && f.steering.fresh()) {
     const double d = f.steering.value.delta_rad;
     if (d == last_steer_rad_) {  // NOLINT: bitwise repeats, as the IMUs'
       ++steer_repeats_;
     } else {
-      restart();
+      restart_steering_freeze_test();
     }
     last_steer_rad_ = d;
     // The angle the yaw rate asks for where that is known (steering_offset.hpp): the tyres near enough linear.
@@ -316,11 +309,17 @@ SensorHealth MixedKalmanFilter::steering_health(const ZohFrame& f) noexcept {
       steer_kin_max_ = std::fmax(steer_kin_max_, kin);
     }
   } else if (s != SensorHealth::kOk) {
-    restart();
+    restart_steering_freeze_test();
   }
   const bool frozen = steer_repeats_ >= cfg_.steering_freeze_min_repeats &&
                       steer_kin_max_ - steer_kin_min_ > cfg_.steering_freeze_span_rad;
   return s == SensorHealth::kOk && frozen ? SensorHealth::kFrozen : s;
+}
+
+void MixedKalmanFilter::restart_steering_freeze_test() noexcept {
+  steer_repeats_ = 0;
+  steer_kin_min_ = std::numeric_limits<double>::infinity();
+  steer_kin_max_ = -std::numeric_limits<double>::infinity();
 }
 
 bool MixedKalmanFilter::standstill(const ZohFrame& f) const noexcept {

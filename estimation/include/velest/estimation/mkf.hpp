@@ -207,6 +207,8 @@ class MixedKalmanFilter {
   VELEST_RT void update_health(const ZohFrame& f) noexcept;
   /// The steering sensor's health with the freeze test (MkfConfig::steering_freeze_span_rad).
   VELEST_RT SensorHealth steering_health(const ZohFrame& f) noexcept;
+  /// The freeze test's run of repeats and the span seen during it start over (no repeat, an empty span).
+  VELEST_RT void restart_steering_freeze_test() noexcept;
   VELEST_RT void calibrate(const ZohFrame& f) noexcept;
   VELEST_RT void predict(double dt) noexcept;
   VELEST_RT void update_imu(const ZohFrame& f, std::size_t i) noexcept;
