@@ -205,6 +205,7 @@ AppConfig read(ConfigReader& r, std::vector<std::string>& errors) {
       ms(r, e, "gru_max_velocity_age_ms", 1, 10000, c.estimator.gru_max_velocity_age_ns);
   c.estimator.gru_substitute_frozen_imu = r.boolean_or(e, "gru_substitute_frozen_imu", true);
   c.estimator.gru_substitute_missing_wheel = r.boolean_or(e, "gru_substitute_missing_wheel", true);
+  c.estimator.gru_mirror_average = r.boolean_or(e, "gru_mirror_average", true);
   c.estimator.gru_substituted_std_factor =
       r.number_or(e, "gru_substituted_std_factor", 1.0, 100.0, c.estimator.gru_substituted_std_factor);
   c.diagnostics_every = static_cast<std::uint32_t>(r.integer_or(e, "diagnostics_every", 1, 10000, 20));

@@ -251,6 +251,8 @@ Estimator::Estimator(const CarConfig& car, const estimation::MkfConfig& mkf, con
   constexpr float kLoopRateHz = 1e9F / static_cast<float>(estimation::kGridPeriodNs);
   const float model_rate = with_network(model_, 0.0F, [](const auto& net) { return net.sample_rate_hz(); });
   gru_decimation_ = std::max<std::uint32_t>(1, gru_decimation(model_rate, kLoopRateHz));
+  gru_mirror_ =
+      config_.gru_mirror_average && with_network(model_, false, [](const auto& net) { return net.mirror_trained(); });
   // A new estimator starts the network from a zero hidden state, as training
   // does (the model may have run before, e.g. in another pipeline).
   reset_network();
@@ -487,6 +489,24 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
         return false;
       }
       net.variance_by_output(gru_var_);
+      if (gru_mirror_) {
+        // The mirror image on the second hidden state; the same inputs, so finite as well.
+        std::array<float, nn::kOutputCount> m_out{};
+        std::array<float, nn::kOutputCount> m_var{};
+        net.swap_state();
+        const bool ran = net.step(nn::mirrored(signals_), m_out);
+        net.variance_by_output(m_var);
+        net.swap_state();
+        if (ran) {
+          for (const Output o : net.outputs()) {
+            const std::size_t i = nn::index(o);
+            const float a = gru_out_[i];
+            const float b = nn::mirror_sign(o) * m_out[i];
+            gru_out_[i] = 0.5F * (a + b);
+            gru_var_[i] = 0.5F * (gru_var_[i] + m_var[i]) + 0.25F * (a - b) * (a - b);
+          }
+        }
+      }
       return true;
     });
     if (out_.gru_ran) {

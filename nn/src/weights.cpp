@@ -237,9 +237,11 @@ static std::optional<LoadError> parse_body(std::span<const std::uint8_t> bytes, 
   out.dense_b = r.floats(n_out, "dense b");
   if (version >= 2) {
     const std::uint32_t flags = r.u32("flags");
-    if (!r.error() && (flags & ~kWeightsFlagVariance) != 0) {
-      r.fail(LoadErrorCode::bad_value, "unknown flags " + hex32(flags) + " (bit 0: variance head)");
+    if (!r.error() && (flags & ~(kWeightsFlagVariance | kWeightsFlagMirror)) != 0) {
+      r.fail(LoadErrorCode::bad_value,
+             "unknown flags " + hex32(flags) + " (bit 0: variance head, bit 1: trained on mirror images)");
     }
+    out.mirror_trained = (flags & kWeightsFlagMirror) != 0;
     out.input_min = r.floats(n_in, "input min");
     out.input_max = r.floats(n_in, "input max");
     for (std::size_t i = 0; i < out.input_min.size() && i < out.input_max.size() && !r.error(); ++i) {
@@ -340,7 +342,7 @@ std::vector<std::uint8_t> serialize_weights(const ModelSpec& spec) {
   w.floats(spec.dense_w);
   w.floats(spec.dense_b);
   if (spec.version >= 2) {
-    w.u32(spec.has_variance ? kWeightsFlagVariance : 0U);
+    w.u32((spec.has_variance ? kWeightsFlagVariance : 0U) | (spec.mirror_trained ? kWeightsFlagMirror : 0U));
     const auto range = [&spec](const std::vector<float>& v, float missing) {
       return v.size() == spec.inputs.size() ? v : std::vector<float>(spec.inputs.size(), missing);
     };

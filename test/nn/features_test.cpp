@@ -43,5 +43,28 @@ TEST(Features, SignalSet) {
   }
 }
 
+TEST(Features, MirrorImageNegatesLateralSignalsAndSwapsLeftAndRight) {
+  SignalFrame f{};
+  for (std::size_t i = 0; i < kSignalCount; ++i) {
+    f[i] = static_cast<float>(i + 1);
+  }
+  const SignalFrame m = mirrored(f);
+  EXPECT_EQ(m[index(Signal::imu1_ax)], f[index(Signal::imu1_ax)]);
+  EXPECT_EQ(m[index(Signal::imu1_ay)], -f[index(Signal::imu1_ay)]);
+  EXPECT_EQ(m[index(Signal::imu2_yaw_rate)], -f[index(Signal::imu2_yaw_rate)]);
+  EXPECT_EQ(m[index(Signal::steering_angle)], -f[index(Signal::steering_angle)]);
+  EXPECT_EQ(m[index(Signal::wheel_speed_fl)], f[index(Signal::wheel_speed_fr)]);
+  EXPECT_EQ(m[index(Signal::wheel_speed_rr)], f[index(Signal::wheel_speed_rl)]);
+  EXPECT_EQ(m[index(Signal::torque_rl)], f[index(Signal::torque_rr)]);
+  EXPECT_EQ(m[index(Signal::optical_vy)], -f[index(Signal::optical_vy)]);
+  EXPECT_EQ(m[index(Signal::gnss_vx)], f[index(Signal::gnss_vx)]);
+  EXPECT_EQ(mirrored(m), f);
+  EXPECT_EQ(mirror_sign(Output::vx), 1.0F);
+  EXPECT_EQ(mirror_sign(Output::vy), -1.0F);
+  EXPECT_EQ(mirror_sign(Output::yaw_rate), -1.0F);
+  EXPECT_EQ(mirror_sign(Output::ax), 1.0F);
+  EXPECT_EQ(mirror_sign(Output::ay), -1.0F);
+}
+
 }  // namespace
 }  // namespace velest::nn

@@ -70,6 +70,29 @@ TEST(Weights, VersionTwoWithAVarianceHeadRoundTrips) {
   EXPECT_EQ(serialize_weights(m), bytes);  // byte-identical with Python's writer
 }
 
+TEST(Weights, TheMirrorFlagRoundTripsAndVersionOneHasNone) {
+  const auto bytes = file_bytes(test::data_path("rnn1_tanh_var.vnn"));
+  ModelSpec m;
+  ASSERT_FALSE(parse_weights(bytes, "x", m));
+  EXPECT_FALSE(m.mirror_trained);
+  m.mirror_trained = true;
+  const auto flagged = serialize_weights(m);
+  ModelSpec back;
+  const auto e = parse_weights(flagged, "flagged", back);
+  ASSERT_FALSE(e) << e->message;
+  EXPECT_TRUE(back.mirror_trained);
+  EXPECT_TRUE(back.has_variance);
+  EXPECT_EQ(serialize_weights(back), flagged);
+  ModelSpec v1;
+  ASSERT_FALSE(load_weights_file(test::data_path("rnn1_tanh_v1.vnn"), v1));
+  EXPECT_FALSE(v1.mirror_trained);
+  ModelSpec committed;  // the committed RNN-1 was trained with train.py --augment-mirror, RNN-2 without
+  ASSERT_FALSE(load_weights_file(velest::test::source_path("nn/models/rnn1.vnn"), committed));
+  EXPECT_TRUE(committed.mirror_trained);
+  ASSERT_FALSE(load_weights_file(velest::test::source_path("nn/models/rnn2.vnn"), committed));
+  EXPECT_FALSE(committed.mirror_trained);
+}
+
 TEST(Weights, VersionOneStillLoadsWithoutUncertainty) {
   // rnn1_tanh_v1.vnn: rnn1_tanh's network in the version 1 format (the format
   // of every weights file before the variance head).

@@ -100,7 +100,9 @@ constexpr double kFreezeS = 18.0;  // test/data/sim/sample.meta.toml: freeze:imu
 
 // The committed RNN-1 stepped offline on the feature file's rows gives the app
 // Estimator's (default configuration, the fused policy) network outputs bit
-// for bit on `log`; the estimator's counters.
+// for bit on `log`; the estimator's counters. The committed RNN-1 was trained on
+// the mirror images too, so the app averages it with its mirror image
+// (gru_mirror_average): offline, a second network runs on the rows' mirror images.
 void expect_network_on_features_equals_apps(const std::string& log_path, const nn::FeatureTable& t,
                                             app::EstimatorCounters& counters) {
   // The app: Estimator with the committed RNN-1 and the default configuration.
@@ -118,6 +120,9 @@ void expect_network_on_features_equals_apps(const std::string& log_path, const n
   ASSERT_FALSE(nn::load_weights_file(weights, spec));
   const auto offline = std::make_unique<nn::Rnn1>();
   ASSERT_FALSE(offline->load(spec, weights));
+  ASSERT_TRUE(spec.mirror_trained && config.estimator.gru_mirror_average);
+  const auto offline_mirror = std::make_unique<nn::Rnn1>();
+  ASSERT_FALSE(offline_mirror->load(spec, weights));
   std::vector<std::pair<Signal, std::size_t>> cols;
   for (const Signal s : nn::kAllSignals) {
     if (const auto c = t.column(nn::name(s))) {
@@ -147,6 +152,12 @@ void expect_network_on_features_equals_apps(const std::string& log_path, const n
     }
     if (!offline->step(signals, expect)) {
       continue;
+    }
+    std::array<float, nn::kOutputCount> mirror{};
+    ASSERT_TRUE(offline_mirror->step(nn::mirrored(signals), mirror));
+    for (const nn::Output o : offline->outputs()) {
+      const std::size_t i = nn::index(o);
+      expect[i] = 0.5F * (expect[i] + nn::mirror_sign(o) * mirror[i]);
     }
     ASSERT_TRUE(e.gru_ran) << "row " << k;
     for (std::size_t o = 0; o < nn::kOutputCount; ++o) {

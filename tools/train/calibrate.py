@@ -6,7 +6,9 @@ C++ inference); its errors against the drives' truth.<output> (or target.<output
 the first --warmup steps give z = error / predicted std. For each output one factor c on the
 variance is chosen (a grid of 801 factors from 1e-4 to 1e4) so that the shares of |z| within
 1 and 2 standard deviations come closest to the Gaussian 68.27% and 95.45% (sum of squared
-misses); the factor goes into the file (version 2, `variance scale`).
+misses); the factor goes into the file (version 2, `variance scale`). A network trained on the mirror
+images (the weights file's flag) is calibrated as the app runs it: the mean of it and its mirror image,
+whose variance is the factor times the mean of the two heads' plus the square of half their difference.
 
     /usr/bin/python3 tools/train/calibrate.py MODEL.vnn 'val/*.vfeat' [--out CALIBRATED.vnn] [--against target]
 
@@ -32,7 +34,13 @@ GAUSS_1, GAUSS_2 = 0.682689, 0.954500
 
 
 def drive_errors(model, features, path, outputs, warmup, against):
-    """(errors, variances) [steps, n_out] of one drive, physical units, the model's present scale."""
+    """(errors, variances, spread) [steps, n_out] of one drive, physical units, the model's present scale.
+
+    As the app runs it: a network trained on the mirror images (model.mirror_trained) runs on the drive
+    and on its mirror image (velest_formats.mirror_map: lateral signals negated, left and right swapped), and
+    its estimate is their mean (app::EstimatorConfig::gru_mirror_average); `variances` is then the mean of
+    the two heads' variances, which var_scale scales, and `spread` (a - b)^2 / 4, which it does not: the
+    app's variance is var_scale * variances + spread. Otherwise spread is None."""
     t = vf.read_feature_file(path)
     vf.refuse_reserved(path, t, "calibrate")
     x = np.stack([t.column(f) for f in features], axis=1).astype(np.float32)
@@ -43,8 +51,17 @@ def drive_errors(model, features, path, outputs, warmup, against):
     y = np.stack([t.column(prefix + o) for o in outputs], axis=1)
     with torch.no_grad():
         mean, var = model.forward_dist(torch.from_numpy(x)[None])
-    e = mean[0].numpy() - y
-    return e[warmup:], var[0].numpy()[warmup:]
+    mean, var = mean[0].numpy(), var[0].numpy()
+    spread = None
+    if model.mirror_trained:
+        pi, si = vf.mirror_map(list(features))
+        po, so = vf.mirror_map(list(outputs))
+        with torch.no_grad():
+            m_mean, m_var = model.forward_dist(torch.from_numpy(x[:, pi] * si)[None])
+        b, vb = m_mean[0].numpy()[:, po] * so, m_var[0].numpy()[:, po]
+        spread = ((mean - b) ** 2 / 4)[warmup:]
+        mean, var = (mean + b) / 2, (var + vb) / 2
+    return (mean - y)[warmup:], var[warmup:], spread
 
 
 def fit_scale(z2: np.ndarray) -> tuple[float, float, float]:
@@ -60,15 +77,35 @@ def fit_scale(z2: np.ndarray) -> tuple[float, float, float]:
     return best[1], best[2], best[3]
 
 
+def fit_scale_spread(e2: np.ndarray, v: np.ndarray, spread: np.ndarray) -> tuple[float, float, float]:
+    """As fit_scale for a variance c * v + spread (the mirror average's): (c, cov1, cov2)."""
+    ok = np.isfinite(e2) & np.isfinite(v) & np.isfinite(spread)
+    e2, v, spread = e2[ok], v[ok], spread[ok]
+    best = (float("inf"), 1.0, 0.0, 0.0)
+    for c in np.logspace(-4, 4, 801):
+        w = c * v + spread
+        c1, c2 = float(np.mean(e2 <= w)), float(np.mean(e2 <= 4 * w))
+        miss = (c1 - GAUSS_1) ** 2 + (c2 - GAUSS_2) ** 2
+        if miss < best[0]:
+            best = (miss, float(c), c1, c2)
+    return best[1], best[2], best[3]
+
+
 def fit_model(model, features, files, outputs, warmup=200, against="truth", only=None):
     """Scales (the model's var_scale times the factors found) and a report; the model is not changed.
-    only: the outputs to fit (None: all); the others keep factor 1."""
+    only: the outputs to fit (None: all); the others keep factor 1. A network trained on the mirror
+    images is fitted as the app runs it, averaged with its mirror image (drive_errors)."""
     z2 = [[] for _ in outputs]
+    e2, var, spread = ([[] for _ in outputs] for _ in range(3))  # the mirror average's (drive_errors)
     for f in files:
-        e, v = drive_errors(model, features, f, outputs, warmup, against)
+        e, v, sp = drive_errors(model, features, f, outputs, warmup, against)
         for k in range(len(outputs)):
             ok = np.isfinite(e[:, k])
-            z2[k].append(e[ok, k] ** 2 / v[ok, k])
+            z2[k].append(e[ok, k] ** 2 / (v[ok, k] if sp is None else v[ok, k] + sp[ok, k]))
+            if sp is not None:
+                e2[k].append(e[ok, k] ** 2)
+                var[k].append(v[ok, k])
+                spread[k].append(sp[ok, k])
     lines, factors = [], []
     for k, o in enumerate(outputs):
         if only is not None and o not in only:
@@ -76,7 +113,10 @@ def fit_model(model, features, files, outputs, warmup=200, against="truth", only
             continue
         zz = np.concatenate(z2[k])
         before1, before2 = float(np.mean(zz <= 1)), float(np.mean(zz <= 4))
-        c, c1, c2 = fit_scale(zz)
+        if spread[k]:
+            c, c1, c2 = fit_scale_spread(np.concatenate(e2[k]), np.concatenate(var[k]), np.concatenate(spread[k]))
+        else:
+            c, c1, c2 = fit_scale(zz)
         factors.append(c)
         lines.append(f"calibrate: {o}: variance x {c:.3g}: within 1/2 std {100 * before1:.1f}%/{100 * before2:.1f}% "
                      f"-> {100 * c1:.1f}%/{100 * c2:.1f}% ({len(zz)} steps of {len(files)} drives, {against})")

@@ -27,6 +27,7 @@ def spec_from_model(model, inputs, outputs, sample_rate_hz, version: int = vf.WE
         version=version)
     if version >= 2:
         spec.input_min, spec.input_max = np_(model.in_min), np_(model.in_max)
+        spec.mirror_trained = bool(model.mirror_trained)
         if model.has_variance:
             spec.var_w, spec.var_b = np_(model.var_head.weight), np_(model.var_head.bias)
             spec.var_scale = np_(model.var_scale)
@@ -58,6 +59,7 @@ def model_from_spec(spec: vf.WeightsSpec, dropout: float = 0.0, variance: bool |
             m.var_head.weight.copy_(t(spec.var_w))
             m.var_head.bias.copy_(t(spec.var_b))
             m.var_scale.copy_(t(spec.var_scale))
+    m.mirror_trained = spec.mirror_trained
     m.eval()
     return m
 

@@ -160,6 +160,8 @@ class GruNet(nn.Module):
         if variance:  # start at the variance of the normalised outputs (1) and flat
             nn.init.zeros_(self.var_head.weight)
             nn.init.zeros_(self.var_head.bias)
+        # trained on the drives' mirror images too (train.py --augment-mirror): the weights file says so
+        self.mirror_trained = False
         self.register_buffer("var_scale", torch.ones(n_out))
         self.register_buffer("in_min", torch.full((n_in,), -float(torch.finfo(torch.float32).max)))
         self.register_buffer("in_max", torch.full((n_in,), float(torch.finfo(torch.float32).max)))
@@ -219,5 +221,6 @@ def model_from_checkpoint(ck) -> GruNet:
     m = make_model(len(c["features"]), len(c["outputs"]), c["hidden"], c["activation"], c["slope"], c["dropout"],
                    c.get("variance", False))
     m.load_state_dict(ck["model"])
+    m.mirror_trained = bool(c.get("mirror_trained", False))
     m.eval()
     return m

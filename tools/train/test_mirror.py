@@ -88,7 +88,7 @@ def main() -> int:
         base = ["--data", files, "--window", "200", "--warmup", "50", "--out", str(pathlib.Path(d) / "o")]
         plain = train.build_dataset(train.parse_args(base))[9]
         mirr = train.build_dataset(train.parse_args(base + ["--augment-mirror", "0.5"]))[9]
-    perm, sign = train.mirror_map(feats)
+    perm, sign = vf.mirror_map(feats)
     m_lo = np.where(sign > 0, plain["in_min"][perm], -plain["in_max"][perm])
     m_hi = np.where(sign > 0, plain["in_max"][perm], -plain["in_min"][perm])
     if not (np.array_equal(mirr["in_min"], np.minimum(plain["in_min"], m_lo))
@@ -101,16 +101,16 @@ def main() -> int:
     # the mirror tables name signals and outputs of nn/include/velest/nn/features.hpp (a renamed one would
     # silently stop being mirrored), and every signal is either mirrored or one that a mirror leaves alone
     known = set(vf.SIGNALS) | set(vf.OUTPUTS)
-    named = set(train.MIRROR_NEGATED) | {n for pair in train.MIRROR_SWAPPED for n in pair}
+    named = set(vf.MIRROR_NEGATED) | {n for pair in vf.MIRROR_SWAPPED for n in pair}
     if named - known:
         failures.append(f"the mirror tables name unknown signals {sorted(named - known)}")
     unchanged = {"imu1_ax", "imu2_ax", "optical_vx", "gnss_vx", "vx", "ax"}
     if set(vf.SIGNALS) - named - unchanged:
         failures.append(f"signals the mirror does not know: {sorted(set(vf.SIGNALS) - named - unchanged)}")
-    train.mirror_map(list(vf.SIGNALS))  # every signal has its partner
+    vf.mirror_map(list(vf.SIGNALS))  # every signal has its partner
 
     try:
-        train.mirror_map(["wheel_speed_fl", "imu1_ay"])
+        vf.mirror_map(["wheel_speed_fl", "imu1_ay"])
         failures.append("a wheel without its partner was accepted")
     except SystemExit as e:
         if "wheel_speed_fr" not in str(e):

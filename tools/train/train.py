@@ -221,7 +221,7 @@ def build_dataset(a):
     # the inputs' range in the training data: the app skips the network's update outside it
     ranges = {"in_min": np.nanmin(cat_x, axis=0), "in_max": np.nanmax(cat_x, axis=0)}
     if a.augment_mirror > 0:  # the mirrored windows are training data too
-        perm, sign = mirror_map(a.features)
+        perm, sign = vf.mirror_map(a.features)
         lo, hi = np.where(sign > 0, ranges["in_min"][perm], -ranges["in_max"][perm]), \
             np.where(sign > 0, ranges["in_max"][perm], -ranges["in_min"][perm])
         ranges = {"in_min": np.minimum(ranges["in_min"], lo), "in_max": np.maximum(ranges["in_max"], hi)}
@@ -278,35 +278,13 @@ def augment_freeze(xb, share, groups, gen) -> None:
         xb[i, s:, cols] = xb[i, s, cols]
 
 
-# The left-right mirror image of a drive is a drive too: the car (symmetric but for its IMUs' mounting and
-# its sensors' biases, whose mirror images are as plausible) driven through the mirrored track. Lateral
-# signals change sign, left and right swap; everything else stays. --augment-mirror trains on it, which
-# doubles the corners of each hand and evens out the tracks' left/right balance.
-MIRROR_NEGATED = {"imu1_ay", "imu1_yaw_rate", "imu2_ay", "imu2_yaw_rate", "steering_angle", "optical_vy", "gnss_vy",
-                  "vy", "yaw_rate", "ay"}
-MIRROR_SWAPPED = [("torque_fl", "torque_fr"), ("torque_rl", "torque_rr"), ("wheel_speed_fl", "wheel_speed_fr"),
-                  ("wheel_speed_rl", "wheel_speed_rr")]
-
-
-def mirror_map(names):
-    """(perm, sign): column j of the mirror image is sign[j] * column perm[j]. A name whose partner is not
-    among `names` cannot be mirrored (e.g. torque_fl without torque_fr): an error."""
-    partner = {}
-    for l, r in MIRROR_SWAPPED:
-        partner[l], partner[r] = r, l
-    perm, sign = [], []
-    for n in names:
-        m = partner.get(n, n)
-        if m not in names:
-            raise SystemExit(f"train: --augment-mirror: {n} has no mirror partner {m} among {list(names)}")
-        perm.append(list(names).index(m))
-        sign.append(-1.0 if n in MIRROR_NEGATED else 1.0)
-    return np.asarray(perm), np.asarray(sign, dtype=np.float32)
-
-
+# The left-right mirror image of a drive is a drive too (nn/include/velest/nn/features.hpp's kMirror* tables,
+# vf.MIRROR_NEGATED and vf.MIRROR_SWAPPED here): lateral signals change sign, left and right swap. --augment-mirror
+# trains on it, which doubles the corners of each hand and evens out the tracks' left/right balance, and the
+# weights file then says so (vf.WeightsSpec.mirror_trained): the app averages such a network with its mirror image.
 def mirror_affine(names, mean, std):
     """(perm, scale, shift) of the mirror image in normalised units: x'[j] = scale[j] * x[perm[j]] + shift[j]."""
-    perm, sign = mirror_map(names)
+    perm, sign = vf.mirror_map(names)
     mean, std = np.asarray(mean, np.float32), np.asarray(std, np.float32)
     scale = sign * std[perm] / std
     shift = (sign * mean[perm] - mean) / std
@@ -521,6 +499,8 @@ def _train(a, dd) -> dict:
         model = model_from_spec(vf.read_weights(a.init), dropout=a.dropout, variance=a.variance)
     else:
         model = make_model(len(a.features), len(a.outputs), a.hidden, a.activation, a.slope, a.dropout, a.variance)
+    # the mean trained on the mirror images too (a fixed mean keeps what the file it came from says)
+    model.mirror_trained = a.augment_mirror > 0 or bool(a.init and a.freeze_mean and model.mirror_trained)
     with torch.no_grad():
         for k, v in list(norm.items()) + list(ranges.items()):
             getattr(model, k).copy_(torch.from_numpy(np.asarray(v, dtype=np.float32)))
@@ -550,6 +530,7 @@ def _train(a, dd) -> dict:
     if dd.rank == 0:
         out.mkdir(parents=True, exist_ok=True)
     config = {k: v for k, v in vars(a).items() if k not in ("resume",)}
+    config["mirror_trained"] = model.mirror_trained
     start, best, best_epoch, history = 1, float("inf"), 0, []
     gen = torch.Generator().manual_seed(a.seed)
     if a.resume:

@@ -31,6 +31,7 @@ WEIGHTS_MAGIC = b"VELESTNN"
 WEIGHTS_VERSION = 2
 WEIGHTS_VERSIONS = (1, 2)  # the versions read; encode_weights writes either
 WEIGHTS_FLAG_VARIANCE = 1  # version 2 flags: bit 0, the file has a variance head
+WEIGHTS_FLAG_MIRROR = 2  # bit 1: trained on the drives' mirror images too (train.py --augment-mirror)
 ACTIVATIONS = {"tanh": 0, "leaky_relu": 1}
 TARGET_PREFIX = "target."
 TRUTH_PREFIX = "truth."
@@ -48,22 +49,47 @@ def _parse_header(path: pathlib.Path = FEATURES_HPP):
     signals = re.findall(r'\{Signal::(\w+),\s*"(\w+)",\s*"([^"]*)"\}', _block(text, "signal table"))
     outputs = re.findall(r'\{Output::(\w+),\s*"(\w+)",\s*"([^"]*)"\}', _block(text, "output table"))
     paper = re.findall(r"Signal::(\w+)", _block(text, "paper features"))
+    mirror = _block(text, "mirror image")
+    negated = re.findall(r"(?:Signal|Output)::(\w+)", mirror.split("kMirrorSwappedSignals")[0])
+    swapped = re.findall(r"\{Signal::(\w+),\s*Signal::(\w+)\}", mirror)
     for enum, name, _ in signals + outputs:
         if enum != name:
             raise RuntimeError(f"{path}: enumerator {enum} has name {name}; velest keeps them equal")
     if not signals or not outputs or not paper:
         raise RuntimeError(f"{path}: could not parse the signal tables")
-    return ([(n, u) for _, n, u in signals], [(n, u) for _, n, u in outputs], paper)
+    if not negated or not swapped:
+        raise RuntimeError(f"{path}: could not parse the mirror image table")
+    return ([(n, u) for _, n, u in signals], [(n, u) for _, n, u in outputs], paper, negated, swapped)
 
 
-_SIGNALS, _OUTPUTS, _PAPER = _parse_header()
+_SIGNALS, _OUTPUTS, _PAPER, _MIRROR_NEGATED, _MIRROR_SWAPPED = _parse_header()
 SIGNALS: list[str] = [n for n, _ in _SIGNALS]
 SIGNAL_UNITS: dict[str, str] = dict(_SIGNALS)
 OUTPUTS: list[str] = [n for n, _ in _OUTPUTS]
 OUTPUT_UNITS: dict[str, str] = dict(_OUTPUTS)
 PAPER_FEATURES: list[str] = list(_PAPER)
+# The left-right mirror image (features.hpp's kMirror* tables): the signals and outputs that change sign,
+# and the pairs that swap.
+MIRROR_NEGATED: frozenset[str] = frozenset(_MIRROR_NEGATED)
+MIRROR_SWAPPED: list[tuple[str, str]] = [(a, b) for a, b in _MIRROR_SWAPPED]
 
 FEATURE_SETS = {"paper": PAPER_FEATURES, "all": SIGNALS}
+
+
+def mirror_map(names):
+    """(perm, sign): column j of the mirror image is sign[j] * column perm[j] (MIRROR_NEGATED, MIRROR_SWAPPED).
+    A name whose partner is not among `names` cannot be mirrored (e.g. torque_fl without torque_fr): an error."""
+    partner = {}
+    for l, r in MIRROR_SWAPPED:
+        partner[l], partner[r] = r, l
+    perm, sign = [], []
+    for n in names:
+        m = partner.get(n, n)
+        if m not in names:
+            raise SystemExit(f"mirror image: {n} has no mirror partner {m} among {list(names)}")
+        perm.append(list(names).index(m))
+        sign.append(-1.0 if n in MIRROR_NEGATED else 1.0)
+    return np.asarray(perm), np.asarray(sign, dtype=np.float32)
 
 
 def resolve_features(spec: str) -> list[str]:
@@ -220,6 +246,9 @@ class WeightsSpec:
     var_w: np.ndarray | None = None
     var_b: np.ndarray | None = None
     var_scale: np.ndarray | None = None
+    # version 2: trained on the left-right mirror images too (train.py --augment-mirror), so that the
+    # network on a mirrored drive is as good as on the drive itself: the app averages the two
+    mirror_trained: bool = False
     version: int = WEIGHTS_VERSION
 
 
@@ -236,8 +265,8 @@ def encode_weights(s: WeightsSpec) -> bytes:
     if s.version not in WEIGHTS_VERSIONS:
         raise ValueError(f"weights version {s.version}: velest writes {WEIGHTS_VERSIONS}")
     has_var = s.var_w is not None
-    if s.version == 1 and (has_var or s.input_min is not None):
-        raise ValueError("a version 1 weights file has no variance head and no input ranges")
+    if s.version == 1 and (has_var or s.input_min is not None or s.mirror_trained):
+        raise ValueError("a version 1 weights file has no variance head, no input ranges and no flags")
     out = bytearray(WEIGHTS_MAGIC)
     out += struct.pack("<IIII", s.version, len(s.inputs), len(s.outputs), len(s.hidden))
     out += struct.pack(f"<{len(s.hidden)}I", *s.hidden)
@@ -259,7 +288,8 @@ def encode_weights(s: WeightsSpec) -> bytes:
         fan_in = h
     out += f32(s.dense_w, (no, fan_in)) + f32(s.dense_b, (no,))
     if s.version >= 2:
-        out += struct.pack("<I", WEIGHTS_FLAG_VARIANCE if has_var else 0)
+        out += struct.pack("<I", (WEIGHTS_FLAG_VARIANCE if has_var else 0) |
+                           (WEIGHTS_FLAG_MIRROR if s.mirror_trained else 0))
         lo = np.full(ni, -FLT_MAX) if s.input_min is None else np.asarray(s.input_min, np.float64)
         hi = np.full(ni, FLT_MAX) if s.input_max is None else np.asarray(s.input_max, np.float64)
         if not (np.isfinite(lo).all() and np.isfinite(hi).all() and (lo <= hi).all()):
@@ -328,8 +358,9 @@ def decode_weights(b: bytes, where: str = "weights") -> WeightsSpec:
                        out_std, layers, dense_w, dense_b, version=version)
     if version >= 2:
         flags = u32("flags")
-        if flags & ~WEIGHTS_FLAG_VARIANCE:
+        if flags & ~(WEIGHTS_FLAG_VARIANCE | WEIGHTS_FLAG_MIRROR):
             raise FormatError(f"{where}: unknown flags 0x{flags:x}")
+        spec.mirror_trained = bool(flags & WEIGHTS_FLAG_MIRROR)
         spec.input_min, spec.input_max = floats((ni,), "input min"), floats((ni,), "input max")
         if flags & WEIGHTS_FLAG_VARIANCE:
             spec.var_w, spec.var_b = floats((no, fan_in), "variance W"), floats((no,), "variance b")

@@ -112,6 +112,16 @@ struct EstimatorConfig {
   /// steps more than 3 std off, while the outage's steps with a valid vx fell
   /// to 96 / 76 / 45 / 35 % (the network's std above vx's validity bound).
   double gru_substituted_std_factor{2.0};
+  /// A network whose weights file says it was trained on the drives' left-right mirror images too
+  /// (nn::kWeightsFlagMirror, train.py --augment-mirror) also runs, on a second hidden state, on the
+  /// mirror image of its inputs (nn::mirrored(): lateral signals negated, left and right swapped), and
+  /// its output is the mean of the two, the mirror image's mirrored back: a two-member ensemble at no
+  /// cost in training. The predicted variance is the two Gaussians' mixture's, the mean of their
+  /// variances plus (a - b)^2 / 4 (a, b: the two estimates), so where the two disagree the network says
+  /// it is less sure. On the 24 held-out drives the network alone (--output gru) goes from vx 0.106 / vy
+  /// 0.068 to 0.097 / 0.065 m/s (tools/eval/README.md, "The mirror image as a second opinion"). Costs
+  /// a second network step per cycle. A network without the flag runs once, as before.
+  bool gru_mirror_average{true};
   /// kFused: the network outputs that enter the MKF (Output order). Default
   /// vx and vy only: the network's yaw rate and accelerations are, to within
   /// a few percent, a filtered copy of the IMU readings the MKF already
@@ -370,6 +380,7 @@ class Estimator {
   std::uint32_t gru_recovering_{0};               ///< fresh steps still to go before the network counts as fresh again
   bool gru_wheel_substituted_{false};             ///< the last network step had a wheel's inputs from its partner
   std::uint32_t gru_decimation_{1};               ///< loop cycles per network step
+  bool gru_mirror_{false};                        ///< gru_mirror_average and the network was trained on mirror images
   std::array<bool, nn::kOutputCount> gru_has_{};  ///< the states the network estimates
   std::uint64_t cycle_{0};
   EstimatorCounters counters_{};

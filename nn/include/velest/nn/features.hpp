@@ -115,6 +115,23 @@ inline constexpr std::array<OutputInfo, kOutputCount> kOutputs{{
 }};
 // END velest output table
 
+// BEGIN velest mirror image (parsed by tools/train/velest_formats.py: the signals and outputs negated, then the pairs swapped)
+// The left-right mirror image of a drive is a drive too: the car (symmetric but for its IMUs' mounting and
+// its sensors' biases, whose mirror images are as plausible) driven through the mirrored track. Lateral
+// signals and states change sign, left and right swap, everything else stays. Training takes it as
+// augmentation (train.py --augment-mirror), the app as a second opinion of a network trained on it
+// (mirror_of(); app::EstimatorConfig::gru_mirror_average).
+inline constexpr std::array<Signal, 7> kMirrorNegatedSignals{{
+    Signal::imu1_ay, Signal::imu1_yaw_rate, Signal::imu2_ay, Signal::imu2_yaw_rate,
+    Signal::steering_angle, Signal::optical_vy, Signal::gnss_vy,
+}};
+inline constexpr std::array<Output, 3> kMirrorNegatedOutputs{{Output::vy, Output::yaw_rate, Output::ay}};
+inline constexpr std::array<std::array<Signal, 2>, 4> kMirrorSwappedSignals{{
+    {Signal::torque_fl, Signal::torque_fr}, {Signal::torque_rl, Signal::torque_rr},
+    {Signal::wheel_speed_fl, Signal::wheel_speed_fr}, {Signal::wheel_speed_rl, Signal::wheel_speed_rr},
+}};
+// END velest mirror image
+
 // BEGIN velest paper features
 inline constexpr std::array<Signal, 13> kPaperFeatures{{
     Signal::imu1_ax, Signal::imu1_ay, Signal::imu1_yaw_rate,
@@ -225,9 +242,60 @@ class SignalSet {
 };
 static_assert(kSignalCount <= 32);
 
+/// A signal's counterpart in the mirror image (kMirrorSwappedSignals; itself if it has none) and the sign
+/// it takes there: mirrored[s] = mirror_sign(s) * frame[mirror_partner(s)].
+[[nodiscard]] constexpr Signal mirror_partner(Signal s) noexcept {
+  for (const auto& pair : kMirrorSwappedSignals) {
+    if (pair[0] == s) {
+      return pair[1];
+    }
+    if (pair[1] == s) {
+      return pair[0];
+    }
+  }
+  return s;
+}
+[[nodiscard]] constexpr float mirror_sign(Signal s) noexcept {
+  for (const Signal n : kMirrorNegatedSignals) {
+    if (n == s) {
+      return -1.0F;
+    }
+  }
+  return 1.0F;
+}
+/// An output's sign in the mirror image (no output has a partner).
+[[nodiscard]] constexpr float mirror_sign(Output o) noexcept {
+  for (const Output n : kMirrorNegatedOutputs) {
+    if (n == o) {
+      return -1.0F;
+    }
+  }
+  return 1.0F;
+}
+// The mirror image of the mirror image is the drive itself, and a pair's two signals share a sign.
+static_assert([] {
+  for (const auto& s : kSignals) {
+    if (mirror_partner(mirror_partner(s.signal)) != s.signal ||
+        mirror_sign(mirror_partner(s.signal)) != mirror_sign(s.signal)) {
+      return false;
+    }
+  }
+  return true;
+}());
+
 /// Every known signal's latest value on the 200 Hz grid (after the
 /// zero-order hold), indexed by Signal. The app fills one per step; the
 /// network gathers the features its weights file names.
 using SignalFrame = std::array<float, kSignalCount>;
+
+/// The mirror image of a frame (the left-right mirrored drive's signals at the same instant).
+[[nodiscard]] constexpr SignalFrame mirrored(const SignalFrame& f) noexcept {
+  SignalFrame m{};
+  for (std::size_t i = 0; i < kSignalCount; ++i) {
+    const Signal s = kSignals[i].signal;
+    m[i] = mirror_sign(s) * f[index(mirror_partner(s))];
+  }
+  return m;
+}
 
 }  // namespace velest::nn

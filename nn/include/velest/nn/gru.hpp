@@ -34,6 +34,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include "velest/nn/features.hpp"
 #include "velest/nn/kernel.hpp"
@@ -101,7 +102,12 @@ class GruLayer {
     }
   }
 
-  VELEST_RT void reset() noexcept { h_.fill(0.0F); }
+  VELEST_RT void reset() noexcept {
+    h_.fill(0.0F);
+    h2_.fill(0.0F);
+  }
+  /// Exchanges the hidden state with the second one the layer keeps (see the network's swap_state()).
+  VELEST_RT void swap_state() noexcept { std::swap(h_, h2_); }
 
   /// h = GRU(x, h). x has In floats.
   VELEST_RT void step(const float* x) noexcept {
@@ -120,6 +126,7 @@ class GruLayer {
   alignas(32) std::array<float, H> b_nx_{};
   alignas(32) std::array<float, H> b_nh_{};
   alignas(32) std::array<float, H> h_{};
+  alignas(32) std::array<float, H> h2_{};  ///< the second hidden state (swap_state())
   const KernelTable* kernel_ = &kReferenceKernel;
   std::size_t block_rz_ = 8;
   std::size_t block_n_ = 8;
@@ -136,6 +143,7 @@ struct LayerChain<In> {
   static constexpr std::size_t kOut = In;
   void load(const ModelSpec& /*spec*/, std::size_t /*depth*/, const KernelTable& /*k*/) noexcept {}
   VELEST_RT void reset() noexcept {}
+  VELEST_RT void swap_state() noexcept {}
   VELEST_RT const float* step(const float* x) noexcept { return x; }
   [[nodiscard]] const float* last_h() const noexcept { return nullptr; }
 };
@@ -153,6 +161,10 @@ struct LayerChain<In, H, Rest...> {
   VELEST_RT void reset() noexcept {
     layer.reset();
     rest.reset();
+  }
+  VELEST_RT void swap_state() noexcept {
+    layer.swap_state();
+    rest.swap_state();
   }
   VELEST_RT const float* step(const float* x) noexcept {
     layer.step(x);
@@ -213,8 +225,13 @@ class GruNetwork {
     return std::nullopt;
   }
 
-  /// Zero hidden state (start of a drive).
+  /// Zero hidden state (start of a drive); the second one too.
   VELEST_RT void reset() noexcept { chain_.reset(); }
+
+  /// Exchanges the hidden state with a second one the network keeps (zero after load() and reset()): a
+  /// second sequence, e.g. the drive's mirror image (app::EstimatorConfig::gru_mirror_average), runs on
+  /// the same weights between two calls. Bounded: one copy of each layer's state.
+  VELEST_RT void swap_state() noexcept { chain_.swap_state(); }
 
   /// One time step: raw (unnormalised) inputs in the weights file's order
   /// (the first inputs().size() used), outputs in its order (the first
@@ -279,6 +296,8 @@ class GruNetwork {
   [[nodiscard]] std::span<const Signal> inputs() const noexcept { return io_.inputs(); }
   [[nodiscard]] std::span<const Output> outputs() const noexcept { return io_.outputs(); }
   [[nodiscard]] float sample_rate_hz() const noexcept { return io_.sample_rate_hz(); }
+  /// Trained on the mirror images too (weights.hpp's kWeightsFlagMirror).
+  [[nodiscard]] bool mirror_trained() const noexcept { return io_.mirror_trained(); }
   /// The kernel the last load() took (kernel.hpp's selected_kernel() then).
   [[nodiscard]] Kernel kernel() const noexcept { return kernel_->id; }
 

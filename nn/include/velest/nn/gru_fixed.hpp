@@ -38,6 +38,7 @@
 #include <optional>
 #include <span>
 #include <string_view>
+#include <utility>
 
 #include "velest/nn/features.hpp"
 #include "velest/nn/gru.hpp"
@@ -156,7 +157,12 @@ class GruLayer {
     return true;
   }
 
-  VELEST_RT void reset() noexcept { h_.fill(0); }
+  VELEST_RT void reset() noexcept {
+    h_.fill(0);
+    h2_.fill(0);
+  }
+  /// Exchanges the hidden state with the second one the layer keeps (see the network's swap_state()).
+  VELEST_RT void swap_state() noexcept { std::swap(h_, h2_); }
 
   /// h = GRU(x, h); x: kIn Q12 activations.
   VELEST_RT void step(const std::int16_t* x) noexcept {
@@ -193,6 +199,7 @@ class GruLayer {
   alignas(32) std::array<std::int32_t, H> b_nx_{};
   alignas(32) std::array<std::int32_t, H> b_nh_{};
   alignas(32) std::array<std::int16_t, H> h_{};
+  alignas(32) std::array<std::int16_t, H> h2_{};  ///< the second hidden state (swap_state())
   const Tables* tables_ = nullptr;
   const detail::KernelTable* kernel_ = &detail::kReferenceKernel;
   std::size_t block_rz_ = 8;
@@ -215,6 +222,7 @@ struct LayerChain<In> {
     return true;
   }
   VELEST_RT void reset() noexcept {}
+  VELEST_RT void swap_state() noexcept {}
   VELEST_RT const std::int16_t* step(const std::int16_t* x) noexcept { return x; }
   [[nodiscard]] const std::int16_t* last_h() const noexcept { return nullptr; }
 };
@@ -230,6 +238,10 @@ struct LayerChain<In, H, Rest...> {
   VELEST_RT void reset() noexcept {
     layer.reset();
     rest.reset();
+  }
+  VELEST_RT void swap_state() noexcept {
+    layer.swap_state();
+    rest.swap_state();
   }
   VELEST_RT const std::int16_t* step(const std::int16_t* x) noexcept {
     layer.step(x);
@@ -303,7 +315,13 @@ class FixedGruNetwork {  // NOLINT(clang-analyzer-optin.performance.Padding): 32
     return std::nullopt;
   }
 
+  /// Zero hidden state (start of a drive); the second one too.
   VELEST_RT void reset() noexcept { chain_.reset(); }
+
+  /// Exchanges the hidden state with a second one the network keeps (zero after load() and reset()): a
+  /// second sequence, e.g. the drive's mirror image (app::EstimatorConfig::gru_mirror_average), runs on
+  /// the same weights between two calls. Bounded: one copy of each layer's state.
+  VELEST_RT void swap_state() noexcept { chain_.swap_state(); }
 
   /// As GruNetwork::forward: false (state kept) for a non-finite input.
   [[nodiscard]] VELEST_RT bool forward(const std::array<float, MaxIn>& raw, std::array<float, MaxOut>& out) noexcept {
@@ -362,6 +380,8 @@ class FixedGruNetwork {  // NOLINT(clang-analyzer-optin.performance.Padding): 32
   [[nodiscard]] std::span<const Signal> inputs() const noexcept { return io_.inputs(); }
   [[nodiscard]] std::span<const Output> outputs() const noexcept { return io_.outputs(); }
   [[nodiscard]] float sample_rate_hz() const noexcept { return io_.sample_rate_hz(); }
+  /// Trained on the mirror images too (weights.hpp's kWeightsFlagMirror).
+  [[nodiscard]] bool mirror_trained() const noexcept { return io_.mirror_trained(); }
   /// The kernel the last load() took (kernel.hpp's selected_kernel() then).
   [[nodiscard]] Kernel kernel() const noexcept { return kernel_->id; }
 

@@ -40,6 +40,7 @@ class ModelIo {
       out_std_[o] = spec.output_std[o];
     }
     sample_rate_hz_ = spec.sample_rate_hz;
+    mirror_trained_ = spec.mirror_trained;
     range_.load(spec);
   }
 
@@ -82,6 +83,8 @@ class ModelIo {
   [[nodiscard]] std::span<const Signal> inputs() const noexcept { return {inputs_.data(), n_in_}; }
   [[nodiscard]] std::span<const Output> outputs() const noexcept { return {outputs_.data(), n_out_}; }
   [[nodiscard]] float sample_rate_hz() const noexcept { return sample_rate_hz_; }
+  /// The file says the network was trained on the mirror images too (weights.hpp's kWeightsFlagMirror).
+  [[nodiscard]] bool mirror_trained() const noexcept { return mirror_trained_; }
 
  private:
   std::array<float, MaxIn> mean_{}, std_{};
@@ -89,6 +92,7 @@ class ModelIo {
   InputRange<MaxIn> range_;
   std::size_t n_in_ = 0, n_out_ = 0;
   float sample_rate_hz_ = 0.0F;
+  bool mirror_trained_ = false;
   std::array<Signal, MaxIn> inputs_{};
   std::array<Output, MaxOut> outputs_{};
 };

@@ -18,8 +18,8 @@
 /// | output mean, output std | f32 x n_outputs each; y = y_n * std + mean |
 /// | per layer l: W_ih [3H x I_l], W_hh [3H x H], b_ih [3H], b_hh [3H] | f32, row-major, gate blocks r, z, n |
 /// | dense W [n_outputs x H_last], b [n_outputs] | f32 row-major |
-/// | version 2: flags | u32: bit 0 = the file has a variance head; other bits 0 |
-/// | version 2: input min, input max | f32 x n_inputs each: each input's range in the training data (raw units) |
+/// | version 2: flags | u32: bit 0 = the file has a variance head; bit 1 = trained on the mirror images too; other bits
+/// 0 | | version 2: input min, input max | f32 x n_inputs each: each input's range in the training data (raw units) |
 /// | version 2, variance head: W_var [n_outputs x H_last], b_var [n_outputs] | f32 row-major |
 /// | version 2, variance head: variance scale | f32 x n_outputs, > 0 (the calibration; 1 = none) |
 /// | CRC-32 of every byte before it | u32 (crc32.hpp) |
@@ -50,6 +50,10 @@ inline constexpr std::array<char, 8> kWeightsMagic{'V', 'E', 'L', 'E', 'S', 'T',
 inline constexpr std::uint32_t kWeightsVersion = 2;        ///< the version written
 inline constexpr std::uint32_t kWeightsOldestVersion = 1;  ///< the oldest version read
 inline constexpr std::uint32_t kWeightsFlagVariance = 1;   ///< version 2 flags: bit 0, a variance head
+/// Version 2 flags, bit 1: the network was trained on the drives' left-right mirror images too (train.py
+/// --augment-mirror; features.hpp's kMirror* tables), so that it is as good on a mirrored drive as on the
+/// drive: the app may average it with its mirror image (app::EstimatorConfig::gru_mirror_average).
+inline constexpr std::uint32_t kWeightsFlagMirror = 2;
 inline constexpr std::size_t kMaxLayers = 4;
 inline constexpr std::size_t kMaxHidden = 1024;
 
@@ -110,6 +114,7 @@ struct ModelSpec {
   std::vector<float> var_w;                 ///< [n_outputs x H_last]: log-variance of the normalised outputs
   std::vector<float> var_b;                 ///< [n_outputs]
   std::vector<float> var_scale;             ///< [n_outputs], > 0: calibration factor on the variance
+  bool mirror_trained = false;              ///< trained on the mirror images too (version 2 only)
   std::uint32_t version = kWeightsVersion;  ///< as read; serialize_weights writes this version (1 or 2)
 
   [[nodiscard]] std::string describe() const;  ///< "GRU(13->64)+Dense(64->5)+Variance, tanh, 200 Hz"
