@@ -112,7 +112,13 @@ mean_rnn2=(--epochs "${epochs:-16}")
 . tools/train/recipe.sh  # recipe=(...), the options of step 4
 if [ "${REPRODUCE_FROM_COMMITTED:-0}" = 1 ]; then
   echo "reproduce: 4/6 skipped: starting from the committed nn/models/rnn1.vnn and rnn2.vnn"
-  for arch in rnn1 rnn2; do mkdir -p "$out/$arch" && cp "nn/models/$arch.vnn" "$out/$arch/mean.vnn"; done
+  # their GRU layers and mean head, without the variance head: what step 4 writes
+  for arch in rnn1 rnn2; do
+    mkdir -p "$out/$arch"
+    "$py" -c 'import sys; sys.path.insert(0, "tools/train"); import velest_formats as vf
+s = vf.read_weights(sys.argv[1]); s.var_w = s.var_b = s.var_scale = None; vf.write_weights(sys.argv[2], s)' \
+      "nn/models/$arch.vnn" "$out/$arch/mean.vnn"
+  done
 else
   echo "reproduce: 4/6 training rnn1 and rnn2 side by side (${epochs:-30 and 16} epochs at most, early stopping on validation;" \
     "progress in $out/rnn1.train.log, $out/rnn2.train.log)"

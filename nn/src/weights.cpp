@@ -133,6 +133,9 @@ std::string ModelSpec::describe() const {
     s += " (slope " + std::to_string(leaky_slope) + ")";
   }
   s += ", " + std::to_string(sample_rate_hz) + " Hz";
+  if (mirror_trained) {
+    s += ", trained on mirror images";
+  }
   return s;
 }
 

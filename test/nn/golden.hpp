@@ -2,6 +2,7 @@
 // Loads a golden case from test/data/nn (written by tools/train/make_golden.py).
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cstdlib>
 #include <string>
 
@@ -36,6 +37,48 @@ inline Golden load_golden(const std::string& case_name) {
     EXPECT_EQ(g.table.columns[i].name, name(g.spec.inputs[i]));
   }
   return g;
+}
+
+// swap_state(): a second sequence (the golden drive backwards) stepped on a network's second hidden state
+// between two swaps leaves the first sequence's outputs as they were and gets what a network of its own
+// would, bit for bit, variances included; reset() zeroes both states. nets: the network under test and two
+// references (static storage: the networks are large).
+template <typename Net>
+void expect_second_state_runs_a_second_sequence(const Golden& g, Net (&nets)[3]) {
+  Net& both = nets[0];
+  Net& first = nets[1];
+  Net& second = nets[2];
+  for (Net* n : {&both, &first, &second}) {
+    ASSERT_FALSE(n->load(g.spec, "golden"));
+  }
+  for (std::size_t t = 0; t < g.steps(); ++t) {
+    std::array<float, Net::kMaxIn> x{};
+    std::array<float, Net::kMaxIn> x2{};
+    for (std::size_t i = 0; i < g.spec.inputs.size(); ++i) {
+      x[i] = g.input(t, i);
+      x2[i] = g.input(g.steps() - 1 - t, i);
+    }
+    std::array<float, Net::kMaxOut> y{}, y2{}, ref{}, ref2{}, v2{}, ref_v2{};
+    ASSERT_TRUE(both.forward(x, y));
+    both.swap_state();
+    ASSERT_TRUE(both.forward(x2, y2));
+    both.variance(v2);
+    both.swap_state();
+    ASSERT_TRUE(first.forward(x, ref));
+    ASSERT_TRUE(second.forward(x2, ref2));
+    second.variance(ref_v2);
+    ASSERT_EQ(y, ref) << "step " << t;
+    ASSERT_EQ(y2, ref2) << "step " << t;
+    ASSERT_EQ(v2, ref_v2) << "step " << t;
+  }
+  both.reset();
+  both.swap_state();
+  first.reset();
+  const std::array<float, Net::kMaxIn> x{};
+  std::array<float, Net::kMaxOut> y{}, ref{};
+  ASSERT_TRUE(both.forward(x, y));
+  ASSERT_TRUE(first.forward(x, ref));
+  EXPECT_EQ(y, ref);
 }
 
 }  // namespace velest::nn::test

@@ -129,6 +129,11 @@ TEST(GruFixedGolden, Rnn2LeakyReluVarianceHead) {
   expect_std_close<FixedRnn2>("rnn2_leaky_var", 0.05);
 }
 
+TEST(GruFixedGolden, TheSecondHiddenStateRunsASecondSequence) {
+  static FixedRnn1 nets[3];
+  test::expect_second_state_runs_a_second_sequence(load_golden("rnn1_tanh_var"), nets);
+}
+
 TEST(GruFixed, TablesAreAccurate) {
   const auto& t = fixed::tables();
   double worst_s = 0.0;

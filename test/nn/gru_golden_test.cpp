@@ -106,44 +106,9 @@ void expect_std_matches(const std::string& name, double rel_tol) {
 TEST(GruGolden, Rnn1VarianceHeadMatchesPyTorch) { expect_std_matches<Rnn1>("rnn1_tanh_var", 1e-5); }
 TEST(GruGolden, Rnn2VarianceHeadMatchesPyTorch) { expect_std_matches<Rnn2>("rnn2_leaky_var", 1e-5); }
 
-// swap_state(): a second sequence stepped on the second hidden state between two swaps leaves the first
-// sequence's outputs as they were, and gets what a network of its own would (bit for bit).
 TEST(GruGolden, TheSecondHiddenStateRunsASecondSequence) {
-  const Golden g = load_golden("rnn1_tanh_var");
-  static Rnn1 both;
-  static Rnn1 first;
-  static Rnn1 second;
-  for (Rnn1* n : {&both, &first, &second}) {
-    ASSERT_FALSE(n->load(g.spec, "golden"));
-  }
-  for (std::size_t t = 0; t < g.steps(); ++t) {
-    std::array<float, Rnn1::kMaxIn> x{};
-    std::array<float, Rnn1::kMaxIn> x2{};
-    for (std::size_t i = 0; i < g.spec.inputs.size(); ++i) {
-      x[i] = g.input(t, i);
-      x2[i] = g.input(g.steps() - 1 - t, i);  // the same drive backwards
-    }
-    std::array<float, Rnn1::kMaxOut> y{}, y2{}, ref{}, ref2{}, v2{}, ref_v2{};
-    ASSERT_TRUE(both.forward(x, y));
-    both.swap_state();
-    ASSERT_TRUE(both.forward(x2, y2));
-    both.variance(v2);
-    both.swap_state();
-    ASSERT_TRUE(first.forward(x, ref));
-    ASSERT_TRUE(second.forward(x2, ref2));
-    second.variance(ref_v2);
-    ASSERT_EQ(y, ref) << "step " << t;
-    ASSERT_EQ(y2, ref2) << "step " << t;
-    ASSERT_EQ(v2, ref_v2) << "step " << t;
-  }
-  both.reset();  // both states back to zero
-  both.swap_state();
-  first.reset();
-  std::array<float, Rnn1::kMaxIn> x{};
-  std::array<float, Rnn1::kMaxOut> y{}, ref{};
-  ASSERT_TRUE(both.forward(x, y));
-  ASSERT_TRUE(first.forward(x, ref));
-  EXPECT_EQ(y, ref);
+  static Rnn1 nets[3];
+  test::expect_second_state_runs_a_second_sequence(load_golden("rnn1_tanh_var"), nets);
 }
 
 TEST(GruGolden, VersionOneFileRunsTheSameAndHasNoUncertainty) {

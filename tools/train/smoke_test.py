@@ -159,6 +159,25 @@ def main() -> int:
         except SystemExit as e:
             check("not among" in str(e), f"calibrate --outputs beta is refused: {e}")
 
+        # --augment-mirror: the file says so, and calibrate.py fits the mean of the network and its mirror image
+        # (the app's gru_mirror_average) with the spread of the two as a variance term of its own
+        check(not spec4.mirror_trained, "a model trained without mirror images is not flagged")
+        train.train(train.parse_args(common + ["--init", str(tmp / "rnn1" / "model.vnn"), "--loss", "nll",
+                                               "--freeze-mean", "--augment-mirror", "0.5", "--epochs", "2",
+                                               "--out", str(tmp / "mirror")]))
+        spec7 = vf.read_weights(tmp / "mirror" / "model.vnn")
+        check(spec7.mirror_trained, "--augment-mirror: the weights file carries the mirror flag")
+        info7 = run_cpp(tool, "info", str(tmp / "mirror" / "model.vnn"))
+        check("trained on mirror images" in info7, f"velest-nn info sees the mirror flag: {info7.splitlines()[0]}")
+        from export import model_from_spec
+        m7 = model_from_spec(spec7)
+        e7, v7, sp7 = calibrate.drive_errors(m7, spec7.inputs, drive, spec7.outputs, 100, "truth")
+        spec7.mirror_trained = False
+        e8, v8, sp8 = calibrate.drive_errors(model_from_spec(spec7), spec7.inputs, drive, spec7.outputs, 100, "truth")
+        check(sp7 is not None and sp8 is None and (sp7 >= 0).all() and sp7.max() > 0 and not np.array_equal(e7, e8),
+              "calibrate.py runs a flagged model as the mean of it and its mirror image, with their spread")
+        check(not np.array_equal(v7, v8), "the flagged model's head variance is the mean of the two heads'")
+
         again = train.train(train.parse_args(common + ["--arch", "rnn2", "--activation", "tanh", "--epochs", "2",
                                                        "--out", str(tmp / "rnn2b")]))
         check([h[1] for h in again["history"]] == l2[:2], "the same seed reproduces the same training losses")
