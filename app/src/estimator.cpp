@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "velest/nn/mirror_average.hpp"
 #include "velest/nn/weights.hpp"
 
 namespace velest::app {
@@ -485,28 +486,13 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
       for (const Output o : net.outputs()) {
         gru_has[nn::index(o)] = true;
       }
+      if (gru_mirror_) {
+        return nn::step_mirror_average(net, signals_, gru_out_, gru_var_);
+      }
       if (!net.step(signals_, gru_out_)) {
         return false;
       }
       net.variance_by_output(gru_var_);
-      if (gru_mirror_) {
-        // The mirror image on the second hidden state; the same inputs, so finite as well.
-        std::array<float, nn::kOutputCount> m_out{};
-        std::array<float, nn::kOutputCount> m_var{};
-        net.swap_state();
-        const bool ran = net.step(nn::mirrored(signals_), m_out);
-        net.variance_by_output(m_var);
-        net.swap_state();
-        if (ran) {
-          for (const Output o : net.outputs()) {
-            const std::size_t i = nn::index(o);
-            const float a = gru_out_[i];
-            const float b = nn::mirror_sign(o) * m_out[i];
-            gru_out_[i] = 0.5F * (a + b);
-            gru_var_[i] = 0.5F * (gru_var_[i] + m_var[i]) + 0.25F * (a - b) * (a - b);
-          }
-        }
-      }
       return true;
     });
     if (out_.gru_ran) {

@@ -177,6 +177,25 @@ def main() -> int:
         check(sp7 is not None and sp8 is None and (sp7 >= 0).all() and sp7.max() > 0 and not np.array_equal(e7, e8),
               "calibrate.py runs a flagged model as the mean of it and its mirror image, with their spread")
         check(not np.array_equal(v7, v8), "the flagged model's head variance is the mean of the two heads'")
+        # velest-nn run: the flagged model as the app runs it (the mirror average), --once the network alone
+        t7 = vf.read_feature_file(drive)
+        x7 = np.stack([t7.column(f) for f in spec7.inputs], axis=1).astype(np.float32)
+        pi, si = vf.mirror_map(list(spec7.inputs))
+        po, so = vf.mirror_map(list(spec7.outputs))
+        with torch.no_grad():
+            a7, va7 = (v[0].numpy() for v in m7.forward_dist(torch.from_numpy(x7)[None]))
+            b7, vb7 = (v[0].numpy() for v in m7.forward_dist(torch.from_numpy(x7[:, pi] * si)[None]))
+        b7, vb7 = b7[:, po] * so, vb7[:, po]
+        n7 = len(spec7.outputs)
+        for args, mean, std, what in (((), (a7 + b7) / 2, np.sqrt((va7 + vb7) / 2 + (a7 - b7) ** 2 / 4), "averaged"),
+                                      (("--once",), a7, np.sqrt(va7), "--once")):
+            out7 = tmp / f"mirror{len(args)}.vfeat"
+            run_cpp(tool, "run", str(tmp / "mirror" / "model.vnn"), str(drive), str(out7), *args)
+            c7 = vf.read_feature_file(out7).data
+            err = np.abs(c7[:, :n7] - mean).max()
+            rel = np.abs(c7[:, n7:] / std - 1).max()
+            check(err < 1e-4 and rel < 1e-4, f"velest-nn run {what}: C++ against PyTorch's mean {err:.3g}, "
+                  f"std {rel:.3g} relative")
 
         again = train.train(train.parse_args(common + ["--arch", "rnn2", "--activation", "tanh", "--epochs", "2",
                                                        "--out", str(tmp / "rnn2b")]))

@@ -1,11 +1,14 @@
 // velest-nn: the C++ side of the training tools.
 //   velest-nn names                        the signal/output tables (features.hpp), for the Python side's check
 //   velest-nn info MODEL.vnn               what the weights file holds, or why it is refused (exit 1)
-//   velest-nn run MODEL.vnn IN.vfeat OUT.vfeat [--fixed]
+//   velest-nn run MODEL.vnn IN.vfeat OUT.vfeat [--fixed] [--once]
 //        runs the model over a drive exactly as the app does (float, or the
 //        fixed-point network) and writes its outputs as columns named after them,
 //        and, for a model with a variance head, std.<output>: the predicted
-//        standard deviation of each (the square root of the calibrated variance)
+//        standard deviation of each (the square root of the calibrated variance).
+//        A model trained on mirror images (the weights file's flag) runs as the
+//        app's default runs it, averaged with its mirror image
+//        (nn/mirror_average.hpp); --once: the network alone, once per step
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -18,6 +21,7 @@
 #include "velest/nn/features.hpp"
 #include "velest/nn/gru.hpp"
 #include "velest/nn/gru_fixed.hpp"
+#include "velest/nn/mirror_average.hpp"
 #include "velest/nn/weights.hpp"
 
 namespace {
@@ -25,7 +29,8 @@ namespace {
 using namespace velest::nn;
 
 int usage() {
-  std::fprintf(stderr, "usage: velest-nn names | info MODEL.vnn | run MODEL.vnn IN.vfeat OUT.vfeat [--fixed]\n");
+  std::fprintf(stderr,
+               "usage: velest-nn names | info MODEL.vnn | run MODEL.vnn IN.vfeat OUT.vfeat [--fixed] [--once]\n");
   return 2;
 }
 
@@ -36,8 +41,8 @@ using ToolFixed1 = FixedGruNetwork<kSignalCount, kOutputCount, 256>;
 using ToolFixed2 = FixedGruNetwork<kSignalCount, kOutputCount, 128, 128>;
 
 template <typename Net>
-int run_with(const ModelSpec& spec, const std::string& model_path, const FeatureTable& in,
-             const std::string& out_path) {
+int run_with(const ModelSpec& spec, const std::string& model_path, const FeatureTable& in, const std::string& out_path,
+             bool once) {
   auto net = std::make_unique<Net>();
   if (auto e = net->load(spec, model_path)) {
     std::fprintf(stderr, "velest-nn: %s\n", e->message.c_str());
@@ -68,22 +73,26 @@ int run_with(const ModelSpec& spec, const std::string& model_path, const Feature
   }
   const std::size_t n_out = spec.outputs.size();
   std::size_t refused = 0;
-  std::array<float, kSignalCount> x{};
-  std::array<float, kOutputCount> y{};
+  const bool mirror = spec.mirror_trained && !once;
+  SignalFrame frame{};
+  std::array<float, kOutputCount> y{};  // by Output
   std::array<float, kOutputCount> var{};
   std::vector<float> row(with_std ? 2 * n_out : n_out);
   for (std::size_t t = 0; t < in.rows(); ++t) {
     for (std::size_t i = 0; i < cols.size(); ++i) {
-      x[i] = in.at(t, cols[i]);
+      frame[index(spec.inputs[i])] = in.at(t, cols[i]);
     }
-    if (!net->forward(x, y)) {
-      ++refused;
+    if (mirror) {
+      refused += step_mirror_average(*net, frame, y, var) ? 0U : 1U;
+    } else {
+      refused += net->step(frame, y) ? 0U : 1U;
+      net->variance_by_output(var);
     }
-    net->variance(var);
     for (std::size_t o = 0; o < n_out; ++o) {
-      row[o] = y[o];
+      const std::size_t k = index(spec.outputs[o]);
+      row[o] = y[k];
       if (with_std) {
-        row[n_out + o] = std::sqrt(var[o]);
+        row[n_out + o] = std::sqrt(var[k]);
       }
     }
     out.append_row(row);
@@ -93,7 +102,7 @@ int run_with(const ModelSpec& spec, const std::string& model_path, const Feature
     return 1;
   }
   std::printf("velest-nn: %zu steps of %s%s; %zu with non-finite inputs refused\n", in.rows(), spec.describe().c_str(),
-              "", refused);
+              mirror ? " (averaged with its mirror image)" : "", refused);
   return 0;
 }
 
@@ -118,7 +127,7 @@ int main(int argc, char** argv) {
     }
     return 0;
   }
-  if ((cmd == "info" && argc == 3) || (cmd == "run" && (argc == 5 || argc == 6))) {
+  if ((cmd == "info" && argc == 3) || (cmd == "run" && argc >= 5 && argc <= 7)) {
     ModelSpec spec;
     if (auto e = load_weights_file(argv[2], spec)) {
       std::fprintf(stderr, "velest-nn: %s\n", e->message.c_str());
@@ -148,9 +157,16 @@ int main(int argc, char** argv) {
                   ranges ? "training input ranges recorded" : "no training input ranges");
       return 0;
     }
-    const bool fixed = argc == 6 && std::strcmp(argv[5], "--fixed") == 0;
-    if (argc == 6 && !fixed) {
-      return usage();
+    bool fixed = false;
+    bool once = false;
+    for (int k = 5; k < argc; ++k) {
+      if (std::strcmp(argv[k], "--fixed") == 0) {
+        fixed = true;
+      } else if (std::strcmp(argv[k], "--once") == 0) {
+        once = true;
+      } else {
+        return usage();
+      }
     }
     FeatureTable in;
     if (auto e = read_feature_file(argv[3], in)) {
@@ -159,9 +175,11 @@ int main(int argc, char** argv) {
     }
     const bool two = spec.layers.size() == 2;
     if (fixed) {
-      return two ? run_with<ToolFixed2>(spec, argv[2], in, argv[4]) : run_with<ToolFixed1>(spec, argv[2], in, argv[4]);
+      return two ? run_with<ToolFixed2>(spec, argv[2], in, argv[4], once)
+                 : run_with<ToolFixed1>(spec, argv[2], in, argv[4], once);
     }
-    return two ? run_with<ToolNet2>(spec, argv[2], in, argv[4]) : run_with<ToolNet1>(spec, argv[2], in, argv[4]);
+    return two ? run_with<ToolNet2>(spec, argv[2], in, argv[4], once)
+               : run_with<ToolNet1>(spec, argv[2], in, argv[4], once);
   }
   return usage();
 }
