@@ -58,6 +58,9 @@
 # Stop 32 ran it at 89e19d2: 81.4 min wall beside builds and evaluations (RNN-1 68.9 min, RNN-2 64.0), 9.0 GB
 # peak; RNN-1 came out as stop 31's run (best validation 0.0296 at epoch 27) and both models are now the committed
 # ones, bit for bit (RNN-2's file differed from stop 23's because it was trained on stop 22's feature files).
+# Stop 34 ran it with REPRODUCE_FROM_COMMITTED=1 at the mirror average's commit (RNN-1's weights file now says it
+# was trained on mirror images, and calibrate.py fits it averaged with its mirror image): 19 min wall, both models
+# bit for bit as committed.
 # shellcheck disable=SC2034  # data_*, opts_*, mean_*: read through the namerefs of steps 4 and 4b
 set -euo pipefail
 cd "$(dirname "$0")/.."
