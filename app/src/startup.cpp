@@ -71,6 +71,11 @@ std::vector<std::string> start_up(const StartupOptions& opts, Startup& out, GruM
                         ? std::string{"fixed point"}
                         : "float, " + std::string{nn::kernel_name(out.config.gru.kernel)} + " kernel") +
                    ")";
+  if (with_network(model, false, [](const auto& net) { return net.mirror_trained(); })) {
+    out.gru_status += out.config.estimator.gru_mirror_average
+                          ? "; trained on mirror images: averaged with its mirror image"
+                          : "; trained on mirror images, run once ([estimator] gru_mirror_average = false)";
+  }
   const bool has_variance = with_network(model, false, [](const auto& net) { return net.has_variance(); });
   if (out.config.estimator.policy == OutputPolicy::kFused && !has_variance) {
     out.gru_status += "; it has no variance head (a version 1 weights file?), so the fused output is the MKF alone";

@@ -315,6 +315,38 @@ TEST(Fusion, TheSentSpeedStdCarriesTheWheelRadiiScale) {
   EXPECT_GT(widened, base.est.size()) << "vx and vy are widened wherever the car moves";
 }
 
+// The committed RNN-1 says it was trained on mirror images, so it runs averaged with its mirror image;
+// `gru_mirror_average = false`, or a file without the flag, runs it once, the same bit for bit.
+TEST(Fusion, ANetworkTrainedOnMirrorImagesIsAveragedWithItsMirrorImage) {
+  const nn::ModelSpec flagged = bundled();
+  ASSERT_TRUE(flagged.mirror_trained);
+  nn::ModelSpec plain = flagged;
+  plain.mirror_trained = false;
+  app::GruModel with_flag;
+  load(with_flag, flagged, "mirror_flagged.vnn");
+  app::GruModel without_flag;
+  load(without_flag, plain, "mirror_plain.vnn");
+  const FusionRun averaged = run(with_flag, app::OutputPolicy::kGru);
+  const FusionRun once =
+      run(with_flag, app::OutputPolicy::kGru, [](app::EstimatorConfig& c) { c.gru_mirror_average = false; });
+  expect_same_estimates(once, run(without_flag, app::OutputPolicy::kGru));
+  std::size_t differ = 0;
+  std::size_t wider = 0;
+  for (std::size_t k = 0; k < averaged.est.size(); ++k) {
+    differ += averaged.est[k].gru[1] != once.est[k].gru[1] ? 1U : 0U;
+    wider += averaged.est[k].gru_std[1] > once.est[k].gru_std[1] ? 1U : 0U;
+  }
+  std::printf(
+      "mirror average on the sample drive: network vx / vy RMSE %.4f / %.4f, once %.4f / %.4f; "
+      "%zu of %zu steps differ, vy std wider at %zu\n",
+      rmse(averaged, "vx_m_s", 0), rmse(averaged, "vy_m_s", 1), rmse(once, "vx_m_s", 0), rmse(once, "vy_m_s", 1),
+      differ, averaged.est.size(), wider);
+  EXPECT_GT(differ, averaged.est.size() * 9 / 10);
+  EXPECT_LT(rmse(averaged, "vx_m_s", 0), 1.05 * rmse(once, "vx_m_s", 0));
+  EXPECT_LT(rmse(averaged, "vy_m_s", 1), 1.05 * rmse(once, "vy_m_s", 1));
+  EXPECT_EQ(averaged.allocations, 0U);
+}
+
 TEST(Fusion, ANetworkWithoutAVarianceHeadIsNotFused) {
   nn::ModelSpec v1 = bundled();
   v1.version = 1;
