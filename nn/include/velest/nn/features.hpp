@@ -120,7 +120,7 @@ inline constexpr std::array<OutputInfo, kOutputCount> kOutputs{{
 // its sensors' biases, whose mirror images are as plausible) driven through the mirrored track. Lateral
 // signals and states change sign, left and right swap, everything else stays. Training takes it as
 // augmentation (train.py --augment-mirror), the app as a second opinion of a network trained on it
-// (mirror_of(); app::EstimatorConfig::gru_mirror_average).
+// (mirrored(); app::EstimatorConfig::gru_mirror_average).
 inline constexpr std::array<Signal, 7> kMirrorNegatedSignals{{
     Signal::imu1_ay, Signal::imu1_yaw_rate, Signal::imu2_ay, Signal::imu2_yaw_rate,
     Signal::steering_angle, Signal::optical_vy, Signal::gnss_vy,

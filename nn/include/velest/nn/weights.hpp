@@ -18,8 +18,8 @@
 /// | output mean, output std | f32 x n_outputs each; y = y_n * std + mean |
 /// | per layer l: W_ih [3H x I_l], W_hh [3H x H], b_ih [3H], b_hh [3H] | f32, row-major, gate blocks r, z, n |
 /// | dense W [n_outputs x H_last], b [n_outputs] | f32 row-major |
-/// | version 2: flags | u32: bit 0 = the file has a variance head; bit 1 = trained on the mirror images too; other bits
-/// 0 | | version 2: input min, input max | f32 x n_inputs each: each input's range in the training data (raw units) |
+/// | version 2: flags | u32: bit 0 = a variance head, bit 1 = trained on mirror images too; other bits 0 |
+/// | version 2: input min, input max | f32 x n_inputs each: each input's range in the training data (raw units) |
 /// | version 2, variance head: W_var [n_outputs x H_last], b_var [n_outputs] | f32 row-major |
 /// | version 2, variance head: variance scale | f32 x n_outputs, > 0 (the calibration; 1 = none) |
 /// | CRC-32 of every byte before it | u32 (crc32.hpp) |
