@@ -237,4 +237,15 @@ TEST(AppConfig, ShippedCarFileCarriesTheLibrariesTunedDefaults) {
     EXPECT_EQ(c.estimator.fused_std_network[i], e.fused_std_network[i]) << "fused_std_network " << out;
   }
   EXPECT_EQ(c.mkf.imu_delay_compensation, m.imu_delay_compensation);
+  EXPECT_EQ(c.estimator.gru_mirror_average, e.gru_mirror_average);
+}
+
+TEST(AppConfig, TheMirrorAverageCanBeTurnedOffAndABadValueIsNamed) {
+  std::vector<std::string> errors;
+  const velest::app::AppConfig c =
+      velest::app::parse_app_config("[estimator]\ngru_mirror_average = false\n", "car.toml", errors);
+  EXPECT_FALSE(c.estimator.gru_mirror_average);
+  std::vector<std::string> bad;
+  (void)velest::app::parse_app_config("[estimator]\ngru_mirror_average = \"yes\"\n", "car.toml", bad);
+  EXPECT_THAT(bad, testing::Contains(HasSubstr("car.toml: [estimator].gru_mirror_average")));
 }
