@@ -486,14 +486,7 @@ const Estimate& Estimator::step(TimeNs t_ns) noexcept {
       for (const Output o : net.outputs()) {
         gru_has[nn::index(o)] = true;
       }
-      if (gru_mirror_) {
-        return nn::step_mirror_average(net, signals_, gru_out_, gru_var_);
-      }
-      if (!net.step(signals_, gru_out_)) {
-        return false;
-      }
-      net.variance_by_output(gru_var_);
-      return true;
+      return nn::step_network(net, signals_, gru_mirror_, gru_out_, gru_var_);
     });
     if (out_.gru_ran) {
       ++counters_.gru_steps;

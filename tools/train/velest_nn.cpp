@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -77,17 +78,14 @@ int run_with(const ModelSpec& spec, const std::string& model_path, const Feature
   SignalFrame frame{};
   std::array<float, kOutputCount> y{};  // by Output
   std::array<float, kOutputCount> var{};
+  var.fill(std::numeric_limits<float>::quiet_NaN());  // a first step refused: its std is unknown
   std::vector<float> row(with_std ? 2 * n_out : n_out);
   for (std::size_t t = 0; t < in.rows(); ++t) {
     for (std::size_t i = 0; i < cols.size(); ++i) {
       frame[index(spec.inputs[i])] = in.at(t, cols[i]);
     }
-    if (mirror) {
-      refused += step_mirror_average(*net, frame, y, var) ? 0U : 1U;
-    } else {
-      refused += net->step(frame, y) ? 0U : 1U;
-      net->variance_by_output(var);
-    }
+    // A refused step writes nothing: its row repeats the last one's estimate and std (as the app holds them).
+    refused += step_network(*net, frame, mirror, y, var) ? 0U : 1U;
     for (std::size_t o = 0; o < n_out; ++o) {
       const std::size_t k = index(spec.outputs[o]);
       row[o] = y[k];

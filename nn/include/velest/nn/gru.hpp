@@ -189,7 +189,11 @@ std::optional<LoadError> check_architecture(const ModelSpec& spec, std::size_t m
 }  // namespace detail
 
 template <std::size_t MaxIn, std::size_t MaxOut, std::size_t... Hidden>
-class GruNetwork {
+class GruNetwork : public detail::NetworkFront<GruNetwork<MaxIn, MaxOut, Hidden...>, MaxIn, MaxOut> {
+  using Front = detail::NetworkFront<GruNetwork, MaxIn, MaxOut>;
+  using Front::io_;
+  using Front::loaded_;
+
  public:
   static_assert(sizeof...(Hidden) >= 1 && sizeof...(Hidden) <= kMaxLayers);
   static_assert(MaxIn >= 1 && MaxIn <= kSignalCount && MaxOut >= 1 && MaxOut <= kOutputCount);
@@ -257,47 +261,11 @@ class GruNetwork {
     return true;
   }
 
-  /// One time step from the app's signal frame; writes the model's outputs
-  /// into `by_output` (indexed by Output) and leaves the others untouched.
-  /// False (nothing written) when an input is not finite or nothing is loaded.
-  [[nodiscard]] VELEST_RT bool step(const SignalFrame& frame, std::array<float, kOutputCount>& by_output) noexcept {
-    std::array<float, MaxIn> raw{};
-    io_.gather(frame, raw);
-    std::array<float, MaxOut> y{};
-    if (!forward(raw, y)) {
-      return false;
-    }
-    io_.scatter(y, by_output);
-    return true;
-  }
-
   /// Each output's predicted variance (file order) for the present hidden
   /// state, i.e. of the outputs of the last forward(); NaN without a head.
   VELEST_RT void variance(std::array<float, MaxOut>& var) const noexcept { variance_.evaluate(chain_.last_h(), var); }
 
-  /// As variance(), into `by_output` (indexed by Output); the others untouched.
-  VELEST_RT void variance_by_output(std::array<float, kOutputCount>& by_output) const noexcept {
-    std::array<float, MaxOut> v{};
-    variance(v);
-    io_.scatter(v, by_output);
-  }
-
-  /// The first of the frame's network inputs outside its training range
-  /// widened by `margin` of the range at each end, or nullopt (all inside,
-  /// or the file records no ranges).
-  [[nodiscard]] VELEST_RT std::optional<Signal> outside_training_range(const SignalFrame& frame,
-                                                                       float margin) const noexcept {
-    return io_.outside_training_range(frame, margin);
-  }
-
   [[nodiscard]] bool has_variance() const noexcept { return variance_.present(); }
-  [[nodiscard]] bool has_input_ranges() const noexcept { return io_.has_input_ranges(); }
-  [[nodiscard]] bool loaded() const noexcept { return loaded_; }
-  [[nodiscard]] std::span<const Signal> inputs() const noexcept { return io_.inputs(); }
-  [[nodiscard]] std::span<const Output> outputs() const noexcept { return io_.outputs(); }
-  [[nodiscard]] float sample_rate_hz() const noexcept { return io_.sample_rate_hz(); }
-  /// Trained on the mirror images too (weights.hpp's kWeightsFlagMirror).
-  [[nodiscard]] bool mirror_trained() const noexcept { return io_.mirror_trained(); }
   /// The kernel the last load() took (kernel.hpp's selected_kernel() then).
   [[nodiscard]] Kernel kernel() const noexcept { return kernel_->id; }
 
@@ -306,10 +274,8 @@ class GruNetwork {
   alignas(32) std::array<float, MaxOut * kLastHidden> dense_{};  ///< row-major [o][h]
   Chain chain_;
   const detail::KernelTable* kernel_ = &detail::kReferenceKernel;
-  detail::ModelIo<MaxIn, MaxOut> io_;
   VarianceHead<MaxOut, kLastHidden> variance_;
   std::array<float, MaxOut> dense_b_{};
-  bool loaded_ = false;
 };
 
 /// The paper's networks over its 13 inputs and 5 outputs (capacity: any

@@ -260,7 +260,12 @@ struct LayerChain<In, H, Rest...> {
 }  // namespace fixed
 
 template <std::size_t MaxIn, std::size_t MaxOut, std::size_t... Hidden>
-class FixedGruNetwork {  // NOLINT(clang-analyzer-optin.performance.Padding): 32 B of 60 kB at 19 inputs
+class FixedGruNetwork  // NOLINT(clang-analyzer-optin.performance.Padding): 32 B of 60 kB at 19 inputs
+    : public detail::NetworkFront<FixedGruNetwork<MaxIn, MaxOut, Hidden...>, MaxIn, MaxOut> {
+  using Front = detail::NetworkFront<FixedGruNetwork, MaxIn, MaxOut>;
+  using Front::io_;
+  using Front::loaded_;
+
  public:
   static_assert(sizeof...(Hidden) >= 1 && sizeof...(Hidden) <= kMaxLayers);
   static_assert(MaxIn >= 1 && MaxIn <= kSignalCount && MaxOut >= 1 && MaxOut <= kOutputCount);
@@ -348,40 +353,12 @@ class FixedGruNetwork {  // NOLINT(clang-analyzer-optin.performance.Padding): 32
     return true;
   }
 
-  [[nodiscard]] VELEST_RT bool step(const SignalFrame& frame, std::array<float, kOutputCount>& by_output) noexcept {
-    std::array<float, MaxIn> raw{};
-    io_.gather(frame, raw);
-    std::array<float, MaxOut> y{};
-    if (!forward(raw, y)) {
-      return false;
-    }
-    io_.scatter(y, by_output);
-    return true;
-  }
-
   /// As GruNetwork::variance: the variance head on the dequantised hidden state.
   VELEST_RT void variance(std::array<float, MaxOut>& var) const noexcept {
     variance_.evaluate(chain_.last_h(), act_frac_, var);
   }
-  VELEST_RT void variance_by_output(std::array<float, kOutputCount>& by_output) const noexcept {
-    std::array<float, MaxOut> v{};
-    variance(v);
-    io_.scatter(v, by_output);
-  }
-  /// As GruNetwork::outside_training_range.
-  [[nodiscard]] VELEST_RT std::optional<Signal> outside_training_range(const SignalFrame& frame,
-                                                                       float margin) const noexcept {
-    return io_.outside_training_range(frame, margin);
-  }
 
   [[nodiscard]] bool has_variance() const noexcept { return variance_.present(); }
-  [[nodiscard]] bool has_input_ranges() const noexcept { return io_.has_input_ranges(); }
-  [[nodiscard]] bool loaded() const noexcept { return loaded_; }
-  [[nodiscard]] std::span<const Signal> inputs() const noexcept { return io_.inputs(); }
-  [[nodiscard]] std::span<const Output> outputs() const noexcept { return io_.outputs(); }
-  [[nodiscard]] float sample_rate_hz() const noexcept { return io_.sample_rate_hz(); }
-  /// Trained on the mirror images too (weights.hpp's kWeightsFlagMirror).
-  [[nodiscard]] bool mirror_trained() const noexcept { return io_.mirror_trained(); }
   /// The kernel the last load() took (kernel.hpp's selected_kernel() then).
   [[nodiscard]] Kernel kernel() const noexcept { return kernel_->id; }
 
@@ -393,8 +370,6 @@ class FixedGruNetwork {  // NOLINT(clang-analyzer-optin.performance.Padding): 32
   float dense_scale_ = 0.0F;
   int act_frac_ = fixed::kTanhActFrac;
   std::array<float, MaxOut> dense_b_{};
-  detail::ModelIo<MaxIn, MaxOut> io_;
-  bool loaded_ = false;
 };
 
 using FixedRnn1 = FixedGruNetwork<13, 5, 64>;

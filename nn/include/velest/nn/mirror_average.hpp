@@ -5,8 +5,8 @@
 /// (swap_state()), on the frame's mirror image (features.hpp's mirrored()). Its estimate is the mean of
 /// the two, the mirror image's outputs mirrored back (mirror_sign()), and its variance the two Gaussians'
 /// mixture's: the mean of the two heads' variances plus (a - b)^2 / 4, so it widens where they disagree.
-/// The one definition for the app (app::EstimatorConfig::gru_mirror_average) and `velest-nn run`;
-/// tools/train/calibrate.py computes the same in PyTorch.
+/// The one definition for the app (app::EstimatorConfig::gru_mirror_average) and `velest-nn run`, which
+/// both call step_network(); tools/train/calibrate.py computes the same in PyTorch.
 
 #include <array>
 
@@ -41,6 +41,23 @@ template <class Net>
     out[i] = ran ? 0.5F * (a[i] + bi) : a[i];
     var[i] = ran ? 0.5F * (va[i] + vb[i]) + 0.25F * (a[i] - bi) * (a[i] - bi) : va[i];
   }
+  return true;
+}
+
+/// One step as the app and `velest-nn run` take it: averaged with the mirror image when `mirror_average`
+/// (the caller's choice, for a network whose mirror_trained() is true), else the network once, its heads'
+/// variances into `var`. False, with nothing written, when the step is refused (as step_mirror_average).
+template <class Net>
+[[nodiscard]] VELEST_RT bool step_network(Net& net, const SignalFrame& frame, bool mirror_average,
+                                          std::array<float, kOutputCount>& out,
+                                          std::array<float, kOutputCount>& var) noexcept {
+  if (mirror_average) {
+    return step_mirror_average(net, frame, out, var);
+  }
+  if (!net.step(frame, out)) {
+    return false;
+  }
+  net.variance_by_output(var);
   return true;
 }
 

@@ -7,6 +7,8 @@
 ///   frame and where each goes in its output array;
 /// - the normalisation: input (x - mean) / std, output y std + mean;
 /// - the sample rate it was trained at and the inputs' training ranges (uncertainty.hpp's InputRange).
+/// NetworkFront is the part of both networks' interfaces built on it alone: a step from the app's signal frame,
+/// the variances by output, the training-range check and the accessors.
 
 #include <algorithm>
 #include <array>
@@ -95,6 +97,55 @@ class ModelIo {
   bool mirror_trained_ = false;
   std::array<Signal, MaxIn> inputs_{};
   std::array<Output, MaxOut> outputs_{};
+};
+
+/// The interface the float and fixed-point networks share (CRTP): everything between the app's signal frame
+/// and the network's file-order arrays. Net provides forward(raw, out) (false: refused, state kept) and
+/// variance(var), both in file order, and sets loaded_ and io_ in its load().
+template <class Net, std::size_t MaxIn, std::size_t MaxOut>
+class NetworkFront {
+ public:
+  /// One time step from the app's signal frame; writes the model's outputs
+  /// into `by_output` (indexed by Output) and leaves the others untouched.
+  /// False (nothing written) when an input is not finite or nothing is loaded.
+  [[nodiscard]] VELEST_RT bool step(const SignalFrame& frame, std::array<float, kOutputCount>& by_output) noexcept {
+    std::array<float, MaxIn> raw{};
+    io_.gather(frame, raw);
+    std::array<float, MaxOut> y{};
+    if (!static_cast<Net&>(*this).forward(raw, y)) {
+      return false;
+    }
+    io_.scatter(y, by_output);
+    return true;
+  }
+
+  /// As Net::variance() (the last forward()'s outputs), into `by_output` (indexed by Output); the others
+  /// untouched.
+  VELEST_RT void variance_by_output(std::array<float, kOutputCount>& by_output) const noexcept {
+    std::array<float, MaxOut> v{};
+    static_cast<const Net&>(*this).variance(v);
+    io_.scatter(v, by_output);
+  }
+
+  /// The first of the frame's network inputs outside its training range
+  /// widened by `margin` of the range at each end, or nullopt (all inside,
+  /// or the file records no ranges).
+  [[nodiscard]] VELEST_RT std::optional<Signal> outside_training_range(const SignalFrame& frame,
+                                                                       float margin) const noexcept {
+    return io_.outside_training_range(frame, margin);
+  }
+
+  [[nodiscard]] bool has_input_ranges() const noexcept { return io_.has_input_ranges(); }
+  [[nodiscard]] bool loaded() const noexcept { return loaded_; }
+  [[nodiscard]] std::span<const Signal> inputs() const noexcept { return io_.inputs(); }
+  [[nodiscard]] std::span<const Output> outputs() const noexcept { return io_.outputs(); }
+  [[nodiscard]] float sample_rate_hz() const noexcept { return io_.sample_rate_hz(); }
+  /// Trained on the mirror images too (weights.hpp's kWeightsFlagMirror).
+  [[nodiscard]] bool mirror_trained() const noexcept { return io_.mirror_trained(); }
+
+ protected:
+  ModelIo<MaxIn, MaxOut> io_;
+  bool loaded_ = false;
 };
 
 }  // namespace velest::nn::detail
