@@ -79,6 +79,18 @@ def compare_with_cpp(tool, tmp, model_path, result, drive, label, features):
             check(norm.max() < 0.02, f"{label}: fixed point vs PyTorch over {len(x)} steps: max {norm.max():.3g} std")
         else:
             check(err.max() < 1e-4, f"{label}: C++ float vs PyTorch over {len(x)} steps: max |error| {err.max():.3g}")
+            # Rows with a non-finite input are refused as the app refuses them: none before the first step
+            # the network takes (NaN estimate and std), the last row's again after it.
+            holes = vf.read_feature_file(drive)
+            c = holes.columns.index(features[0])
+            holes.data[:3, c] = np.nan
+            holes.data[10, c] = np.inf
+            vf.write_feature_file(tmp / f"{label}_holes.vfeat", holes)
+            out_h = tmp / f"{label}_holes_out.vfeat"
+            run_cpp(tool, "run", str(model_path), str(tmp / f"{label}_holes.vfeat"), str(out_h))
+            h = vf.read_feature_file(out_h).data
+            check(np.isnan(h[:3]).all() and np.isfinite(h[3:]).all() and np.array_equal(h[10], h[9]),
+                  f"{label}: velest-nn run refuses non-finite rows: NaN before its first step, the last row after")
 
 
 def main() -> int:

@@ -8,7 +8,9 @@
 //        standard deviation of each (the square root of the calibrated variance).
 //        A model trained on mirror images (the weights file's flag) runs as the
 //        app's default runs it, averaged with its mirror image
-//        (nn/mirror_average.hpp); --once: the network alone, once per step
+//        (nn/mirror_average.hpp); --once: the network alone, once per step.
+//        A row whose inputs are not all finite is refused (the app's rule): it
+//        repeats the last row's outputs and std, or NaN before the first step.
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -76,15 +78,17 @@ int run_with(const ModelSpec& spec, const std::string& model_path, const Feature
   std::size_t refused = 0;
   const bool mirror = spec.mirror_trained && !once;
   SignalFrame frame{};
-  std::array<float, kOutputCount> y{};  // by Output
-  std::array<float, kOutputCount> var{};
-  var.fill(std::numeric_limits<float>::quiet_NaN());  // a first step refused: its std is unknown
+  // By Output. NaN until the first step the network takes: rows before it (inputs not yet finite) have no
+  // estimate and no std.
+  std::array<float, kOutputCount> y{};
+  y.fill(std::numeric_limits<float>::quiet_NaN());
+  std::array<float, kOutputCount> var = y;
   std::vector<float> row(with_std ? 2 * n_out : n_out);
   for (std::size_t t = 0; t < in.rows(); ++t) {
     for (std::size_t i = 0; i < cols.size(); ++i) {
       frame[index(spec.inputs[i])] = in.at(t, cols[i]);
     }
-    // A refused step writes nothing: its row repeats the last one's estimate and std (as the app holds them).
+    // A refused step writes nothing: its row repeats the last one's estimate and std, as the app holds them.
     refused += step_network(*net, frame, mirror, y, var) ? 0U : 1U;
     for (std::size_t o = 0; o < n_out; ++o) {
       const std::size_t k = index(spec.outputs[o]);

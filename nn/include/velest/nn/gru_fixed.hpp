@@ -320,12 +320,8 @@ class FixedGruNetwork  // NOLINT(clang-analyzer-optin.performance.Padding): 32 B
     return std::nullopt;
   }
 
-  /// Zero hidden state (start of a drive); the second one too.
+  /// As GruNetwork::reset() and GruNetwork::swap_state(): the hidden state, and the second one.
   VELEST_RT void reset() noexcept { chain_.reset(); }
-
-  /// Exchanges the hidden state with a second one the network keeps (zero after load() and reset()): a
-  /// second sequence, e.g. the drive's mirror image (app::EstimatorConfig::gru_mirror_average), runs on
-  /// the same weights between two calls. Bounded: one copy of each layer's state.
   VELEST_RT void swap_state() noexcept { chain_.swap_state(); }
 
   /// As GruNetwork::forward: false (state kept) for a non-finite input.
