@@ -37,6 +37,11 @@ if(NOT CMAKE_CROSSCOMPILING AND EXISTS /usr/bin/python3)
   add_test(NAME test_eval_calibration COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/eval_calibration_test.py)
   set_tests_properties(test_eval_calibration PROPERTIES LABELS unit TIMEOUT 60)
 endif()
+# fusion_drives.py's headroom (correlation, best constant blend, independent errors) on errors of known statistics.
+if(NOT CMAKE_CROSSCOMPILING AND EXISTS /usr/bin/python3)
+  add_test(NAME test_eval_headroom COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/eval_headroom_test.py)
+  set_tests_properties(test_eval_headroom PROPERTIES LABELS unit TIMEOUT 60)
+endif()
 # [mkf] model = "paper" stays the paper's filter bit for bit (host only: the golden is x86-64 libm's).
 if(TARGET velest-eval-run AND NOT CMAKE_CROSSCOMPILING)
   add_test(NAME test_paper_mkf COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/paper_mkf_test.sh
