@@ -15,23 +15,23 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import velest_eval as ve  # noqa: E402
 
 WARMUP_S = 1.0
+COLS = ("vx_m_s", "vy_m_s")
 
 
-def step_errors(out, name, truth, mode, col):
-    """The estimate's error at each ground-truth step after the warm-up (NaN where it has none), or None."""
+def step_errors(out, name, truth, mode):
+    """{column: the estimate's error at each ground-truth step after the warm-up (NaN where it has none)} for vx
+    and vy, or None without the mode's CSV."""
     path = os.path.join(out, "%s.%s.csv" % (name, mode))
     if not os.path.exists(path):
         return None
     est, _ = ve.read_table(path)
     xa, xb = ve.aligned(truth, est)
-    e = np.full(len(truth["t_s"]), np.nan)
-    e[xa] = est[col][xb] - truth[col][xa]
-    return e[truth["t_s"] >= WARMUP_S]
-
-
-def errors(out, name, truth, mode, col):
-    e = step_errors(out, name, truth, mode, col)
-    return None if e is None else e[np.isfinite(e)]
+    res = {}
+    for col in COLS:
+        e = np.full(len(truth["t_s"]), np.nan)
+        e[xa] = est[col][xb] - truth[col][xa]
+        res[col] = e[truth["t_s"] >= WARMUP_S]
+    return res
 
 
 def headroom(a, b):
@@ -54,8 +54,8 @@ def headroom(a, b):
 def main():
     out, logs = sys.argv[1], sys.argv[2:]
     modes = ["fused", "gru", "mkf", "zero"]
-    pooled = {(m, c): [] for m in modes for c in ("vx_m_s", "vy_m_s")}
-    pairs = {c: [] for c in ("vx_m_s", "vy_m_s")}  # (fused, gru, mkf) errors at the steps all three have
+    pooled = {(m, c): [] for m in modes for c in COLS}
+    pairs = {c: [] for c in COLS}  # (fused, gru, mkf) errors at the steps all three have
     lines = ["| drive | " + " | ".join("%s vx | %s vy" % (m, m) for m in modes) + " | fused vy / best(gru, mkf) |",
              "|---|" + "---|---|" * len(modes) + "---|"]
     worse = []
@@ -64,18 +64,19 @@ def main():
         name = os.path.basename(base)
         truth, _ = ve.read_table(base + ".truth.csv")
         cells, r = [], {}
+        steps = {m: step_errors(out, name, truth, m) for m in modes}
         for m in modes:
-            for c in ("vx_m_s", "vy_m_s"):
-                e = errors(out, name, truth, m, c)
+            for c in COLS:
+                e = None if steps[m] is None else steps[m][c][np.isfinite(steps[m][c])]
                 if e is None or not len(e):
                     cells.append("")
                     continue
                 pooled[(m, c)].append(e)
                 r[(m, c)] = float(np.sqrt(np.mean(e ** 2)))
                 cells.append("%.3f" % r[(m, c)])
-        for c in pairs:
-            e3 = [step_errors(out, name, truth, m, c) for m in ("fused", "gru", "mkf")]
-            if all(e is not None for e in e3):
+        if all(steps[m] is not None for m in ("fused", "gru", "mkf")):
+            for c in COLS:
+                e3 = [steps[m][c] for m in ("fused", "gru", "mkf")]
                 ok = np.isfinite(e3[0]) & np.isfinite(e3[1]) & np.isfinite(e3[2])
                 pairs[c].append(np.stack([e[ok] for e in e3]))
         ratio = ""
@@ -87,7 +88,7 @@ def main():
         lines.append("| %s | " % name + " | ".join(cells) + " | %s |" % ratio)
     cells = []
     for m in modes:
-        for c in ("vx_m_s", "vy_m_s"):
+        for c in COLS:
             e = pooled[(m, c)]
             cells.append("**%.3f**" % float(np.sqrt(np.mean(np.concatenate(e) ** 2))) if e else "")
     lines.append("| pooled (%d drives) | " % len(logs) + " | ".join(cells) + " | |")
