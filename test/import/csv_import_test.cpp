@@ -170,47 +170,39 @@ TEST(ImportCsvErrors, MissingColumnNamesTheMappingLineAndTheFile) {
   EXPECT_THAT(e, HasSubstr("m.toml:5: column \"ay\" (imu1_ay) is missing from the header of " + f.file()));
 }
 
-TEST(ImportCsvErrors, MissingTimeColumn) {
-  OneFile f;
-  EXPECT_THAT(f.import("time,ax,ay,d\n0,0,0,0\n"), HasSubstr(f.file() + ":1: no time column \"t\""));
+// Each malformed log is refused with its file, its line and what is wrong there.
+struct BadCsv {
+  const char* what;
+  const char* csv;
+  const char* error;  ///< what the message has after the file's path
+};
+constexpr BadCsv kBadCsvs[] = {
+    {"no time column", "time,ax,ay,d\n0,0,0,0\n", ":1: no time column \"t\""},
+    {"a cell that is not a number", "t,ax,ay,d\n0,0,0,0\n0.005,0,abc,0\n",
+     ":3: column \"ay\" (imu1_ay): \"abc\" is not a finite number"},
+    {"an empty cell is a missing value, not a zero", "t,ax,ay,d\n0,0,0,0\n0.005,0,,0\n",
+     ":3: column \"ay\" (imu1_ay): missing value"},
+    {"NaN is a missing value", "t,ax,ay,d\n0,0,0,0\n0.005,0,NaN,0\n", ":3: column \"ay\" (imu1_ay): missing value"},
+    {"a gap between rows", "t,ax,ay,d\n0,0,0,0\n0.005,0,0,0\n# paused\n0.405,0,0,0\n",
+     ":5: gap of 0.400 s after line 3"},
+    {"time going back", "t,ax,ay,d\n0,0,0,0\n0.010,0,0,0\n0.005,0,0,0\n",
+     ":4: time 0.005000 s is not after the previous row's 0.010000 s (line 3)"},
+    {"time standing still", "t,ax,ay,d\n0,0,0,0\n0,0,0,0\n", ":3: time 0.000000 s is not after"},
+    {"a ragged row", "t,ax,ay,d\n0,0,0,0\n0.005,0,0\n", ":3: 3 fields, the header (line 1) has 4"},
+    {"a value outside the DBC's range, not clamped", "t,ax,ay,d\n0,7,0,0\n",
+     ":2: column \"ax\" (imu1_ax) = 68.6465 in velest units"},
+};
+
+TEST(ImportCsvErrors, EachMalformedLogNamesItsFileLineAndFault) {
+  for (const BadCsv& c : kBadCsvs) {
+    SCOPED_TRACE(c.what);
+    OneFile f;
+    EXPECT_THAT(f.import(c.csv), HasSubstr(f.file() + c.error));
+  }
 }
 
-TEST(ImportCsvErrors, NonNumericCell) {
+TEST(ImportCsvErrors, ValueOutsideTheDbcRangeNamesTheDbcSignal) {
   OneFile f;
-  EXPECT_THAT(f.import("t,ax,ay,d\n0,0,0,0\n0.005,0,abc,0\n"),
-              HasSubstr(f.file() + ":3: column \"ay\" (imu1_ay): \"abc\" is not a finite number"));
-}
-
-TEST(ImportCsvErrors, EmptyCellIsAMissingValueNotAZero) {
-  OneFile f;
-  EXPECT_THAT(f.import("t,ax,ay,d\n0,0,0,0\n0.005,0,,0\n"),
-              HasSubstr(f.file() + ":3: column \"ay\" (imu1_ay): missing value"));
-  EXPECT_THAT(f.import("t,ax,ay,d\n0,0,0,0\n0.005,0,NaN,0\n"), HasSubstr(":3: column \"ay\" (imu1_ay): missing value"));
-}
-
-TEST(ImportCsvErrors, GapBetweenRows) {
-  OneFile f;
-  EXPECT_THAT(f.import("t,ax,ay,d\n0,0,0,0\n0.005,0,0,0\n# paused\n0.405,0,0,0\n"),
-              HasSubstr(f.file() + ":5: gap of 0.400 s after line 3"));
-}
-
-TEST(ImportCsvErrors, NonMonotonicTime) {
-  OneFile f;
-  EXPECT_THAT(f.import("t,ax,ay,d\n0,0,0,0\n0.010,0,0,0\n0.005,0,0,0\n"),
-              HasSubstr(f.file() + ":4: time 0.005000 s is not after the previous row's 0.010000 s (line 3)"));
-  EXPECT_THAT(f.import("t,ax,ay,d\n0,0,0,0\n0,0,0,0\n"), HasSubstr(":3: time 0.000000 s is not after"));
-}
-
-TEST(ImportCsvErrors, RaggedRow) {
-  OneFile f;
-  EXPECT_THAT(f.import("t,ax,ay,d\n0,0,0,0\n0.005,0,0\n"),
-              HasSubstr(f.file() + ":3: 3 fields, the header (line 1) has 4"));
-}
-
-TEST(ImportCsvErrors, ValueOutsideTheDbcRangeIsNotClamped) {
-  OneFile f;
-  EXPECT_THAT(f.import("t,ax,ay,d\n0,7,0,0\n"),
-              HasSubstr(f.file() + ":2: column \"ax\" (imu1_ax) = 68.6465 in velest units"));
   EXPECT_THAT(f.import("t,ax,ay,d\n0,7,0,0\n"), HasSubstr("outside the range of IMU1.ax_mps2 in drivers/velest.dbc"));
 }
 

@@ -5,10 +5,12 @@
 #include <array>
 #include <cstdlib>
 #include <string>
+#include <utility>
 
 #include "test_paths.hpp"
 #include "velest/nn/feature_file.hpp"
 #include "velest/nn/weights.hpp"
+#include "velest/platform/alloc_counter.hpp"
 
 namespace velest::nn::test {
 
@@ -37,6 +39,23 @@ inline Golden load_golden(const std::string& case_name) {
     EXPECT_EQ(g.table.columns[i].name, name(g.spec.inputs[i]));
   }
   return g;
+}
+
+// The golden drive, every step, through a loaded network's forward(), with the heap allocations over the
+// loop counted: {every step ran, allocations}.
+template <typename Net>
+std::pair<bool, std::size_t> forward_golden_drive(const Golden& g, Net& net) {
+  std::array<float, Net::kMaxIn> x{};
+  std::array<float, Net::kMaxOut> y{};
+  bool ok = true;
+  const platform::AllocationCounter c;
+  for (std::size_t t = 0; t < g.steps(); ++t) {
+    for (std::size_t i = 0; i < g.spec.inputs.size(); ++i) {
+      x[i] = g.input(t, i);
+    }
+    ok = net.forward(x, y) && ok;
+  }
+  return {ok, c.count()};
 }
 
 // swap_state(): a second sequence (the golden drive backwards) stepped on a network's second hidden state

@@ -174,18 +174,11 @@ TEST(GruFixed, ForwardDoesNotAllocateAndRefusesNaN) {
   const Golden g = load_golden("rnn1_tanh");
   static FixedRnn1 net;
   ASSERT_FALSE(net.load(g.spec, "rnn1_tanh"));
-  std::array<float, 13> x{};
-  std::array<float, 5> y{};
-  bool ok = true;
-  const platform::AllocationCounter c;
-  for (std::size_t t = 0; t < g.steps(); ++t) {
-    for (std::size_t i = 0; i < 13; ++i) {
-      x[i] = g.input(t, i);
-    }
-    ok = net.forward(x, y) && ok;
-  }
-  EXPECT_EQ(c.count(), 0U);
+  const auto [ok, allocations] = test::forward_golden_drive(g, net);
+  EXPECT_EQ(allocations, 0U);
   EXPECT_TRUE(ok);
+  std::array<float, FixedRnn1::kMaxIn> x{};
+  std::array<float, FixedRnn1::kMaxOut> y{};
   x[0] = std::nanf("");
   EXPECT_FALSE(net.forward(x, y));
 }

@@ -177,18 +177,11 @@ TEST(GruGolden, ForwardDoesNotAllocate) {
   const Golden g = load_golden("rnn1_tanh");
   static Rnn1 net;
   ASSERT_FALSE(net.load(g.spec, "rnn1_tanh"));
-  std::array<float, 13> x{};
-  std::array<float, 5> y{};
-  bool ok = true;
   const platform::AllocationCounter c;
-  for (std::size_t t = 0; t < g.steps(); ++t) {
-    for (std::size_t i = 0; i < 13; ++i) {
-      x[i] = g.input(t, i);
-    }
-    ok = net.forward(x, y) && ok;
-  }
+  const auto [ok, allocations] = test::forward_golden_drive(g, net);
   net.reset();
-  EXPECT_EQ(c.count(), 0U);
+  EXPECT_EQ(allocations, 0U);
+  EXPECT_EQ(c.count(), 0U);  // reset() too
   EXPECT_TRUE(ok);
 }
 
