@@ -21,6 +21,10 @@ if(NOT CMAKE_CROSSCOMPILING AND TARGET velest-nn AND EXISTS /usr/bin/python3)
   # swapped) in normalised units, an involution, and input ranges that cover it (~5 s).
   add_test(NAME test_nn_train_mirror COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/train/test_mirror.py)
   set_tests_properties(test_nn_train_mirror PROPERTIES LABELS "unit" TIMEOUT 120 ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+  # variance_probe.py: heads fitted to known variance functions rank errors as those do, the calibration
+  # factor and the scores, and a small network's run over synthetic drives (~3 s).
+  add_test(NAME test_nn_variance_probe COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/train/test_variance_probe.py)
+  set_tests_properties(test_nn_variance_probe PROPERTIES LABELS "unit" TIMEOUT 120 ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
   # train.py --max-minutes: a wall-time limit stops between epochs and exports the best one (~15 s).
   add_test(NAME test_nn_train_max_minutes COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/train/test_max_minutes.py)
   set_tests_properties(test_nn_train_max_minutes PROPERTIES LABELS "integration" TIMEOUT 300
