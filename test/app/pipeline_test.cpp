@@ -107,16 +107,7 @@ ReplayRun replay(const Tamper& tamper, app::GruModel& model, app::OutputPolicy p
 }
 
 double rmse(const ReplayRun& r, const char* truth_col, std::size_t out_index, double from_s = 1.0) {
-  const auto& t = sample().truth;
-  const auto& col = t.columns[*t.column(truth_col)];
-  double sum = 0.0;
-  std::size_t n = 0;
-  for (std::size_t k = static_cast<std::size_t>(from_s / 0.005); k < r.est.size(); ++k) {
-    const double e = r.est[k].value[out_index] - col[k];
-    sum += e * e;
-    ++n;
-  }
-  return std::sqrt(sum / static_cast<double>(n));
+  return velest::test::rmse_against_truth(r.est, truth_col, out_index, from_s);
 }
 
 // The baseline MKF's accuracy on the clean sample (paper: vx 0.78, vy 0.90 m/s).
