@@ -33,32 +33,54 @@ import velest_formats as vf
 GAUSS_1, GAUSS_2 = 0.682689, 0.954500
 
 
-def drive_errors(model, features, path, outputs, warmup, against):
-    """(errors, variances, spread) [steps, n_out] of one drive, physical units, the model's present scale.
-
-    As the app runs it: a network trained on the mirror images (model.mirror_trained) runs on the drive
-    and on its mirror image (velest_formats.mirror_map: lateral signals negated, left and right swapped), and
-    its estimate is their mean (app::EstimatorConfig::gru_mirror_average); `variances` is then the mean of
-    the two heads' variances, which var_scale scales, and `spread` (a - b)^2 / 4, which it does not: the
-    app's variance is var_scale * variances + spread. Otherwise spread is None."""
+def drive_inputs(model, features, path, tool="calibrate", evaluation=False):
+    """(feature table, raw inputs [steps, n_in] float32) of one drive. A reserved held-out or benchmark drive is
+    refused unless it is only scored (evaluation). Inputs not there yet (the first samples, inside the
+    warm-up) are the training mean, as train.py's whole-drive validation does (the app holds the network's
+    state over them instead)."""
     t = vf.read_feature_file(path)
-    vf.refuse_reserved(path, t, "calibrate")
+    if not evaluation:
+        vf.refuse_reserved(path, t, tool)
     x = np.stack([t.column(f) for f in features], axis=1).astype(np.float32)
-    # inputs not there yet (the first samples, inside the warm-up): the training mean, as train.py's
-    # whole-drive validation does (the app holds the network's state over them instead)
-    x = np.where(np.isfinite(x), x, model.in_mean.numpy()[None, :])
-    prefix = vf.TRUTH_PREFIX if against == "truth" and t.has(vf.TRUTH_PREFIX + outputs[0]) else vf.TARGET_PREFIX
-    y = np.stack([t.column(prefix + o) for o in outputs], axis=1)
-    with torch.no_grad():
-        mean, var = model.forward_dist(torch.from_numpy(x)[None])
-    mean, var = mean[0].numpy(), var[0].numpy()
-    spread = None
+    return t, np.where(np.isfinite(x), x, model.in_mean.numpy()[None, :])
+
+
+def app_passes(model, features, outputs, x):
+    """The network over one drive's raw inputs x [steps, n_in] from a zero state, as the app runs it: a list of
+    (mean, variance, last GRU state) [steps, ...] numpy arrays, physical units, the model's present scale. A
+    network trained on the mirror images (model.mirror_trained) has a second pass, on the drive's mirror image
+    (velest_formats.mirror_map: lateral signals negated, left and right swapped), its mean and variance mapped
+    back (app::EstimatorConfig::gru_mirror_average averages the two)."""
+    runs = [(x, None, None)]
     if model.mirror_trained:
         pi, si = vf.mirror_map(list(features))
         po, so = vf.mirror_map(list(outputs))
-        with torch.no_grad():
-            m_mean, m_var = model.forward_dist(torch.from_numpy(x[:, pi] * si)[None])
-        b, vb = m_mean[0].numpy()[:, po] * so, m_var[0].numpy()[:, po]
+        runs.append((x[:, pi] * si, po, so))
+    passes = []
+    with torch.no_grad():
+        for xx, po, so in runs:
+            mean, var, state = (v[0].numpy() for v in model.forward_dist_state(torch.from_numpy(xx)[None]))
+            if po is not None:
+                mean, var = mean[:, po] * so, var[:, po]
+            passes.append((mean, var, state))
+    return passes
+
+
+def drive_errors(model, features, path, outputs, warmup, against):
+    """(errors, variances, spread) [steps, n_out] of one drive, physical units, the model's present scale.
+
+    As the app runs it (app_passes): a network trained on the mirror images has the mean of its two passes as
+    its estimate; `variances` is then the mean of the two heads' variances, which var_scale scales, and
+    `spread` (a - b)^2 / 4, which it does not: the app's variance is var_scale * variances + spread. Otherwise
+    spread is None."""
+    t, x = drive_inputs(model, features, path)
+    prefix = vf.TRUTH_PREFIX if against == "truth" and t.has(vf.TRUTH_PREFIX + outputs[0]) else vf.TARGET_PREFIX
+    y = np.stack([t.column(prefix + o) for o in outputs], axis=1)
+    passes = app_passes(model, features, outputs, x)
+    mean, var, _ = passes[0]
+    spread = None
+    if len(passes) == 2:
+        b, vb, _ = passes[1]
         spread = ((mean - b) ** 2 / 4)[warmup:]
         mean, var = (mean + b) / 2, (var + vb) / 2
     return (mean - y)[warmup:], var[warmup:], spread

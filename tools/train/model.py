@@ -182,11 +182,16 @@ class GruNet(nn.Module):
         """-> (mean, log-variance) of the normalised outputs, [B, T, n_out] each; the log-variance is
         None without a variance head. Both heads read the same (dropped-out) last hidden state;
         var_scale (the calibration) is not applied here."""
-        h = xn
+        return self.forward_normalised_dist_state(xn)[:2]
+
+    def forward_normalised_dist_state(self, xn: torch.Tensor):
+        """forward_normalised_dist's (mean, log-variance) and the last GRU layer's state [B, T, hidden] that
+        both heads read (before dropout)."""
+        state = xn
         for layer in self.layers:
-            h, _ = layer(h)
-        h = self.dropout(h)
-        return self.dense(h), (self.var_head(h) if self.var_head is not None else None)
+            state, _ = layer(state)
+        h = self.dropout(state)
+        return self.dense(h), (self.var_head(h) if self.var_head is not None else None), state
 
     def forward(self, x_raw: torch.Tensor) -> torch.Tensor:
         """Raw inputs -> outputs in physical units, as the C++ network computes them."""
@@ -196,11 +201,15 @@ class GruNet(nn.Module):
     def forward_dist(self, x_raw: torch.Tensor):
         """Raw inputs -> (mean, variance) in physical units, calibrated, as the C++ network computes them
         (the log-variance clamped to [-30, 30] as there); variance None without a variance head."""
-        yn, s = self.forward_normalised_dist((x_raw - self.in_mean) / self.in_std)
+        return self.forward_dist_state(x_raw)[:2]
+
+    def forward_dist_state(self, x_raw: torch.Tensor):
+        """forward_dist's (mean, variance) and the last GRU layer's state [B, T, hidden] the heads read."""
+        yn, s, state = self.forward_normalised_dist_state((x_raw - self.in_mean) / self.in_std)
         mean = yn * self.out_std + self.out_mean
         if s is None:
-            return mean, None
-        return mean, torch.exp(s.clamp(-30.0, 30.0)) * self.out_std**2 * self.var_scale
+            return mean, None, state
+        return mean, torch.exp(s.clamp(-30.0, 30.0)) * self.out_std**2 * self.var_scale, state
 
     def layer_weights(self):
         """[(W_ih, W_hh, b_ih, b_hh)] per layer, PyTorch's r, z, n order, as numpy float32."""

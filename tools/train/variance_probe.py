@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Probes how well a variance head could rank a trained network's errors, offline, before any format change.
 
-The network (a weights file) runs over whole drives as the app runs it (calibrate.drive_errors: from a zero
+The network (a weights file) runs over whole drives as the app runs it (calibrate.app_passes: from a zero
 state; a mirror-trained file averaged with its mirror image). Per step it gives the errors of vx and vy against
 the drives' truth, the variance the app would send, and a probe's inputs: the last GRU state of each pass, the
 log of the heads' mean variance, the log of the mirror spread (or zeros) and the inputs' magnitudes in units of
@@ -27,46 +27,26 @@ import sys
 import numpy as np
 import torch
 
+import calibrate
 import velest_formats as vf
 
 OUTPUTS = ("vx", "vy")
-GAUSS_1, GAUSS_2 = 0.682689, 0.954500
 
 
 def drive_probe(model, features, outputs, path, warmup=200, every=1, evaluation=False):
     """(probe inputs [n, k], errors [n, 2], app variance [n, 2]) of one drive, every `every`-th step after warmup.
     A reserved held-out or benchmark drive is refused unless it is only scored (evaluation)."""
-    t = vf.read_feature_file(path)
-    if not evaluation:
-        vf.refuse_reserved(path, t, "variance_probe")
-    x = np.stack([t.column(f) for f in features], axis=1).astype(np.float32)
-    x = np.where(np.isfinite(x), x, model.in_mean.numpy()[None, :])
+    t, x = calibrate.drive_inputs(model, features, path, "variance_probe", evaluation)
     y = np.stack([t.column(vf.TRUTH_PREFIX + o) for o in outputs], axis=1)
     io = [outputs.index(o) for o in OUTPUTS]
-    passes = [(x, None, None)]
-    if model.mirror_trained:
-        pi, si = vf.mirror_map(list(features))
-        po, so = vf.mirror_map(list(outputs))
-        passes.append((x[:, pi] * si, po, so))
-    means, variances, states = [], [], []
-    with torch.no_grad():
-        for xx, po, so in passes:
-            h = (torch.from_numpy(xx)[None] - model.in_mean) / model.in_std
-            for layer in model.layers:
-                h, _ = layer(h)
-            m = (model.dense(h) * model.out_std + model.out_mean)[0].numpy()
-            v = (torch.exp(model.var_head(h).clamp(-30.0, 30.0)) * model.out_std**2 * model.var_scale)[0].numpy()
-            if po is not None:
-                m, v = m[:, po] * so, v[:, po]
-            means.append(m)
-            variances.append(v)
-            states.append(h[0].numpy())
-    mean = sum(means) / len(means)
-    heads = sum(variances) / len(variances)
-    spread = (means[0] - means[-1]) ** 2 / 4
+    passes = calibrate.app_passes(model, features, outputs, x)
+    mean = sum(p[0] for p in passes) / len(passes)
+    heads = sum(p[1] for p in passes) / len(passes)
+    spread = (passes[0][0] - passes[-1][0]) ** 2 / 4
     app_var = (heads + spread)[:, io]
-    probe = np.concatenate(states + [np.log(np.maximum(heads[:, io], 1e-12)), np.log(spread[:, io] + 1e-8),
-                                     np.abs(x) / model.in_std.numpy()[None, :]], axis=1)
+    probe = np.concatenate([p[2] for p in passes] + [np.log(np.maximum(heads[:, io], 1e-12)),
+                                                     np.log(spread[:, io] + 1e-8),
+                                                     np.abs(x) / model.in_std.numpy()[None, :]], axis=1)
     err = (mean - y)[:, io]
     keep = np.zeros(len(err), bool)
     keep[warmup::every] = True
@@ -115,13 +95,7 @@ def fit_head(x, err, hidden, epochs=30, seed=1):
 
 def calibration_factor(err, var):
     """The variance factor whose shares within 1 and 2 std come closest to a Gaussian's (calibrate.py's rule)."""
-    z2 = err**2 / var
-    best = (np.inf, 1.0)
-    for c in np.exp(np.linspace(np.log(1e-3), np.log(1e3), 1201)):
-        miss = (np.mean(z2 <= c) - GAUSS_1) ** 2 + (np.mean(z2 <= 4 * c) - GAUSS_2) ** 2
-        if miss < best[0]:
-            best = (miss, c)
-    return best[1]
+    return calibrate.fit_scale(err**2 / var)[0]
 
 
 def spearman(a, b):
