@@ -47,10 +47,11 @@ def drive_inputs(model, features, path, tool="calibrate", evaluation=False):
 
 def app_passes(model, features, outputs, x):
     """The network over one drive's raw inputs x [steps, n_in] from a zero state, as the app runs it: a list of
-    (mean, variance, last GRU state) [steps, ...] numpy arrays, physical units, the model's present scale. A
-    network trained on the mirror images (model.mirror_trained) has a second pass, on the drive's mirror image
-    (velest_formats.mirror_map: lateral signals negated, left and right swapped), its mean and variance mapped
-    back (app::EstimatorConfig::gru_mirror_average averages the two)."""
+    (mean, variance, last GRU state) [steps, ...] numpy arrays (variance None without a variance head),
+    physical units, the model's present scale. A network trained on the mirror images (model.mirror_trained)
+    has a second pass, on the drive's mirror image (velest_formats.mirror_map: lateral signals negated, left
+    and right swapped), its mean and variance mapped back (app::EstimatorConfig::gru_mirror_average averages
+    the two)."""
     runs = [(x, None, None)]
     if model.mirror_trained:
         pi, si = vf.mirror_map(list(features))
@@ -59,9 +60,10 @@ def app_passes(model, features, outputs, x):
     passes = []
     with torch.no_grad():
         for xx, po, so in runs:
-            mean, var, state = (v[0].numpy() for v in model.forward_dist_state(torch.from_numpy(xx)[None]))
+            mean, var, state = (None if v is None else v[0].numpy()
+                                for v in model.forward_dist_state(torch.from_numpy(xx)[None]))
             if po is not None:
-                mean, var = mean[:, po] * so, var[:, po]
+                mean, var = mean[:, po] * so, (None if var is None else var[:, po])
             passes.append((mean, var, state))
     return passes
 
