@@ -78,14 +78,18 @@ def drive_errors(model, features, path, outputs, warmup, against):
     t, x = drive_inputs(model, features, path)
     prefix = vf.TRUTH_PREFIX if against == "truth" and t.has(vf.TRUTH_PREFIX + outputs[0]) else vf.TARGET_PREFIX
     y = np.stack([t.column(prefix + o) for o in outputs], axis=1)
-    passes = app_passes(model, features, outputs, x)
+    mean, var, spread = pass_average(app_passes(model, features, outputs, x))
+    return (mean - y)[warmup:], var[warmup:], None if spread is None else spread[warmup:]
+
+
+def pass_average(passes):
+    """(estimate, heads' variance, spread) of app_passes' passes as the app combines them: one pass is itself
+    (spread None); two are their mean, the mean of their variances and (a - b)^2 / 4."""
     mean, var, _ = passes[0]
-    spread = None
-    if len(passes) == 2:
-        b, vb, _ = passes[1]
-        spread = ((mean - b) ** 2 / 4)[warmup:]
-        mean, var = (mean + b) / 2, (var + vb) / 2
-    return (mean - y)[warmup:], var[warmup:], spread
+    if len(passes) == 1:
+        return mean, var, None
+    b, vb, _ = passes[1]
+    return (mean + b) / 2, (var + vb) / 2, (mean - b) ** 2 / 4
 
 
 def fit_scale(z2: np.ndarray) -> tuple[float, float, float]:

@@ -40,9 +40,9 @@ def drive_probe(model, features, outputs, path, warmup=200, every=1, evaluation=
     y = np.stack([t.column(vf.TRUTH_PREFIX + o) for o in outputs], axis=1)
     io = [outputs.index(o) for o in OUTPUTS]
     passes = calibrate.app_passes(model, features, outputs, x)
-    mean = sum(p[0] for p in passes) / len(passes)
-    heads = sum(p[1] for p in passes) / len(passes)
-    spread = (passes[0][0] - passes[-1][0]) ** 2 / 4
+    mean, heads, spread = calibrate.pass_average(passes)
+    if spread is None:
+        spread = np.zeros_like(mean)
     app_var = (heads + spread)[:, io]
     probe = np.concatenate([p[2] for p in passes] + [np.log(np.maximum(heads[:, io], 1e-12)),
                                                      np.log(spread[:, io] + 1e-8),
